@@ -1,0 +1,256 @@
+"""Robot configuration: which frames are feet, which joints form the arm, where the end effector is.
+
+A configuration is read from YAML (see the README for the schema) and validated here, before any
+model is built, so that a wrong key or value fails with the field's name.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from steadyarm.errors import ConfigError
+
+TOP_LEVEL_KEYS = (
+    "feet",
+    "arm_joints",
+    "end_effector",
+    "torque_limits",
+    "locked_joints",
+    "poses",
+    "default_pose",
+)
+FOOT_KEYS = ("frame", "offset", "radius")
+END_EFFECTOR_KEYS = ("frame", "offset")
+POSE_KEYS = ("base", "joints")
+
+
+@dataclass(frozen=True)
+class FootConfig:
+    """One foot.
+
+    Attributes:
+        frame: Frame or body name the foot is fixed to.
+        offset: Foot point in that frame [m]; the centre of the sphere for a sphere foot.
+        radius: Sphere radius [m]; 0 for a point foot. A sphere foot touches flat ground at its
+            lowest point in the world, not at a point fixed in the leg.
+    """
+
+    frame: str
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    radius: float = 0.0
+
+
+@dataclass(frozen=True)
+class EndEffectorConfig:
+    """The end-effector point.
+
+    Attributes:
+        frame: Frame or body name.
+        offset: The point in that frame [m] where the end-effector wrench is taken.
+    """
+
+    frame: str
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class PoseConfig:
+    """A named configuration.
+
+    Attributes:
+        base: Free-flyer placement ``(x, y, z, qx, qy, qz, qw)`` [m, -]; ``None`` keeps the model's.
+        joints: Joint values by name [rad or m]; joints not named keep the model's neutral value.
+    """
+
+    base: tuple[float, ...] | None = None
+    joints: Mapping[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Everything steadyarm needs to know about a robot beyond its description file.
+
+    Attributes:
+        feet: The feet in contact with flat ground, in order.
+        arm_joints: The arm's joints, in the order torques are given [-].
+        end_effector: The end-effector point.
+        torque_limits: Per arm joint actuator limit [N m]; ``None`` uses the description's effort
+            limits.
+        locked_joints: Joints fixed at a value [rad or m] (removed from the model).
+        poses: Named configurations.
+        default_pose: Name of the pose used when none is given.
+    """
+
+    feet: tuple[FootConfig, ...]
+    arm_joints: tuple[str, ...]
+    end_effector: EndEffectorConfig
+    torque_limits: Mapping[str, float] | None = None
+    locked_joints: Mapping[str, float] = field(default_factory=dict)
+    poses: Mapping[str, PoseConfig] = field(default_factory=dict)
+    default_pose: str | None = None
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> RobotConfig:
+        """Read and validate a YAML configuration file.
+
+        Raises:
+            ConfigError: The file is missing or not YAML, or a key or value is wrong.
+        """
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as e:
+            raise ConfigError("config", str(path), "a readable YAML file") from e
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as e:
+            raise ConfigError("config", str(path), f"valid YAML ({e})") from e
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_dict(cls, data: Any) -> RobotConfig:
+        """Validate a configuration given as a mapping (the parsed YAML).
+
+        Raises:
+            ConfigError: A key or value is wrong; the message names it.
+        """
+        if not isinstance(data, Mapping):
+            raise ConfigError("config", data, "a mapping with keys " + ", ".join(TOP_LEVEL_KEYS))
+        _check_keys("config", data, TOP_LEVEL_KEYS, required=("feet", "arm_joints", "end_effector"))
+        feet_raw = data["feet"]
+        if not isinstance(feet_raw, Sequence) or isinstance(feet_raw, str) or len(feet_raw) < 1:
+            raise ConfigError("feet", feet_raw, "a non-empty list of feet")
+        feet = tuple(_foot(f"feet[{i}]", f) for i, f in enumerate(feet_raw))
+        arm = data["arm_joints"]
+        if (
+            not isinstance(arm, Sequence)
+            or isinstance(arm, str)
+            or not arm
+            or not all(isinstance(j, str) for j in arm)
+        ):
+            raise ConfigError("arm_joints", arm, "a non-empty list of joint names")
+        if len(set(arm)) != len(arm):
+            raise ConfigError("arm_joints", arm, "each joint once")
+        ee = _end_effector(data["end_effector"])
+        limits_raw = data.get("torque_limits")
+        limits: dict[str, float] | None = None
+        if limits_raw is not None:
+            limits = _name_to_float("torque_limits", limits_raw, positive=True)
+            unknown = sorted(set(limits) - set(arm))
+            if unknown:
+                raise ConfigError("torque_limits", unknown, f"names from arm_joints {list(arm)}")
+            missing = [j for j in arm if j not in limits]
+            if missing:
+                raise ConfigError("torque_limits", limits_raw, f"a limit for every arm joint {arm}")
+        locked = _name_to_float("locked_joints", data.get("locked_joints") or {})
+        clash = sorted(set(locked) & set(arm))
+        if clash:
+            raise ConfigError("locked_joints", clash, "joints that are not arm_joints")
+        poses_raw = data.get("poses") or {}
+        if not isinstance(poses_raw, Mapping):
+            raise ConfigError("poses", poses_raw, "a mapping from pose name to {base, joints}")
+        poses = {str(k): _pose(f"poses.{k}", v) for k, v in poses_raw.items()}
+        default_pose = data.get("default_pose")
+        if default_pose is not None and default_pose not in poses:
+            raise ConfigError("default_pose", default_pose, f"one of poses {sorted(poses)}")
+        return cls(
+            feet=feet,
+            arm_joints=tuple(arm),
+            end_effector=ee,
+            torque_limits=limits,
+            locked_joints=locked,
+            poses=poses,
+            default_pose=default_pose,
+        )
+
+
+def _check_keys(
+    where: str, data: Mapping[str, Any], allowed: Sequence[str], required: Sequence[str] = ()
+) -> None:
+    for key in data:
+        if key not in allowed:
+            raise ConfigError(f"{where}.{key}", data[key], f"a known key: {', '.join(allowed)}")
+    for key in required:
+        if key not in data:
+            raise ConfigError(f"{where}.{key}", None, "this key (it is required)")
+
+
+def finite_float(where: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> float:
+    """Return ``value`` as a finite float or raise :class:`ConfigError` naming ``where``."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise ConfigError(where, value, "a number")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ConfigError(where, value, "a finite number")
+    if positive and x <= 0:
+        raise ConfigError(where, value, "a number > 0")
+    if nonneg and x < 0:
+        raise ConfigError(where, value, "a number >= 0")
+    return x
+
+
+def _vector3(where: str, value: Any) -> tuple[float, float, float]:
+    if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != 3:
+        raise ConfigError(where, value, "a list of 3 numbers [m]")
+    x, y, z = (finite_float(f"{where}[{i}]", v) for i, v in enumerate(value))
+    return (x, y, z)
+
+
+def _foot(where: str, raw: Any) -> FootConfig:
+    if isinstance(raw, str):
+        return FootConfig(frame=raw)
+    if not isinstance(raw, Mapping):
+        raise ConfigError(where, raw, "a frame name or a mapping with keys frame, offset, radius")
+    _check_keys(where, raw, FOOT_KEYS, required=("frame",))
+    if not isinstance(raw["frame"], str):
+        raise ConfigError(f"{where}.frame", raw["frame"], "a frame or body name")
+    offset = _vector3(f"{where}.offset", raw.get("offset", [0.0, 0.0, 0.0]))
+    radius = finite_float(f"{where}.radius", raw.get("radius", 0.0), nonneg=True)
+    return FootConfig(frame=raw["frame"], offset=offset, radius=radius)
+
+
+def _end_effector(raw: Any) -> EndEffectorConfig:
+    if isinstance(raw, str):
+        return EndEffectorConfig(frame=raw)
+    if not isinstance(raw, Mapping):
+        raise ConfigError("end_effector", raw, "a frame name or a mapping with keys frame, offset")
+    _check_keys("end_effector", raw, END_EFFECTOR_KEYS, required=("frame",))
+    if not isinstance(raw["frame"], str):
+        raise ConfigError("end_effector.frame", raw["frame"], "a frame or body name")
+    offset = _vector3("end_effector.offset", raw.get("offset", [0.0, 0.0, 0.0]))
+    return EndEffectorConfig(frame=raw["frame"], offset=offset)
+
+
+def _name_to_float(where: str, raw: Any, *, positive: bool = False) -> dict[str, float]:
+    if not isinstance(raw, Mapping):
+        raise ConfigError(where, raw, "a mapping from joint name to number")
+    out: dict[str, float] = {}
+    for k, v in raw.items():
+        if not isinstance(k, str):
+            raise ConfigError(where, k, "joint names as keys")
+        out[k] = finite_float(f"{where}.{k}", v, positive=positive)
+    return out
+
+
+def _pose(where: str, raw: Any) -> PoseConfig:
+    if not isinstance(raw, Mapping):
+        raise ConfigError(where, raw, "a mapping with keys base, joints")
+    _check_keys(where, raw, POSE_KEYS)
+    base_raw = raw.get("base")
+    base: tuple[float, ...] | None = None
+    if base_raw is not None:
+        if not isinstance(base_raw, Sequence) or isinstance(base_raw, str) or len(base_raw) != 7:
+            raise ConfigError(f"{where}.base", base_raw, "7 numbers x y z qx qy qz qw")
+        base = tuple(finite_float(f"{where}.base[{i}]", v) for i, v in enumerate(base_raw))
+        norm = math.sqrt(sum(v * v for v in base[3:]))
+        if abs(norm - 1.0) > 1e-3:
+            raise ConfigError(f"{where}.base", base_raw, "a unit quaternion in the last 4 numbers")
+    joints = _name_to_float(f"{where}.joints", raw.get("joints") or {})
+    return PoseConfig(base=base, joints=joints)

@@ -1,0 +1,266 @@
+"""A legged robot with an arm: the Pinocchio model plus the frames and joints steadyarm uses.
+
+Configurations ``q`` use Pinocchio's ordering for the loaded model: the free-flyer first
+(position, then quaternion x, y, z, w), then the joints in model order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from steadyarm.errors import ConfigError, InvalidFrame, InvalidJoint, RobotDescriptionError
+from steadyarm.robot.config import RobotConfig
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+"""Gravity in the world frame [m/s^2]; the model's own gravity is set to this."""
+
+
+@dataclass(frozen=True)
+class Foot:
+    """A foot resolved against the model.
+
+    Attributes:
+        name: Frame name from the configuration.
+        frame_id: Pinocchio frame index.
+        offset: Foot point in the frame [m] (sphere centre for a sphere foot).
+        radius: Sphere radius [m]; 0 for a point foot.
+    """
+
+    name: str
+    frame_id: int
+    offset: np.ndarray
+    radius: float
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """What the base stabilizer needs from one configuration; all in world axes.
+
+    Attributes:
+        q: The configuration (Pinocchio ordering), read-only.
+        foot_points: Contact points on flat ground, shape (n_feet, 3) [m].
+        mass: Whole-robot mass, arm included [kg].
+        com: Whole-robot centre of gravity, shape (3,) [m].
+        ee_point: End-effector point, shape (3,) [m].
+        ee_jacobian: Jacobian of the end-effector point, world-aligned, rows (linear; angular),
+            arm columns only, shape (6, n_arm) [m/rad, -].
+        gravity_torques: Arm joint torques that hold the robot still against gravity, g(q),
+            shape (n_arm,) [N m].
+    """
+
+    q: np.ndarray
+    foot_points: np.ndarray
+    mass: float
+    com: np.ndarray
+    ee_point: np.ndarray
+    ee_jacobian: np.ndarray
+    gravity_torques: np.ndarray
+
+
+class Robot:
+    """The robot: a floating-base Pinocchio model and its steadyarm configuration.
+
+    Build it with :func:`steadyarm.load_robot`. Frame and joint names are checked here, so a wrong
+    name fails at load time with the list of valid names.
+    """
+
+    def __init__(self, model: pin.Model, config: RobotConfig, name: str = "robot") -> None:
+        """Resolve ``config`` against ``model``.
+
+        Args:
+            model: Pinocchio model with a free-flyer root joint.
+            config: The validated configuration.
+            name: A label for messages and reports.
+
+        Raises:
+            InvalidFrame: A foot or end-effector frame does not exist.
+            InvalidJoint: An arm or locked joint does not exist or is not a 1-DOF joint.
+        """
+        if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
+            raise RobotDescriptionError(
+                f"{name}: the first joint must be a free-flyer (floating base); "
+                f"got {model.joints[1].shortname() if model.njoints > 1 else 'none'}"
+            )
+        joint_names = [str(n) for n in model.names]
+        for j, v in config.locked_joints.items():
+            if j not in joint_names:
+                raise InvalidJoint("locked_joints", j, f"a joint of the model: {joint_names[1:]}")
+        if config.locked_joints:
+            q_ref = pin.neutral(model)
+            for j, v in config.locked_joints.items():
+                jm = model.joints[model.getJointId(j)]
+                if jm.nq != 1:
+                    raise InvalidJoint("locked_joints", j, "a 1-DOF joint")
+                q_ref[jm.idx_q] = v
+            ids = [model.getJointId(j) for j in config.locked_joints]
+            model = pin.buildReducedModel(model, ids, q_ref)
+            joint_names = [str(n) for n in model.names]
+        model.gravity.linear = GRAVITY.copy()
+        self.model = model
+        self.data = model.createData()
+        self.config = config
+        self.name = name
+        frame_names = [f.name for f in model.frames]
+
+        def frame_id(field: str, fname: str) -> int:
+            if not model.existFrame(fname):
+                raise InvalidFrame(field, fname, f"a frame of the model: {frame_names}")
+            return int(model.getFrameId(fname))
+
+        self.feet = tuple(
+            Foot(
+                name=f.frame,
+                frame_id=frame_id(f"feet[{i}].frame", f.frame),
+                offset=_readonly(np.array(f.offset, dtype=float)),
+                radius=f.radius,
+            )
+            for i, f in enumerate(config.feet)
+        )
+        self.ee_frame_id = frame_id("end_effector.frame", config.end_effector.frame)
+        self.ee_offset = _readonly(np.array(config.end_effector.offset, dtype=float))
+        idx_v, idx_q = [], []
+        for j in config.arm_joints:
+            if j not in joint_names:
+                raise InvalidJoint("arm_joints", j, f"a joint of the model: {joint_names[1:]}")
+            jm = model.joints[model.getJointId(j)]
+            if jm.nv != 1:
+                raise InvalidJoint("arm_joints", j, "a 1-DOF joint")
+            idx_v.append(jm.idx_v)
+            idx_q.append(jm.idx_q)
+        self.arm_joints = tuple(config.arm_joints)
+        self.arm_v_idx = _readonly(np.array(idx_v, dtype=int))
+        self.arm_q_idx = _readonly(np.array(idx_q, dtype=int))
+        if config.torque_limits is not None:
+            limits = np.array([config.torque_limits[j] for j in self.arm_joints], dtype=float)
+        else:
+            limits = np.array(model.effortLimit)[self.arm_v_idx].astype(float)
+            bad = [j for j, x in zip(self.arm_joints, limits, strict=True) if not 0 < x < np.inf]
+            if bad:
+                raise ConfigError(
+                    "torque_limits", None, f"limits for {bad}: the description gives none"
+                )
+        self.torque_limits = _readonly(limits)
+        self.mass = float(pin.computeTotalMass(model))
+        self._poses = {k: self._pose_q(k) for k in config.poses}
+
+    @property
+    def n_arm(self) -> int:
+        """Number of arm joints [-]."""
+        return len(self.arm_joints)
+
+    @property
+    def pose_names(self) -> list[str]:
+        """Names of the configured poses."""
+        return sorted(self._poses)
+
+    def pose(self, name: str | None = None) -> np.ndarray:
+        """Configuration of a named pose (the default pose when ``name`` is None).
+
+        Raises:
+            ConfigError: The pose does not exist.
+        """
+        if name is None:
+            name = self.config.default_pose
+            if name is None:
+                return pin.neutral(self.model)
+        if name not in self._poses:
+            raise ConfigError("pose", name, f"one of {self.pose_names}")
+        return self._poses[name].copy()
+
+    def _pose_q(self, key: str) -> np.ndarray:
+        pose = self.config.poses[key]
+        q = pin.neutral(self.model)
+        if pose.base is not None:
+            q[:7] = pose.base
+        names = [str(n) for n in self.model.names]
+        for j, v in pose.joints.items():
+            if j in self.config.locked_joints:
+                continue
+            if j not in names:
+                raise InvalidJoint(f"poses.{key}.joints", j, f"a joint of the model: {names[1:]}")
+            jm = self.model.joints[self.model.getJointId(j)]
+            if jm.nq != 1:
+                raise InvalidJoint(f"poses.{key}.joints", j, "a 1-DOF joint")
+            q[jm.idx_q] = v
+        return q
+
+    def check_configuration(self, q: np.ndarray, field: str = "q") -> np.ndarray:
+        """Return ``q`` as a float array after checking its size, finiteness and quaternion.
+
+        Raises:
+            ConfigError: Wrong shape, non-finite values or a non-unit base quaternion.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.model.nq,):
+            raise ConfigError(field, q.shape, f"shape ({self.model.nq},) for {self.name}")
+        if not np.all(np.isfinite(q)):
+            raise ConfigError(field, q, "finite numbers")
+        if abs(np.linalg.norm(q[3:7]) - 1.0) > 1e-6:
+            raise ConfigError(field, q[3:7], "a unit quaternion (x, y, z, w) in q[3:7]")
+        return q
+
+    def evaluate(self, q: np.ndarray) -> RobotState:
+        """Kinematics, centre of gravity and gravity torques at ``q`` in one pass.
+
+        Args:
+            q: Configuration, shape (nq,), assumed valid (see :meth:`check_configuration`).
+        """
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)  # also runs forward kinematics
+        pin.updateFramePlacements(model, data)
+        com = pin.centerOfMass(model, data, q, False).copy()
+        gravity = pin.computeGeneralizedGravity(model, data, q)[self.arm_v_idx].copy()
+        feet = np.empty((len(self.feet), 3))
+        for i, foot in enumerate(self.feet):
+            feet[i] = data.oMf[foot.frame_id].act(foot.offset)
+            feet[i, 2] -= foot.radius  # sphere on flat ground touches at its lowest point
+        oMe = data.oMf[self.ee_frame_id]
+        J_frame = pin.getFrameJacobian(
+            model, data, self.ee_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )[:, self.arm_v_idx]
+        r = oMe.rotation @ self.ee_offset  # frame origin -> EE point, world axes
+        J = J_frame.copy()
+        J[:3] -= np.cross(r, J_frame[3:].T).T  # v_point = v_origin + omega x r
+        return RobotState(
+            q=_readonly(np.array(q, dtype=float)),
+            foot_points=_readonly(feet),
+            mass=self.mass,
+            com=_readonly(com),
+            ee_point=_readonly(oMe.translation + r),
+            ee_jacobian=_readonly(J),
+            gravity_torques=_readonly(gravity),
+        )
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+def build_model(description: str | Path) -> pin.Model:
+    """Parse a URDF or MJCF file into a floating-base Pinocchio model.
+
+    Raises:
+        RobotDescriptionError: The file does not exist or Pinocchio cannot parse it.
+    """
+    path = Path(description)
+    if not path.is_file():
+        raise RobotDescriptionError(f"description {str(path)!r}: no such file")
+    suffix = path.suffix.lower()
+    try:
+        if suffix == ".urdf":
+            return pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+        if suffix in (".xml", ".mjcf"):
+            model = pin.buildModelFromMJCF(str(path))
+            if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
+                model = pin.buildModelFromMJCF(str(path), pin.JointModelFreeFlyer())
+            return model
+    except (RuntimeError, ValueError) as e:
+        raise RobotDescriptionError(f"description {str(path)!r}: {e}") from e
+    raise RobotDescriptionError(
+        f"description {str(path)!r}: expected a .urdf, .xml or .mjcf file, got {suffix!r}"
+    )
