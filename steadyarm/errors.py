@@ -10,7 +10,7 @@ class SteadyArmError(Exception):
 
 
 class ConfigError(SteadyArmError):
-    """A configuration value is wrong: the message names the field, the value and what was expected."""
+    """A configuration value is wrong; the message names field, value and expectation."""
 
     def __init__(self, field: str, value: Any, expected: str) -> None:
         self.field = field

@@ -33,6 +33,8 @@ def load_robot(
         path, default_config = builtin_paths(name)
     else:
         path, default_config = Path(description), None
+        if not path.exists() and path.suffix.lower() not in (".urdf", ".xml", ".mjcf"):
+            builtin_paths(name)  # raises: neither a built-in name nor a description file
         name = path.stem
         if config is None:
             raise ConfigError("config", None, f"a YAML configuration for description {path}")

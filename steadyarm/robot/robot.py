@@ -86,7 +86,7 @@ class Robot:
                 f"got {model.joints[1].shortname() if model.njoints > 1 else 'none'}"
             )
         joint_names = [str(n) for n in model.names]
-        for j, v in config.locked_joints.items():
+        for j in config.locked_joints:
             if j not in joint_names:
                 raise InvalidJoint("locked_joints", j, f"a joint of the model: {joint_names[1:]}")
         if config.locked_joints:

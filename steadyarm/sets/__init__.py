@@ -1,0 +1,8 @@
+"""Convex sets: polytope, ellipsoid, half-space (contains, margin, project, tangent_at)."""
+
+from steadyarm.sets.convex_set import ConvexSet, Projection
+from steadyarm.sets.ellipsoid import Ellipsoid
+from steadyarm.sets.half_space import HalfSpace
+from steadyarm.sets.polytope import Polytope
+
+__all__ = ["ConvexSet", "Ellipsoid", "HalfSpace", "Polytope", "Projection"]

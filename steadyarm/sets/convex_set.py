@@ -1,0 +1,76 @@
+"""All convex sets derive from :class:`ConvexSet`."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from steadyarm.sets.half_space import HalfSpace
+
+
+@dataclass(frozen=True)
+class Projection:
+    """Result of projecting a point onto a convex set, with its evidence.
+
+    Attributes:
+        point: The projected point, shape (dim,).
+        moved: False when the query was already inside and is returned unchanged.
+        distance: Euclidean distance from the query to ``point``.
+        margin: The set's margin at ``point`` (<= 0 inside; checked by the caller's tolerance).
+        active: Indices of active constraints (polytope rows) at ``point``; empty for smooth sets.
+        tangent: Supporting half-space at ``point`` whose plane separates the query from the set;
+            ``None`` when the query was inside.
+        solve_time: Wall time of the projection [s].
+        solver: Name of the method that produced ``point``.
+    """
+
+    point: np.ndarray
+    moved: bool
+    distance: float
+    margin: float
+    active: tuple[int, ...] = ()
+    tangent: HalfSpace | None = None
+    solve_time: float = 0.0
+    solver: str = ""
+    extras: dict[str, float] = field(default_factory=dict)
+
+
+class ConvexSet(ABC):
+    """A closed convex set in R^dim with a level-set function.
+
+    Subclasses implement :meth:`margin`, :meth:`project`, :meth:`tangent_at` and
+    :meth:`ray_limit`; the rest is derived here.
+    """
+
+    dim: int
+
+    @abstractmethod
+    def margin(self, x: np.ndarray) -> float:
+        """Signed level-set value at ``x``: <= 0 inside, > 0 outside, 0 on the boundary."""
+
+    @abstractmethod
+    def project(self, x: np.ndarray) -> Projection:
+        """Exact Euclidean nearest point of the set to ``x``."""
+
+    @abstractmethod
+    def tangent_at(self, point: np.ndarray, toward: np.ndarray | None = None) -> HalfSpace:
+        """Supporting half-space at a boundary ``point``.
+
+        Args:
+            point: A point on the boundary.
+            toward: Optional outside point whose projection is ``point``; where the boundary has
+                a corner, the tangent is then the one that separates ``toward`` from the set.
+        """
+
+    @abstractmethod
+    def ray_limit(self, origin: np.ndarray, direction: np.ndarray) -> float:
+        """Largest ``s >= 0`` with ``origin + s * direction`` in the set (``inf`` if unbounded).
+
+        ``origin`` must be inside the set.
+        """
+
+    def contains(self, x: np.ndarray, tol: float = 1e-9) -> bool:
+        """True when ``margin(x) <= tol``."""
+        return bool(self.margin(x) <= tol)

@@ -1,0 +1,241 @@
+r"""Base evaluator [0038]: from the robot's pose, the set of external wrenches the base can hold.
+
+Stability metric (quasi-static, no lift-off, no slip): the external wrench on the robot (from
+the arm's contact with the world) is allowable when contact forces :math:`f_i` at the foot points
+can balance it together with gravity, each foot pressing at least ``min_normal_force`` and the rest
+of its force inside the friction pyramid:
+
+.. math:: f_i = f_{min} \hat z + \sum_j \lambda_{ij} v_j, \quad \lambda_{ij} \ge 0.
+
+The preload :math:`f_{min} \hat z` is reserved per foot and carries no friction of its own: a
+foot near lift-off may not also be asked for sideways force. This makes the set a shifted cone
+(exact facets, cheap to move with the centre of gravity) and, where friction binds on a foot at
+:math:`f_{min}`, slightly smaller than "f in cone and f_z >= f_min" (by at most
+:math:`\mu f_{min}` of tangential force per foot).
+
+Frame: world axes. Ground: flat, normal +z. Wrenches are ``[force; moment]`` [N, N m].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from steadyarm.errors import InfeasibleBaseError
+from steadyarm.robot.config import finite_float
+from steadyarm.robot.robot import GRAVITY, Robot, RobotState
+from steadyarm.stabilizer.contact_wrench_cone import ContactWrenchCone
+
+FEASIBILITY_TOL = 1e-9
+"""The unloaded robot counts as balanced when every row's slack is above -this [N]."""
+
+
+def shift_matrix(r: np.ndarray) -> np.ndarray:
+    r"""6x6 map of a wrench at a point to the same wrench about a point :math:`r` behind it.
+
+    :math:`S(r) [f; n] = [f; n + r \times f]`: the moment about :math:`o` of a wrench
+    given about :math:`o + r`.
+    """
+    S = np.eye(6)
+    S[3:, :3] = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+    return S
+
+
+def support_polygon(points_xy: np.ndarray) -> np.ndarray:
+    """Convex hull of the foot points in x-y, counter-clockwise, shape (n_vertices, 2) [m]."""
+    try:
+        hull = ConvexHull(points_xy)
+    except QhullError:
+        return np.asarray(points_xy, dtype=float)
+    return np.asarray(points_xy[hull.vertices], dtype=float)
+
+
+def point_in_polygon(p: np.ndarray, polygon: np.ndarray) -> float:
+    """Signed distance of ``p`` inside a counter-clockwise convex polygon (> 0 inside) [m]."""
+    d = np.inf
+    n = len(polygon)
+    for i in range(n):
+        a, b = polygon[i], polygon[(i + 1) % n]
+        e = b - a
+        length = float(np.hypot(e[0], e[1]))
+        if length == 0.0:
+            continue
+        d = min(d, float((e[0] * (p[1] - a[1]) - e[1] * (p[0] - a[0])) / length))
+    return float(d)
+
+
+@dataclass(frozen=True)
+class AllowableBaseWrenchSet:
+    r"""Allowable base wrench set [0038]: external wrenches on the robot it can hold.
+
+    :math:`\{w : A w \le b\}` with :math:`w = [f; n]` the external wrench on the robot (gravity
+    excluded), moment about the centre of gravity, world axes [N, N m].
+
+    Attributes:
+        A: Rows, shape (m, 6).
+        b: Offsets, shape (m,) [N]; all >= 0 when the unloaded robot is balanced.
+        com: Centre of gravity, shape (3,) [m].
+        mass: Whole-robot mass [kg].
+        foot_points: Contact points, shape (n_feet, 3) [m].
+        support_polygon: Convex hull of the foot points in x-y, counter-clockwise [m].
+        reference: Point the cone was built about (foot centroid), shape (3,) [m].
+        cone: Contact wrench cone about ``reference``.
+        cone_offset: Slack vector :math:`h = H (w_{grav} + w_{pre})` about ``reference`` [N]:
+            an external wrench :math:`w_o` about the reference is allowable iff
+            :math:`-H w_o \le h`.
+        friction: Coulomb coefficient [-].
+        min_normal_force: Preload every foot keeps [N].
+    """
+
+    A: np.ndarray
+    b: np.ndarray
+    com: np.ndarray
+    mass: float
+    foot_points: np.ndarray
+    support_polygon: np.ndarray
+    reference: np.ndarray
+    cone: ContactWrenchCone
+    cone_offset: np.ndarray
+    friction: float
+    min_normal_force: float
+
+    def margin(self, wrench: np.ndarray) -> float:
+        """Largest row violation for an external wrench about the CoM (<= 0 allowable) [N]."""
+        return float(np.max(self.A @ wrench - self.b))
+
+    def contains(self, wrench: np.ndarray, tol: float = 1e-9) -> bool:
+        """True when the external wrench (about the CoM, world axes) is allowable."""
+        return self.margin(wrench) <= tol
+
+    @property
+    def com_margin(self) -> float:
+        """Distance of the CoM's ground projection inside the support polygon (< 0 outside) [m]."""
+        return point_in_polygon(self.com[:2], self.support_polygon)
+
+
+class BaseEvaluator:
+    """Builds :class:`AllowableBaseWrenchSet` per pose; caches the cone per stance.
+
+    The cone's facets depend only on where the feet are relative to each other; they are rebuilt
+    (Qhull, about 3 ms for four feet and 8 edges) only when a foot moves more than
+    ``foot_tolerance`` relative to the others. Everything that depends on the centre of gravity is
+    recomputed exactly every call.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        friction: float,
+        min_normal_force: float,
+        friction_sides: int = 8,
+        foot_tolerance: float = 1e-3,
+        cache_size: int = 4,
+    ) -> None:
+        """Validate the parameters.
+
+        Args:
+            robot: The robot.
+            friction: Coulomb coefficient of the feet on the ground [-], > 0.
+            min_normal_force: Normal force every foot must keep [N], >= 0.
+            friction_sides: Edges of the inscribed friction pyramid [-], >= 3.
+            foot_tolerance: Foot displacement relative to the other feet below which the cached
+                cone is reused [m], >= 0 (0: rebuild whenever a foot moves).
+            cache_size: Number of stances kept [-].
+
+        Raises:
+            ConfigError: A parameter is out of range.
+        """
+        from steadyarm.errors import ConfigError
+
+        self.robot = robot
+        self.friction = finite_float("friction", friction, positive=True)
+        self.min_normal_force = finite_float("min_normal_force", min_normal_force, nonneg=True)
+        if isinstance(friction_sides, bool) or not isinstance(friction_sides, int):
+            raise ConfigError("friction_sides", friction_sides, "an integer >= 3")
+        if friction_sides < 3:
+            raise ConfigError("friction_sides", friction_sides, "an integer >= 3")
+        self.friction_sides = friction_sides
+        self.foot_tolerance = finite_float("foot_tolerance", foot_tolerance, nonneg=True)
+        if len(robot.feet) < 3:
+            raise ConfigError("feet", len(robot.feet), "at least 3 feet for a static stance")
+        self._cache: list[ContactWrenchCone] = []
+        self._cache_size = cache_size
+        self.cone_builds = 0
+
+    def cone_for(self, relative_points: np.ndarray) -> ContactWrenchCone:
+        """The contact wrench cone for feet at ``relative_points`` (cached per stance)."""
+        for cone in self._cache:
+            if np.max(np.abs(cone.points - relative_points)) <= self.foot_tolerance:
+                return cone
+        cone = ContactWrenchCone.build(relative_points, self.friction, self.friction_sides)
+        self.cone_builds += 1
+        self._cache.insert(0, cone)
+        del self._cache[self._cache_size :]
+        return cone
+
+    def evaluate(self, state: RobotState) -> AllowableBaseWrenchSet:
+        """The allowable base wrench set at ``state``.
+
+        Raises:
+            InfeasibleBaseError: The robot cannot balance even with no external wrench.
+        """
+        feet = state.foot_points
+        o = feet.mean(axis=0)
+        cone = self.cone_for(feet - o)
+        m, c = state.mass, state.com
+        gravity_force = m * GRAVITY
+        w_grav = np.concatenate([gravity_force, np.cross(c - o, gravity_force)])
+        z = np.array([0.0, 0.0, 1.0])
+        f_pre = self.min_normal_force * z
+        w_pre = np.concatenate([len(feet) * f_pre, np.cross(feet - o, f_pre).sum(axis=0)])
+        H = cone.H
+        # contact wrench about o is -(w_ext + w_grav); it must lie in w_pre + cone.
+        h = H @ (w_grav + w_pre)
+        A = -H @ shift_matrix(c - o)
+        polygon = support_polygon(feet[:, :2])
+        base = AllowableBaseWrenchSet(
+            A=_ro(A),
+            b=_ro(h),
+            com=c,
+            mass=m,
+            foot_points=feet,
+            support_polygon=_ro(polygon),
+            reference=_ro(o),
+            cone=cone,
+            cone_offset=_ro(h.copy()),
+            friction=self.friction,
+            min_normal_force=self.min_normal_force,
+        )
+        worst = float(np.min(h))
+        if worst < -FEASIBILITY_TOL:
+            inside = base.com_margin
+            details = {
+                "com": c.tolist(),
+                "support_polygon": polygon.tolist(),
+                "com_margin_m": inside,
+                "worst_slack_N": worst,
+                "min_normal_force": self.min_normal_force,
+                "weight_N": float(-gravity_force[2]),
+            }
+            if inside <= 0.0:
+                raise InfeasibleBaseError(
+                    f"centre of gravity ({c[0]:.3f}, {c[1]:.3f}) is {-inside:.3f} m outside the "
+                    "support polygon: the base cannot hold even the unloaded arm",
+                    reason="com_outside_support",
+                    details=details,
+                )
+            raise InfeasibleBaseError(
+                f"the feet cannot all keep {self.min_normal_force} N with the centre of gravity "
+                f"{inside:.3f} m inside the support polygon (weight {-gravity_force[2]:.1f} N)",
+                reason="min_normal_force_unreachable",
+                details=details,
+            )
+        return base
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a

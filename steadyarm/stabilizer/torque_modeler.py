@@ -1,0 +1,258 @@
+r"""Torque modeler [0041]: the joint-torque-limit model, a convex set of arm joint torques.
+
+Under quasi-static contact the motors apply :math:`\tau = g(q) + J(q)^\top F` with :math:`F` the
+wrench the end effector exerts on the world. The model is the set of :math:`\tau` whose wrench
+:math:`F = N (\tau - g)`, :math:`N = (J^\top)^+`, is allowable for the base, intersected with
+the actuator limits :math:`|\tau_j| \le \tau_{max,j}`:
+
+.. math:: \{\tau : A_F N (\tau - g) \le b_F,\ -\tau_{max} \le \tau \le \tau_{max}\}.
+
+For a 6-joint arm away from singularities :math:`N = J^{-\top}` and the map is exact. With fewer
+joints (or at a singularity) the pseudo-inverse assumes the contact wrench is the least-norm one
+that explains the torques, i.e. lies in the range of :math:`J`: wrench components the arm cannot
+feel in its joints are taken as zero.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from steadyarm.errors import ConfigError, InfeasibleBaseError
+from steadyarm.robot.robot import Robot, RobotState
+from steadyarm.sets import ConvexSet, Ellipsoid, HalfSpace, Polytope, Projection
+from steadyarm.stabilizer.arm_evaluator import AllowableArmForceSet, evaluate_arm
+from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet, BaseEvaluator
+
+KINDS = ("polytope", "ellipsoid")
+PINV_RCOND = 1e-6
+"""Singular values of J below this fraction of the largest are treated as zero."""
+
+AXES = {
+    "+x": np.array([1.0, 0.0, 0.0]),
+    "-x": np.array([-1.0, 0.0, 0.0]),
+    "+y": np.array([0.0, 1.0, 0.0]),
+    "-y": np.array([0.0, -1.0, 0.0]),
+    "+z": np.array([0.0, 0.0, 1.0]),
+    "-z": np.array([0.0, 0.0, -1.0]),
+}
+
+
+@dataclass(frozen=True)
+class TorqueLimitModel:
+    """Joint-torque-limit model [0041] for one pose: the allowable arm joint torques.
+
+    Behaves as the convex set of its ``kind``: :meth:`contains`, :meth:`margin`,
+    :meth:`project`, :meth:`tangent_at` and :meth:`ray_limit` act on ``set``.
+
+    Attributes:
+        kind: ``"polytope"`` (the exact set) or ``"ellipsoid"`` (an inner approximation).
+        set: The convex set of that kind, in arm joint-torque space [N m].
+        polytope: The exact polytope (always built).
+        ellipsoid: The inscribed ellipsoid, centred at ``gravity_torques`` (always built).
+        gravity_torques: g(q), the torques of the unloaded arm [N m]; inside the model.
+        torque_limits: Actuator limits [N m].
+        wrench_map: N = pinv(J^T), end-effector wrench per torque, shape (6, n_arm).
+        state: The robot state the model was built from.
+        base_set: The allowable base wrench set.
+        arm_set: The allowable end-effector wrench set.
+    """
+
+    kind: str
+    set: ConvexSet
+    polytope: Polytope
+    ellipsoid: Ellipsoid
+    gravity_torques: np.ndarray
+    torque_limits: np.ndarray
+    wrench_map: np.ndarray
+    state: RobotState
+    base_set: AllowableBaseWrenchSet
+    arm_set: AllowableArmForceSet
+
+    @property
+    def n_arm(self) -> int:
+        """Number of arm joints."""
+        return int(self.gravity_torques.shape[0])
+
+    def contains(self, tau: np.ndarray, tol: float = 1e-9) -> bool:
+        """True when the arm torques ``tau`` [N m] are allowable."""
+        return self.set.contains(tau, tol)
+
+    def margin(self, tau: np.ndarray) -> float:
+        """Signed level-set value of ``set`` at ``tau`` (<= 0 inside)."""
+        return self.set.margin(tau)
+
+    def project(self, tau: np.ndarray) -> Projection:
+        """Exact Euclidean nearest allowable torque."""
+        return self.set.project(tau)
+
+    def tangent_at(self, tau: np.ndarray, toward: np.ndarray | None = None) -> HalfSpace:
+        """Tangent hyperplane at a boundary point."""
+        return self.set.tangent_at(tau, toward)
+
+    def ray_limit(self, origin: np.ndarray, direction: np.ndarray) -> float:
+        """Largest s >= 0 with origin + s direction in the set."""
+        return self.set.ray_limit(origin, direction)
+
+    def ee_wrench(self, tau: np.ndarray) -> np.ndarray:
+        """End-effector wrench on the world implied by ``tau``: N (tau - g) [N, N m]."""
+        return np.asarray(self.wrench_map @ (tau - self.gravity_torques))
+
+    def max_ee_force(self, direction: np.ndarray) -> float:
+        """Largest force along a world direction the end effector may exert on the world [N].
+
+        Pure force (no moment) at the end-effector point, within both the base's allowable set
+        and the actuator limits (through tau = g + J^T F); the exact polytope is used whatever
+        ``kind`` is.
+        """
+        d = np.asarray(direction, dtype=float)
+        d = d / np.linalg.norm(d)
+        F = np.concatenate([d, np.zeros(3)])
+        s_base = _ratio(self.arm_set.A @ F, self.arm_set.b)
+        dtau = self.state.ee_jacobian.T @ F
+        g = self.gravity_torques
+        lim = self.torque_limits
+        s_act = min(_ratio(dtau, lim - g), _ratio(-dtau, lim + g))
+        return float(min(s_base, s_act))
+
+    def ee_force_limits(self) -> dict[str, dict[str, float | str]]:
+        """Largest force along each world axis, and what binds it ("base" or "actuators")."""
+        out: dict[str, dict[str, float | str]] = {}
+        for name, d in AXES.items():
+            F = np.concatenate([d, np.zeros(3)])
+            s_base = _ratio(self.arm_set.A @ F, self.arm_set.b)
+            total = self.max_ee_force(d)
+            out[name] = {
+                "force_N": total,
+                "base_limit_N": s_base,
+                "binding": "base" if s_base <= total + 1e-9 else "actuators",
+            }
+        return out
+
+
+def _ratio(ad: np.ndarray, slack: np.ndarray) -> float:
+    pos = ad > 1e-12
+    if not np.any(pos):
+        return float("inf")
+    return float(max(0.0, np.min(slack[pos] / ad[pos])))
+
+
+class TorqueModeler:
+    """Builds the joint-torque-limit model from the base and arm evaluators."""
+
+    def __init__(self, robot: Robot, base_evaluator: BaseEvaluator, kind: str = "polytope"):
+        """Check ``kind``.
+
+        Raises:
+            ConfigError: Unknown kind.
+        """
+        if kind not in KINDS:
+            raise ConfigError("kind", kind, f"one of {KINDS}")
+        self.robot = robot
+        self.base_evaluator = base_evaluator
+        self.kind = kind
+
+    def build(self, state: RobotState) -> TorqueLimitModel:
+        """The model at ``state``.
+
+        Raises:
+            InfeasibleBaseError: The base cannot hold the unloaded arm, or g(q) exceeds the
+                actuator limits.
+        """
+        base = self.base_evaluator.evaluate(state)
+        arm = evaluate_arm(base, state)
+        g = state.gravity_torques
+        lim = self.robot.torque_limits
+        if np.any(np.abs(g) > lim):
+            j = int(np.argmax(np.abs(g) - lim))
+            raise InfeasibleBaseError(
+                f"holding the arm against gravity needs {g[j]:.2f} N m at "
+                f"{self.robot.arm_joints[j]}, beyond its limit {lim[j]:.2f} N m",
+                reason="gravity_exceeds_actuator_limit",
+                details={"gravity_torques": g.tolist(), "torque_limits": lim.tolist()},
+            )
+        N = np.linalg.pinv(state.ee_jacobian.T, rcond=PINV_RCOND)  # (6, n_arm)
+        A_tau = arm.A @ N
+        b_tau = arm.b + A_tau @ g
+        n = self.robot.n_arm
+        eye = np.eye(n)
+        polytope = Polytope(np.vstack([A_tau, eye, -eye]), np.concatenate([b_tau, lim, lim]))
+        ellipsoid = inscribed_ellipsoid(polytope, g)
+        N.setflags(write=False)
+        return TorqueLimitModel(
+            kind=self.kind,
+            set=polytope if self.kind == "polytope" else ellipsoid,
+            polytope=polytope,
+            ellipsoid=ellipsoid,
+            gravity_torques=g,
+            torque_limits=lim,
+            wrench_map=N,
+            state=state,
+            base_set=base,
+            arm_set=arm,
+        )
+
+
+def inscribed_ellipsoid(polytope: Polytope, center: np.ndarray) -> Ellipsoid:
+    r"""Dikin ellipsoid of the polytope at ``center``, grown until it touches a facet.
+
+    With slacks :math:`s_i = b_i - a_i^\top c > 0`, the Dikin ellipsoid
+    :math:`\{x : (x-c)^\top (\sum_i a_i a_i^\top / s_i^2)(x-c) \le 1\}` lies inside the polytope;
+    scaling it by :math:`\kappa = \min_i s_i / \|a_i\|_{H^{-1}}` makes it touch the nearest facet
+    while staying inside. Cost: one n x n inverse and two m x n products.
+
+    Raises:
+        InfeasibleBaseError: ``center`` is not strictly inside.
+    """
+    A, b = polytope.A, polytope.b
+    s = b - A @ center
+    if np.min(s) <= 0.0:
+        raise InfeasibleBaseError(
+            "the unloaded torque g(q) is on or outside the model's boundary: no ellipsoid fits",
+            reason="center_on_boundary",
+            details={"min_slack": float(np.min(s))},
+        )
+    H = (A / s[:, None] ** 2).T @ A
+    Hinv = np.linalg.inv(H)
+    widths = np.sqrt(np.einsum("ij,jk,ik->i", A, Hinv, A))
+    kappa = float(np.min(s / widths))
+    # a hair inside so that rounding cannot put the surface beyond a facet
+    return Ellipsoid(center, (kappa * (1.0 - 1e-9)) ** 2 * Hinv)
+
+
+def torque_limit_model(
+    robot: Robot,
+    q: np.ndarray,
+    *,
+    friction: float,
+    min_normal_force: float,
+    friction_sides: int = 8,
+    kind: str = "polytope",
+) -> TorqueLimitModel:
+    """Joint-torque-limit model of ``robot`` at configuration ``q``.
+
+    With only these parameters the set is exactly the quasi-static set of
+    :mod:`steadyarm.stabilizer.base_evaluator` (no extra margins).
+
+    Args:
+        robot: From :func:`steadyarm.load_robot`.
+        q: Configuration, Pinocchio ordering, shape (nq,).
+        friction: Coulomb coefficient of the feet [-].
+        min_normal_force: Normal force every foot keeps [N].
+        friction_sides: Edges of the friction pyramid [-].
+        kind: ``"polytope"`` (exact, default) or ``"ellipsoid"``.
+
+    Raises:
+        ConfigError: A parameter or ``q`` is invalid.
+        InfeasibleBaseError: The base cannot hold even the unloaded arm at ``q``.
+    """
+    q = robot.check_configuration(q)
+    evaluator = BaseEvaluator(
+        robot,
+        friction=friction,
+        min_normal_force=min_normal_force,
+        friction_sides=friction_sides,
+        foot_tolerance=0.0,
+    )
+    return TorqueModeler(robot, evaluator, kind).build(robot.evaluate(q))

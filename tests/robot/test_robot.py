@@ -1,0 +1,89 @@
+"""Robot: built-in loading, Jacobians and gravity torques against finite differences."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from steadyarm import load_robot
+from steadyarm.robot.robot import Robot
+
+ROBOTS = ["spot-arm", "b1-z1", "anymal-kinova"]
+
+
+@pytest.fixture(scope="module", params=ROBOTS)
+def robot(request: pytest.FixtureRequest) -> Robot:
+    return load_robot(request.param)
+
+
+def test_ee_jacobian_matches_finite_differences(robot: Robot) -> None:
+    """Linear rows of J are d(ee_point)/dq; angular rows match the frame's rotation rate."""
+    q = robot.pose()
+    s = robot.evaluate(q)
+    R0 = robot.data.oMf[robot.ee_frame_id].rotation.copy()
+    eps = 1e-6
+    for k, iq in enumerate(robot.arm_q_idx):
+        qp = q.copy()
+        qp[iq] += eps
+        sp = robot.evaluate(qp)
+        R1 = robot.data.oMf[robot.ee_frame_id].rotation.copy()
+        np.testing.assert_allclose(
+            (sp.ee_point - s.ee_point) / eps, s.ee_jacobian[:3, k], atol=1e-5
+        )
+        omega = pin.log3(R1 @ R0.T) / eps
+        np.testing.assert_allclose(omega, s.ee_jacobian[3:, k], atol=1e-5)
+
+
+def test_gravity_torques_are_the_potential_gradient(robot: Robot) -> None:
+    """g(q) for the arm joints equals dV/dq of the potential energy."""
+    q = robot.pose()
+    g = robot.evaluate(q).gravity_torques
+    eps = 1e-6
+    for k, iq in enumerate(robot.arm_q_idx):
+        qp, qm = q.copy(), q.copy()
+        qp[iq] += eps
+        qm[iq] -= eps
+        dV = (
+            pin.computePotentialEnergy(robot.model, robot.data, qp)
+            - pin.computePotentialEnergy(robot.model, robot.data, qm)
+        ) / (2 * eps)
+        assert g[k] == pytest.approx(dV, abs=1e-5)
+
+
+def test_sphere_feet_touch_at_their_lowest_point() -> None:
+    """A tilted base moves the contact point with the sphere centre, not with the leg."""
+    robot = load_robot("spot-arm")
+    q = robot.pose()
+    q[3:7] = pin.Quaternion(pin.utils.rpyToMatrix(0.2, 0.0, 0.0)).coeffs()
+    s = robot.evaluate(q)
+    for i, foot in enumerate(robot.feet):
+        centre = robot.data.oMf[foot.frame_id].act(foot.offset)
+        np.testing.assert_allclose(s.foot_points[i], centre - [0, 0, foot.radius], atol=1e-12)
+
+
+def test_com_includes_the_arm() -> None:
+    """Reaching forward moves the whole-robot centre of gravity forward."""
+    robot = load_robot("spot-arm")
+    assert robot.evaluate(robot.pose("reach")).com[0] > robot.evaluate(robot.pose("home")).com[0]
+
+
+def test_locked_joint_removes_it_from_the_model() -> None:
+    """locked_joints builds a reduced model: a 5-axis arm from a 6-axis one [0030]."""
+    from steadyarm.robot import RobotConfig
+    from steadyarm.robot.builtin import builtin_paths
+
+    path, cfg_path = builtin_paths("spot-arm")
+    import yaml
+
+    data = yaml.safe_load(cfg_path.read_text())
+    data["arm_joints"] = [j for j in data["arm_joints"] if j != "arm_el1"]
+    data["torque_limits"].pop("arm_el1")
+    data["locked_joints"] = {"arm_el1": 0.0}
+    robot5 = load_robot(path, RobotConfig.from_dict(data))
+    assert robot5.n_arm == 5
+    assert robot5.model.nq == load_robot("spot-arm").model.nq - 1
+    from steadyarm import torque_limit_model
+
+    model = torque_limit_model(robot5, robot5.pose(), friction=0.6, min_normal_force=10.0)
+    assert model.polytope.dim == 5 and model.contains(model.gravity_torques)
