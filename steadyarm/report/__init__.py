@@ -1,0 +1,1 @@
+"""Plots and reports; they depend on the core, never the other way."""
