@@ -1,4 +1,4 @@
-"""Plot of a joint-torque-limit model: support polygon and 2-D slices of the torque set (FIG. 2C)."""
+"""Plot of a torque-limit model: support polygon and 2-D slices of the torque set (FIG. 2C)."""
 
 from __future__ import annotations
 
