@@ -74,28 +74,27 @@ def max_force_along(
     sides: int = 8,
     reserved_preload: bool = True,
 ) -> float:
-    """Largest pure force along ``direction`` at the end effector that the feet can balance [N]."""
-    lo, hi = 0.0, 1.0
-    while wrench_feasible(
-        state,
-        np.concatenate([hi * direction, np.zeros(3)]),
-        friction=friction,
-        min_normal_force=min_normal_force,
-        sides=sides,
-        reserved_preload=reserved_preload,
-    ):
-        hi *= 2.0
-        if hi > 1e6:
-            return float("inf")
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        ok = wrench_feasible(
+    """Largest pure force along ``direction`` at the end effector that the feet can balance [N].
+
+    Bisection on the LP's feasibility (independent of the model's facets).
+    """
+
+    def feasible(scale: float) -> bool:
+        return wrench_feasible(
             state,
-            np.concatenate([mid * direction, np.zeros(3)]),
+            np.concatenate([scale * direction, np.zeros(3)]),
             friction=friction,
             min_normal_force=min_normal_force,
             sides=sides,
             reserved_preload=reserved_preload,
         )
-        lo, hi = (mid, hi) if ok else (lo, mid)
+
+    lo, hi = 0.0, 1.0
+    while feasible(hi):
+        hi *= 2.0
+        if hi > 1e6:
+            return float("inf")
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
     return lo
