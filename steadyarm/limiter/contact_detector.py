@@ -1,0 +1,202 @@
+r"""Contact detection on the filtered external-torque residual ([0050], [0052]).
+
+Per joint, a hysteresis latch: it sets when :math:`|\tau_{fil}|` rises above the contact level
+``contact_on`` and clears when it falls below ``contact_off`` (< ``contact_on``). The arm is
+reported in contact once any latch has been set for ``on_ticks`` consecutive updates, and free
+again once every latch has been clear for ``off_ticks`` consecutive updates. A second, higher
+level ``collision`` (Franka's two-level scheme: contact reported, collision reflex) latches
+:attr:`ContactDetector.in_collision` until :meth:`ContactDetector.reset`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from steadyarm.errors import ConfigError
+
+
+def _levels(field: str, value: float | Sequence[float] | np.ndarray, n: int | None) -> np.ndarray:
+    arr = np.array(value, dtype=float)
+    if arr.ndim != 1 or arr.size == 0 or (n is not None and arr.shape != (n,)):
+        expected = f"shape ({n},)" if n is not None else "a non-empty 1-D array"
+        raise ConfigError(field, value, f"per-joint levels [N m], {expected}")
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
+        raise ConfigError(field, value, "finite levels >= 0 [N m]")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class ContactThresholds:
+    """Levels and debounce counts of a :class:`ContactDetector`; checked when built.
+
+    The levels are stored as read-only float copies of the arrays given.
+
+    Attributes:
+        contact_on: Per-joint level above which a joint's latch sets, shape (n_arm,) [N m], > 0.
+        contact_off: Per-joint level below which it clears, shape (n_arm,) [N m],
+            0 <= contact_off < contact_on.
+        collision: Per-joint collision level, shape (n_arm,) [N m], > contact_on; ``None`` for
+            no collision level.
+        on_ticks: Consecutive updates with a set latch before contact is reported [-], >= 1.
+        off_ticks: Consecutive updates with every latch clear before contact ends [-], >= 1.
+    """
+
+    contact_on: np.ndarray
+    contact_off: np.ndarray
+    collision: np.ndarray | None = None
+    on_ticks: int = 3
+    off_ticks: int = 50
+
+    def __post_init__(self) -> None:
+        """Convert the levels to read-only arrays and check them.
+
+        Raises:
+            ConfigError: A field is out of range; the message names the field.
+        """
+        on = _levels("contact_on", self.contact_on, None)
+        n = on.size
+        if np.any(on <= 0.0):
+            raise ConfigError("contact_on", self.contact_on, "levels > 0 [N m]")
+        off = _levels("contact_off", self.contact_off, n)
+        if np.any(off >= on):
+            raise ConfigError("contact_off", self.contact_off, f"levels < contact_on = {on}")
+        collision = None
+        if self.collision is not None:
+            collision = _levels("collision", self.collision, n)
+            if np.any(collision <= on):
+                raise ConfigError("collision", self.collision, f"levels > contact_on = {on}")
+        for field in ("on_ticks", "off_ticks"):
+            value = getattr(self, field)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+                raise ConfigError(field, value, "an int >= 1 [ticks]")
+            object.__setattr__(self, field, int(value))
+        object.__setattr__(self, "contact_on", on)
+        object.__setattr__(self, "contact_off", off)
+        object.__setattr__(self, "collision", collision)
+
+    @property
+    def n_arm(self) -> int:
+        """Number of joints the levels are for [-]."""
+        return int(self.contact_on.size)
+
+    @classmethod
+    def uniform(
+        cls,
+        n_arm: int,
+        contact_on: float,
+        contact_off: float,
+        collision: float | None = None,
+        on_ticks: int = 3,
+        off_ticks: int = 50,
+    ) -> ContactThresholds:
+        """The same levels on every joint.
+
+        Args:
+            n_arm: Number of arm joints [-], >= 1.
+            contact_on: Contact level [N m].
+            contact_off: Release level [N m].
+            collision: Collision level [N m], or ``None``.
+            on_ticks: Debounce to switch on [ticks].
+            off_ticks: Debounce to switch off [ticks].
+
+        Returns:
+            The thresholds.
+
+        Raises:
+            ConfigError: An argument is out of range.
+        """
+        if isinstance(n_arm, bool) or not isinstance(n_arm, int) or n_arm < 1:
+            raise ConfigError("n_arm", n_arm, "an int >= 1")
+        return cls(
+            contact_on=np.full(n_arm, contact_on, dtype=float),
+            contact_off=np.full(n_arm, contact_off, dtype=float),
+            collision=None if collision is None else np.full(n_arm, collision, dtype=float),
+            on_ticks=on_ticks,
+            off_ticks=off_ticks,
+        )
+
+
+class ContactDetector:
+    """Debounced, hysteretic contact (and collision) detection on ``tau_fil``.
+
+    :meth:`update` never raises. A non-finite residual entry counts as above the contact level
+    (fail-safe: a persistent fault ends in the contact state, whose torque limit is the stricter
+    one, [0053]) and clears :attr:`last_input_ok`.
+
+    Attributes:
+        thresholds: The levels and debounce counts.
+        in_contact: Debounced contact state.
+        in_collision: Collision latched since the last :meth:`reset`.
+        last_input_ok: ``False`` if the last residual had a non-finite entry.
+    """
+
+    def __init__(self, thresholds: ContactThresholds) -> None:
+        """Build a detector in the free (no contact) state.
+
+        Args:
+            thresholds: Levels and debounce counts.
+
+        Raises:
+            ConfigError: ``thresholds`` is not a :class:`ContactThresholds`.
+        """
+        if not isinstance(thresholds, ContactThresholds):
+            raise ConfigError("thresholds", thresholds, "a ContactThresholds")
+        self.thresholds = thresholds
+        self._latched = np.zeros(thresholds.n_arm, dtype=bool)
+        self.in_contact = False
+        self.in_collision = False
+        self.last_input_ok = True
+        self._on_count = 0
+        self._off_count = 0
+        self._collision_count = 0
+
+    @property
+    def exceeded(self) -> np.ndarray:
+        """Per-joint hysteresis latches (joints over their contact level), shape (n_arm,) bool."""
+        return self._latched.copy()
+
+    def reset(self) -> None:
+        """Return to the free state and clear the collision latch."""
+        self._latched[:] = False
+        self.in_contact = False
+        self.in_collision = False
+        self.last_input_ok = True
+        self._on_count = self._off_count = self._collision_count = 0
+
+    def update(self, tau_fil: np.ndarray) -> bool:
+        """Feed one residual and return the debounced contact state.
+
+        Args:
+            tau_fil: Filtered external-torque residual, shape (n_arm,) [N m].
+
+        Returns:
+            ``True`` while the arm is in contact (always ``True`` while in collision).
+        """
+        th = self.thresholds
+        finite = np.isfinite(tau_fil)
+        self.last_input_ok = bool(np.all(finite))
+        magnitude = np.where(finite, np.abs(tau_fil), np.inf)  # NaN -> "above every level"
+        still_on = magnitude >= th.contact_off
+        self._latched = np.where(self._latched, still_on, magnitude > th.contact_on)
+        if np.any(self._latched):
+            self._on_count += 1
+            self._off_count = 0
+        else:
+            self._off_count += 1
+            self._on_count = 0
+        if not self.in_contact and self._on_count >= th.on_ticks:
+            self.in_contact = True
+        elif self.in_contact and self._off_count >= th.off_ticks:
+            self.in_contact = False
+        if th.collision is not None:
+            hit = bool(np.any(np.where(finite, magnitude > th.collision, False)))
+            self._collision_count = self._collision_count + 1 if hit else 0
+            if self._collision_count >= th.on_ticks:
+                self.in_collision = True
+        if self.in_collision:
+            self.in_contact = True
+        return self.in_contact
