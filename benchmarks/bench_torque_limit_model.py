@@ -1,7 +1,7 @@
 """Time to build the joint-torque-limit model for spot-arm, against the 5 ms budget of 200 Hz.
 
-Prints median and p99 for: a cold build (the stance's contact wrench cone rebuilt by Qhull) and
-a warm build (same stance, arm moved: the cone reused), with ratios to the budget and to a
+Prints median and p99 for: a cold build (the stance's contact wrench set rebuilt) and
+a warm build (same stance, arm moved: the set reused), with ratios to the budget and to a
 baseline measured in the same run (one 6x6 ``np.linalg.solve``).
 """
 
@@ -75,7 +75,7 @@ def main() -> None:
             f" {med / np.median(base):16.1f}"
         )
     print(
-        f"cone builds in the warm run: {warm.base_evaluator.cone_builds} "
+        f"contact-set builds in the warm run: {warm.base_evaluator.contact_set_builds} "
         f"(rows in the torque polytope: {warm.build(robot.evaluate(q0)).polytope.n_rows})"
     )
 

@@ -23,7 +23,7 @@ def wrench_feasible(
     friction: float,
     min_normal_force: float,
     sides: int = 8,
-    reserved_preload: bool = True,
+    reserved_preload: bool = False,
 ) -> bool:
     """Can foot forces balance gravity and the end-effector wrench ``ee_wrench`` (on the world)?
 
@@ -72,7 +72,7 @@ def max_force_along(
     friction: float,
     min_normal_force: float,
     sides: int = 8,
-    reserved_preload: bool = True,
+    reserved_preload: bool = False,
 ) -> float:
     """Largest pure force along ``direction`` at the end effector that the feet can balance [N].
 

@@ -46,6 +46,7 @@ class RobotState:
         mass: Whole-robot mass, arm included [kg].
         com: Whole-robot centre of gravity, shape (3,) [m].
         ee_point: End-effector point, shape (3,) [m].
+        ee_rotation: Orientation of the end-effector frame in the world, shape (3, 3) [-].
         ee_jacobian: Jacobian of the end-effector point, world-aligned, rows (linear; angular),
             arm columns only, shape (6, n_arm) [m/rad, -].
         gravity_torques: Arm joint torques that hold the robot still against gravity, g(q),
@@ -57,6 +58,7 @@ class RobotState:
     mass: float
     com: np.ndarray
     ee_point: np.ndarray
+    ee_rotation: np.ndarray
     ee_jacobian: np.ndarray
     gravity_torques: np.ndarray
 
@@ -231,6 +233,7 @@ class Robot:
             mass=self.mass,
             com=_readonly(com),
             ee_point=_readonly(oMe.translation + r),
+            ee_rotation=_readonly(oMe.rotation.copy()),
             ee_jacobian=_readonly(J),
             gravity_torques=_readonly(gravity),
         )

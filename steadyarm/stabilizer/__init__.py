@@ -2,14 +2,14 @@
 
 from steadyarm.stabilizer.arm_evaluator import AllowableArmForceSet, evaluate_arm
 from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet, BaseEvaluator
-from steadyarm.stabilizer.contact_wrench_cone import ContactWrenchCone
+from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet
 from steadyarm.stabilizer.torque_modeler import TorqueLimitModel, TorqueModeler, torque_limit_model
 
 __all__ = [
     "AllowableArmForceSet",
     "AllowableBaseWrenchSet",
     "BaseEvaluator",
-    "ContactWrenchCone",
+    "ContactWrenchSet",
     "TorqueLimitModel",
     "TorqueModeler",
     "evaluate_arm",

@@ -2,16 +2,12 @@ r"""Base evaluator [0038]: from the robot's pose, the set of external wrenches t
 
 Stability metric (quasi-static, no lift-off, no slip): the external wrench on the robot (from
 the arm's contact with the world) is allowable when contact forces :math:`f_i` at the foot points
-can balance it together with gravity, each foot pressing at least ``min_normal_force`` and the rest
-of its force inside the friction pyramid:
+can balance it together with gravity, each inside its friction pyramid and pressing at least
+``min_normal_force`` (:mod:`steadyarm.stabilizer.contact_wrench_set` has the exact facets).
 
-.. math:: f_i = f_{min} \hat z + \sum_j \lambda_{ij} v_j, \quad \lambda_{ij} \ge 0.
-
-The preload :math:`f_{min} \hat z` is reserved per foot and carries no friction of its own: a
-foot near lift-off may not also be asked for sideways force. This makes the set a shifted cone
-(exact facets, cheap to move with the centre of gravity) and, where friction binds on a foot at
-:math:`f_{min}`, slightly smaller than "f in cone and f_z >= f_min" (by at most
-:math:`\mu f_{min}` of tangential force per foot).
+The ground is flat with normal +z: contact points are placed at their mean height, so that
+millimetre differences in the estimated foot heights do not turn a flat stance into a
+slightly tilted one (which would multiply the facets and change nothing physical).
 
 Frame: world axes. Ground: flat, normal +z. Wrenches are ``[force; moment]`` [N, N m].
 """
@@ -23,10 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from steadyarm.errors import InfeasibleBaseError
+from steadyarm.errors import ConfigError, InfeasibleBaseError
 from steadyarm.robot.config import finite_float
 from steadyarm.robot.robot import GRAVITY, Robot, RobotState
-from steadyarm.stabilizer.contact_wrench_cone import ContactWrenchCone
+from steadyarm.stabilizer.contact_wrench_set import MAX_EXACT_FEET, ContactWrenchSet
 
 FEASIBILITY_TOL = 1e-9
 """The unloaded robot counts as balanced when every row's slack is above -this [N]."""
@@ -80,11 +76,10 @@ class AllowableBaseWrenchSet:
         mass: Whole-robot mass [kg].
         foot_points: Contact points, shape (n_feet, 3) [m].
         support_polygon: Convex hull of the foot points in x-y, counter-clockwise [m].
-        reference: Point the cone was built about (foot centroid), shape (3,) [m].
-        cone: Contact wrench cone about ``reference``.
-        cone_offset: Slack vector :math:`h = H (w_{grav} + w_{pre})` about ``reference`` [N]:
-            an external wrench :math:`w_o` about the reference is allowable iff
-            :math:`-H w_o \le h`.
+        reference: Point the contact set was built about (foot centroid), shape (3,) [m].
+        contact_set: Contact wrench set about ``reference``.
+        offset: :math:`h_c + H w_{grav}` about ``reference`` [N]: an external wrench
+            :math:`w_o` about the reference is allowable iff :math:`-H w_o \le` offset.
         friction: Coulomb coefficient [-].
         min_normal_force: Preload every foot keeps [N].
     """
@@ -96,8 +91,8 @@ class AllowableBaseWrenchSet:
     foot_points: np.ndarray
     support_polygon: np.ndarray
     reference: np.ndarray
-    cone: ContactWrenchCone
-    cone_offset: np.ndarray
+    contact_set: ContactWrenchSet
+    offset: np.ndarray
     friction: float
     min_normal_force: float
 
@@ -116,10 +111,10 @@ class AllowableBaseWrenchSet:
 
 
 class BaseEvaluator:
-    """Builds :class:`AllowableBaseWrenchSet` per pose; caches the cone per stance.
+    """Builds :class:`AllowableBaseWrenchSet` per pose; caches the contact set per stance.
 
-    The cone's facets depend only on where the feet are relative to each other; they are rebuilt
-    (Qhull, about 3 ms for four feet and 8 edges) only when a foot moves more than
+    The contact set's facets depend only on where the feet are relative to each other; they are
+    rebuilt (about 0.3 s for four feet and 8 edges) only when a foot moves more than
     ``foot_tolerance`` relative to the others. Everything that depends on the centre of gravity is
     recomputed exactly every call.
     """
@@ -133,6 +128,7 @@ class BaseEvaluator:
         friction_sides: int = 8,
         foot_tolerance: float = 1e-3,
         cache_size: int = 4,
+        min_force_model: str = "exact",
     ) -> None:
         """Validate the parameters.
 
@@ -144,12 +140,14 @@ class BaseEvaluator:
             foot_tolerance: Foot displacement relative to the other feet below which the cached
                 cone is reused [m], >= 0 (0: rebuild whenever a foot moves).
             cache_size: Number of stances kept [-].
+            min_force_model: ``"exact"``: each foot force in its pyramid with normal component
+                >= min_normal_force; ``"reserved"``: min_normal_force is a preload on top of a
+                force in the pyramid (carries no friction; smaller set, cheaper to build, needed
+                above four feet).
 
         Raises:
             ConfigError: A parameter is out of range.
         """
-        from steadyarm.errors import ConfigError
-
         self.robot = robot
         self.friction = finite_float("friction", friction, positive=True)
         self.min_normal_force = finite_float("min_normal_force", min_normal_force, nonneg=True)
@@ -161,20 +159,35 @@ class BaseEvaluator:
         self.foot_tolerance = finite_float("foot_tolerance", foot_tolerance, nonneg=True)
         if len(robot.feet) < 3:
             raise ConfigError("feet", len(robot.feet), "at least 3 feet for a static stance")
-        self._cache: list[ContactWrenchCone] = []
+        if min_force_model not in ("exact", "reserved"):
+            raise ConfigError("min_force_model", min_force_model, "'exact' or 'reserved'")
+        if min_force_model == "exact" and len(robot.feet) > MAX_EXACT_FEET:
+            raise ConfigError(
+                "min_force_model",
+                min_force_model,
+                f"'reserved' for more than {MAX_EXACT_FEET} feet (got {len(robot.feet)})",
+            )
+        self.min_force_model = min_force_model
+        self._cache: list[ContactWrenchSet] = []
         self._cache_size = cache_size
-        self.cone_builds = 0
+        self.contact_set_builds = 0
 
-    def cone_for(self, relative_points: np.ndarray) -> ContactWrenchCone:
-        """The contact wrench cone for feet at ``relative_points`` (cached per stance)."""
-        for cone in self._cache:
-            if np.max(np.abs(cone.points - relative_points)) <= self.foot_tolerance:
-                return cone
-        cone = ContactWrenchCone.build(relative_points, self.friction, self.friction_sides)
-        self.cone_builds += 1
-        self._cache.insert(0, cone)
+    def contact_set_for(self, relative_points: np.ndarray) -> ContactWrenchSet:
+        """The contact wrench set for feet at ``relative_points`` (cached per stance)."""
+        for cached in self._cache:
+            if np.max(np.abs(cached.points - relative_points)) <= self.foot_tolerance:
+                return cached
+        built = ContactWrenchSet.build(
+            relative_points,
+            self.friction,
+            self.friction_sides,
+            self.min_normal_force,
+            self.min_force_model,
+        )
+        self.contact_set_builds += 1
+        self._cache.insert(0, built)
         del self._cache[self._cache_size :]
-        return cone
+        return built
 
     def evaluate(self, state: RobotState) -> AllowableBaseWrenchSet:
         """The allowable base wrench set at ``state``.
@@ -182,18 +195,16 @@ class BaseEvaluator:
         Raises:
             InfeasibleBaseError: The robot cannot balance even with no external wrench.
         """
-        feet = state.foot_points
+        feet = state.foot_points.copy()
+        feet[:, 2] = feet[:, 2].mean()  # flat ground
         o = feet.mean(axis=0)
-        cone = self.cone_for(feet - o)
+        contact = self.contact_set_for(feet - o)
         m, c = state.mass, state.com
         gravity_force = m * GRAVITY
         w_grav = np.concatenate([gravity_force, np.cross(c - o, gravity_force)])
-        z = np.array([0.0, 0.0, 1.0])
-        f_pre = self.min_normal_force * z
-        w_pre = np.concatenate([len(feet) * f_pre, np.cross(feet - o, f_pre).sum(axis=0)])
-        H = cone.H
-        # contact wrench about o is -(w_ext + w_grav); it must lie in w_pre + cone.
-        h = H @ (w_grav + w_pre)
+        H = contact.H
+        # the contact wrench about o is -(w_ext + w_grav); it must satisfy H w <= h_c.
+        h = contact.h + H @ w_grav
         A = -H @ shift_matrix(c - o)
         polygon = support_polygon(feet[:, :2])
         base = AllowableBaseWrenchSet(
@@ -201,11 +212,11 @@ class BaseEvaluator:
             b=_ro(h),
             com=c,
             mass=m,
-            foot_points=feet,
+            foot_points=_ro(feet),
             support_polygon=_ro(polygon),
             reference=_ro(o),
-            cone=cone,
-            cone_offset=_ro(h.copy()),
+            contact_set=contact,
+            offset=_ro(h.copy()),
             friction=self.friction,
             min_normal_force=self.min_normal_force,
         )

@@ -229,6 +229,7 @@ def torque_limit_model(
     min_normal_force: float,
     friction_sides: int = 8,
     kind: str = "polytope",
+    min_force_model: str = "exact",
 ) -> TorqueLimitModel:
     """Joint-torque-limit model of ``robot`` at configuration ``q``.
 
@@ -242,6 +243,8 @@ def torque_limit_model(
         min_normal_force: Normal force every foot keeps [N].
         friction_sides: Edges of the friction pyramid [-].
         kind: ``"polytope"`` (exact, default) or ``"ellipsoid"``.
+        min_force_model: ``"exact"`` (default) or ``"reserved"``, see
+            :class:`~steadyarm.stabilizer.base_evaluator.BaseEvaluator`.
 
     Raises:
         ConfigError: A parameter or ``q`` is invalid.
@@ -254,5 +257,6 @@ def torque_limit_model(
         min_normal_force=min_normal_force,
         friction_sides=friction_sides,
         foot_tolerance=0.0,
+        min_force_model=min_force_model,
     )
     return TorqueModeler(robot, evaluator, kind).build(robot.evaluate(q))

@@ -28,10 +28,21 @@ def test_box_tips_at_hand_computed_force(tmp_path: Path) -> None:
 
 
 def test_box_slides_at_coulomb_limit(tmp_path: Path) -> None:
-    """A low push slides the box at mu (m g - 4 f_min): the preload carries no friction."""
+    """A low push slides the box at mu m g, whatever the min normal force."""
     a, h, mu, fmin = 0.4, 0.15, 0.3, 5.0
     robot = box_robot(tmp_path, a, 0.3, h)
     model = torque_limit_model(robot, standing_q(robot), friction=mu, min_normal_force=fmin)
+    expected = mu * robot.mass * G
+    assert model.max_ee_force(np.array([0.0, 1.0, 0.0])) == pytest.approx(expected, rel=1e-6)
+
+
+def test_reserved_preload_slides_earlier(tmp_path: Path) -> None:
+    """With the reserved preload the box slides at mu (m g - 4 f_min)."""
+    a, h, mu, fmin = 0.4, 0.15, 0.3, 5.0
+    robot = box_robot(tmp_path, a, 0.3, h)
+    model = torque_limit_model(
+        robot, standing_q(robot), friction=mu, min_normal_force=fmin, min_force_model="reserved"
+    )
     expected = mu * (robot.mass * G - 4 * fmin)
     assert model.max_ee_force(np.array([0.0, 1.0, 0.0])) == pytest.approx(expected, rel=1e-6)
 
@@ -58,13 +69,16 @@ def test_pull_up_limited_by_weight_minus_preload(tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.parametrize("min_force_model", ["exact", "reserved"])
 @pytest.mark.parametrize("direction", [[1, 0, 0], [0, 1, 0], [0.6, -0.8, 0], [0.3, 0.2, -0.9]])
-def test_spot_axis_limits_match_lp(direction: list[float]) -> None:
+def test_spot_axis_limits_match_lp(direction: list[float], min_force_model: str) -> None:
     """The model's largest force along a direction equals the contact-force LP's."""
     from steadyarm import load_robot
 
     robot = load_robot("spot-arm")
-    model = torque_limit_model(robot, robot.pose(), friction=0.6, min_normal_force=15.0)
+    model = torque_limit_model(
+        robot, robot.pose(), friction=0.6, min_normal_force=15.0, min_force_model=min_force_model
+    )
     d = np.array(direction, dtype=float)
     d /= np.linalg.norm(d)
     F = np.concatenate([d, np.zeros(3)])
@@ -74,11 +88,17 @@ def test_spot_axis_limits_match_lp(direction: list[float]) -> None:
             / (model.arm_set.A @ F)[model.arm_set.A @ F > 1e-12]
         )
     )
-    lp = max_force_along(model.state, d, friction=0.6, min_normal_force=15.0)
+    lp = max_force_along(
+        model.state,
+        d,
+        friction=0.6,
+        min_normal_force=15.0,
+        reserved_preload=min_force_model == "reserved",
+    )
     assert s_base == pytest.approx(lp, rel=1e-6, abs=1e-6)
 
 
-def test_exact_cone_definition_never_rejects_model_points() -> None:
+def test_reserved_preload_is_inside_the_exact_set() -> None:
     """The reserved-preload set is inside 'f in cone and f_z >= f_min' (it is never unsafe)."""
     from steadyarm import load_robot
 
@@ -86,10 +106,10 @@ def test_exact_cone_definition_never_rejects_model_points() -> None:
     model = torque_limit_model(robot, robot.pose(), friction=0.6, min_normal_force=15.0)
     for d in np.random.default_rng(3).normal(size=(6, 3)):
         d /= np.linalg.norm(d)
-        reserved = max_force_along(model.state, d, friction=0.6, min_normal_force=15.0)
-        exact = max_force_along(
-            model.state, d, friction=0.6, min_normal_force=15.0, reserved_preload=False
+        reserved = max_force_along(
+            model.state, d, friction=0.6, min_normal_force=15.0, reserved_preload=True
         )
+        exact = max_force_along(model.state, d, friction=0.6, min_normal_force=15.0)
         assert reserved <= exact * (1 + 1e-6)
 
 
@@ -140,8 +160,8 @@ def test_base_set_matches_lp_for_random_wrenches() -> None:
     assert agree == 300
 
 
-def test_cone_is_rebuilt_only_when_feet_move() -> None:
-    """The evaluator reuses its cone for the same stance and rebuilds it after a step."""
+def test_contact_set_is_rebuilt_only_when_feet_move() -> None:
+    """The evaluator reuses its contact set for the same stance and rebuilds it after a step."""
     from steadyarm import load_robot
 
     robot = load_robot("spot-arm")
@@ -151,9 +171,9 @@ def test_cone_is_rebuilt_only_when_feet_move() -> None:
     q2 = q.copy()
     q2[robot.arm_q_idx[0]] += 0.3  # arm moves, feet stay
     ev.evaluate(robot.evaluate(q2))
-    assert ev.cone_builds == 1
+    assert ev.contact_set_builds == 1
     q3 = q.copy()
     idx = robot.model.joints[robot.model.getJointId("fl_hx")].idx_q
     q3[idx] += 0.2  # a leg moves its foot
     ev.evaluate(robot.evaluate(q3))
-    assert ev.cone_builds == 2
+    assert ev.contact_set_builds == 2

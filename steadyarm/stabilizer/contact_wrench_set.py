@@ -1,0 +1,257 @@
+r"""Contact wrench set of point feet on flat ground, in H-representation.
+
+Each foot :math:`i` at :math:`r_i` (relative to a reference point, world axes) may push with any
+force in its friction pyramid :math:`K` (edges :math:`v_j`, inscribed in the Coulomb cone) that
+presses at least :math:`f_{min}`: :math:`F_i = K \cap \{f_z \ge f_{min}\}`. The net contact wrench
+about the reference point is
+
+.. math:: W = \Big\{ \sum_i \begin{bmatrix} f_i \\ r_i \times f_i \end{bmatrix} :
+          f_i \in F_i \Big\} = \{ w : H w \le h \}.
+
+:math:`F_i = f_{min}\,\mathrm{conv}(v_j) + K`, so :math:`W = Q + C` with :math:`C` the cone of the
+wrench generators and :math:`Q` the sum of the feet's bottom polygons. A facet normal
+:math:`a` of :math:`W` is orthogonal to five independent directions taken from the faces of the
+:math:`F_i` that maximise :math:`a` (bottom vertex: none; bottom edge; vertical edge; bottom
+facet; side facet; the whole foot), lies in the polar cone of :math:`C`, and has offset
+:math:`h(a) = f_{min} \sum_i \max_j a_i^\top v_j` (the support function). :func:`exact_facets`
+enumerates these face combinations, computing each normal as the Hodge dual of the wedge of its
+five directions, shared across combinations that start alike.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from steadyarm.errors import InfeasibleBaseError
+
+DIM = 6
+MAX_EXACT_FEET = 4
+"""Above this many feet the face enumeration grows too fast for a control loop."""
+_TOL = 1e-9
+
+
+def friction_pyramid_edges(friction: float, sides: int) -> np.ndarray:
+    r"""Edges of the pyramid inscribed in the Coulomb cone, normal component 1, shape (sides, 3).
+
+    Edge :math:`j` is :math:`(\mu \cos(2\pi j/k), \mu \sin(2\pi j/k), 1)`; each face then has
+    apothem :math:`\mu \cos(\pi/k)`, so the pyramid is inside the cone.
+    """
+    angles = 2.0 * np.pi * np.arange(sides) / sides
+    return np.stack([friction * np.cos(angles), friction * np.sin(angles), np.ones(sides)], axis=1)
+
+
+def foot_wrenches(points: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """Wrenches ``[f; r x f]`` of forces ``(..., 3)`` at each of ``points (n, 3)``: (n, ..., 6)."""
+    f = np.broadcast_to(forces, (points.shape[0], *forces.shape))
+    r = points.reshape(points.shape[0], *([1] * (forces.ndim - 1)), 3)
+    return np.concatenate([f, np.cross(np.broadcast_to(r, f.shape), f)], axis=-1)
+
+
+# Exterior algebra in R^6: k-vectors are stored by sorted k-subsets of the axes.
+_SUBSETS = {k: list(itertools.combinations(range(DIM), k)) for k in range(DIM + 1)}
+_INDEX = {k: {s: i for i, s in enumerate(_SUBSETS[k])} for k in _SUBSETS}
+
+
+def _wedge_tables() -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """(X ^ v)_S = sum over s in S of sign * X_{S minus s} * v_s, as gather/scatter tables."""
+    tables = {}
+    for k in range(DIM):
+        src, comp, sign, tgt = [], [], [], []
+        for S in _SUBSETS[k + 1]:
+            for s in S:
+                rest = tuple(i for i in S if i != s)
+                tgt.append(_INDEX[k + 1][S])
+                src.append(_INDEX[k][rest])
+                comp.append(s)
+                sign.append((-1.0) ** sum(1 for i in rest if i > s))
+        scatter = np.zeros((len(tgt), len(_SUBSETS[k + 1])))
+        scatter[np.arange(len(tgt)), tgt] = 1.0
+        tables[k] = (np.array(src), np.array(comp), np.array(sign), scatter)
+    return tables
+
+
+_WEDGE = _wedge_tables()
+_HODGE_IDX = np.array([_INDEX[DIM - 1][tuple(i for i in range(DIM) if i != m)] for m in range(DIM)])
+_HODGE_SIGN = np.array([(-1.0) ** (DIM - 1 - m) for m in range(DIM)])
+
+
+def _face_options(edges: np.ndarray) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """Faces of one foot's force set by dimension d: (directions (n_opt, d, 3), check edge).
+
+    The check edge is, for a bottom edge, a vertex that must attain the maximum (-1: none).
+    """
+    k = edges.shape[0]
+    x, y, z = np.eye(3)
+    d1 = [np.array([edges[(j + 1) % k] - edges[j]]) for j in range(k)]  # bottom edges
+    d1 += [np.array([edges[j]]) for j in range(k)]  # vertical edges (rays)
+    d2 = [np.stack([edges[j], edges[(j + 1) % k]]) for j in range(k)]  # side facets
+    d2 += [np.stack([x, y])]  # bottom facet
+    return {
+        0: (np.zeros((1, 0, 3)), np.array([-1])),
+        1: (np.array(d1), np.concatenate([np.arange(k), -np.ones(k, dtype=int)])),
+        2: (np.array(d2), -np.ones(k + 1, dtype=int)),
+        3: (np.stack([x, y, z])[None], np.array([-1])),
+    }
+
+
+def exact_facets(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Unit facet normals of the contact wrench set (the offsets follow from the support function).
+
+    Args:
+        points: Foot points relative to the reference point, shape (n_feet, 3) [m].
+        edges: Friction pyramid edges, shape (k, 3).
+
+    Returns:
+        Facet normals, shape (m, 6); empty when the feet do not span a full-dimensional set.
+    """
+    n, k = points.shape[0], edges.shape[0]
+    G = foot_wrenches(points, edges).reshape(-1, DIM)  # (n k, 6)
+    options = _face_options(edges)
+    rows = {
+        (i, d): foot_wrenches(points[i : i + 1], options[d][0])[0]
+        for i in range(n)
+        for d in options
+    }  # (n_opt, d, 6)
+    found = []
+    for pattern in itertools.product(range(4), repeat=n):
+        if sum(pattern) != DIM - 1:
+            continue
+        X = np.ones((1, 1))  # the 0-vector 1
+        grade = 0
+        choice = np.zeros((1, 0), dtype=int)
+        for i, d in enumerate(pattern):
+            R = rows[(i, d)]
+            n_opt = R.shape[0]
+            Y = np.repeat(X, n_opt, axis=0)
+            for r in range(d):
+                src, comp, sign, scatter = _WEDGE[grade]
+                V = np.tile(R[:, r, :], (X.shape[0], 1))
+                Y = (Y[:, src] * V[:, comp] * sign) @ scatter
+                grade += 1
+            X = Y
+            choice = np.concatenate(
+                [np.repeat(choice, n_opt, axis=0), np.tile(np.arange(n_opt), len(choice))[:, None]],
+                axis=1,
+            )
+        a = X[:, _HODGE_IDX] * _HODGE_SIGN
+        norm = np.linalg.norm(a, axis=1)
+        keep = norm > 1e-12  # five independent directions
+        a, choice = a[keep] / norm[keep, None], choice[keep]
+        for orientation in (1.0, -1.0):
+            s = orientation * a
+            vals = s @ G.T
+            good = np.all(vals <= _TOL, axis=1)  # in the polar of the cone: bounded support
+            per_foot = vals.reshape(len(s), n, k)
+            best = per_foot.max(axis=2)
+            for i, d in enumerate(pattern):
+                check = options[d][1][choice[:, i]]
+                has = check >= 0
+                if np.any(has):
+                    v = per_foot[np.arange(len(s)), i, np.maximum(check, 0)]
+                    good &= ~has | (v >= best[:, i] - _TOL)  # the bottom edge maximises a
+            found.append(s[good])
+    if not found:
+        return np.zeros((0, DIM))
+    H = np.concatenate(found)
+    if H.shape[0] == 0:
+        return H
+    H = np.unique(np.round(H, 9), axis=0)
+    return np.asarray(H / np.linalg.norm(H, axis=1, keepdims=True))
+
+
+def cone_facets(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Unit facet normals of the cone of the wrench generators, by Qhull."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    G = foot_wrenches(points, edges).reshape(-1, DIM)
+    unit = G / np.linalg.norm(G, axis=1, keepdims=True)
+    try:
+        hull = ConvexHull(np.vstack([np.zeros(DIM), unit]))
+    except QhullError:
+        return np.zeros((0, DIM))
+    eq = hull.equations
+    H = np.unique(np.round(eq[np.abs(eq[:, DIM]) < 1e-9, :DIM], 9), axis=0)
+    return np.asarray(H / np.linalg.norm(H, axis=1, keepdims=True))
+
+
+@dataclass(frozen=True)
+class ContactWrenchSet:
+    r"""The set :math:`\{w : H w \le h\}` of contact wrenches about a reference point.
+
+    Attributes:
+        H: Facet normals, unit rows, shape (m, 6).
+        h: Offsets, shape (m,) [N].
+        points: Foot points relative to the reference it was built for, shape (n_feet, 3) [m].
+        generators: Wrench generators ``[v_j; r_i x v_j]``, shape (n_feet * k, 6).
+        min_force_model: ``"exact"`` (f in the pyramid and f_z >= f_min) or ``"reserved"``
+            (f = f_min z + u with u in the pyramid: the preload carries no friction).
+    """
+
+    H: np.ndarray
+    h: np.ndarray
+    points: np.ndarray
+    generators: np.ndarray
+    min_force_model: str
+
+    @classmethod
+    def build(
+        cls,
+        points: np.ndarray,
+        friction: float,
+        sides: int,
+        min_normal_force: float,
+        min_force_model: str = "exact",
+    ) -> ContactWrenchSet:
+        """Facets and offsets for feet at ``points``.
+
+        Args:
+            points: Foot points relative to the reference point, shape (n_feet, 3) [m].
+            friction: Coulomb coefficient [-].
+            sides: Pyramid edges [-].
+            min_normal_force: Normal force every foot keeps [N].
+            min_force_model: ``"exact"`` or ``"reserved"`` (see the class).
+
+        Raises:
+            InfeasibleBaseError: The feet do not span a full contact wrench set (fewer than three
+                feet off one line).
+        """
+        points = np.array(points, dtype=float)
+        key = (points.round(12).tobytes(), points.shape, friction, sides, min_normal_force)
+        return _build_cached(*key, min_force_model)
+
+
+@lru_cache(maxsize=32)
+def _build_cached(
+    points_bytes: bytes,
+    shape: tuple[int, ...],
+    friction: float,
+    sides: int,
+    min_normal_force: float,
+    min_force_model: str,
+) -> ContactWrenchSet:
+    """Build once per exact stance and parameters (the set is immutable, so sharing is safe)."""
+    points = np.frombuffer(points_bytes, dtype=float).reshape(shape).copy()
+    edges = friction_pyramid_edges(friction, sides)
+    G = foot_wrenches(points, edges).reshape(-1, DIM)
+    if min_force_model == "exact" and min_normal_force > 0.0:
+        H = exact_facets(points, edges)
+        per_foot = (H @ G.T).reshape(len(H), len(points), sides)
+        h = min_normal_force * per_foot.max(axis=2).sum(axis=1)
+    else:
+        H = cone_facets(points, edges)
+        z = np.array([0.0, 0.0, min_normal_force])
+        h = H @ foot_wrenches(points, z).sum(axis=0)
+    if H.shape[0] == 0:
+        raise InfeasibleBaseError(
+            "the feet do not span a full contact wrench set (fewer than 3 feet, or all on "
+            "one line)",
+            reason="degenerate_support",
+            details={"foot_points": points.tolist()},
+        )
+    for a in (H, h, points, G):
+        a.setflags(write=False)
+    return ContactWrenchSet(H=H, h=h, points=points, generators=G, min_force_model=min_force_model)
