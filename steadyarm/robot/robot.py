@@ -205,6 +205,27 @@ class Robot:
             raise ConfigError(field, q[3:7], "a unit quaternion (x, y, z, w) in q[3:7]")
         return q
 
+    def arm_terms(self, q: np.ndarray) -> ArmTerms:
+        """End-effector point and Jacobian, centre of gravity and g(q): the lean 1 kHz pass.
+
+        Args:
+            q: Configuration, shape (nq,), assumed valid.
+        """
+        model, data = self.model, self.data
+        J_frame = pin.computeFrameJacobian(
+            model, data, q, self.ee_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )[:, self.arm_v_idx]  # also runs forward kinematics and places the frame
+        oMe = data.oMf[self.ee_frame_id]
+        r = oMe.rotation @ self.ee_offset
+        J = J_frame.copy()
+        # v_point = v_origin + omega x r = v_origin - [r]x omega
+        J[:3] -= (
+            np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]]) @ J_frame[3:]
+        )
+        com = pin.centerOfMass(model, data, q, False).copy()
+        g = pin.computeGeneralizedGravity(model, data, q)[self.arm_v_idx]
+        return ArmTerms(ee_point=oMe.translation + r, com=com, ee_jacobian=J, gravity_torques=g)
+
     def evaluate(self, q: np.ndarray) -> RobotState:
         """Kinematics, centre of gravity and gravity torques at ``q`` in one pass.
 
@@ -237,6 +258,23 @@ class Robot:
             ee_jacobian=_readonly(J),
             gravity_torques=_readonly(gravity),
         )
+
+
+@dataclass(frozen=True)
+class ArmTerms:
+    """The per-tick subset of :class:`RobotState` the arm limiter needs; world axes.
+
+    Attributes:
+        ee_point: End-effector point (3,) [m].
+        com: Whole-robot centre of gravity (3,) [m].
+        ee_jacobian: End-effector point Jacobian, arm columns (6, n_arm).
+        gravity_torques: g(q) for the arm joints (n_arm,) [N m].
+    """
+
+    ee_point: np.ndarray
+    com: np.ndarray
+    ee_jacobian: np.ndarray
+    gravity_torques: np.ndarray
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:

@@ -107,6 +107,9 @@ class Polytope(ConvexSet):
         y = self._daqp_project(x)
         m = self.margin(y)
         if m > tol:
+            y = self._polish(x, y)
+            m = self.margin(y)
+        if m > tol:
             raise NoSolutionFound("polytope projection", f"daqp point has margin {m:.3g}", y)
         dt = time.perf_counter() - t0
         return Projection(
@@ -120,9 +123,25 @@ class Polytope(ConvexSet):
             solver="daqp",
         )
 
+    def _polish(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Re-solve the KKT system on the rows active at y: exact if the active set is right."""
+        active = list(self.active_rows(y, tol=1e-6))
+        if not active:
+            return y
+        AS = self.A[active]
+        lam = np.linalg.lstsq(AS @ AS.T, AS @ x - self.b[active], rcond=None)[0]
+        z = x - AS.T @ lam
+        return z if self.margin(z) < self.margin(y) else y
+
     def _daqp_project(self, x: np.ndarray) -> np.ndarray:
         y, _fval, exitflag, info = daqp.solve(
-            np.eye(self.dim), -x, self._A_qp, self._b_qp, self._blower_qp, self._sense_qp
+            np.eye(self.dim),
+            -x,
+            self._A_qp,
+            self._b_qp,
+            self._blower_qp,
+            self._sense_qp,
+            primal_tol=1e-12,
         )
         if exitflag < 1:
             raise NoSolutionFound("polytope projection", f"daqp exit flag {exitflag}", info)

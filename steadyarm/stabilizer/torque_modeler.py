@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from steadyarm.errors import ConfigError, InfeasibleBaseError
-from steadyarm.robot.robot import Robot, RobotState
+from steadyarm.robot.robot import GRAVITY, Robot, RobotState
 from steadyarm.sets import ConvexSet, Ellipsoid, HalfSpace, Polytope, Projection
 from steadyarm.stabilizer.arm_evaluator import AllowableArmForceSet, evaluate_arm
 from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet, BaseEvaluator
@@ -138,6 +138,84 @@ def _ratio(ad: np.ndarray, slack: np.ndarray) -> float:
     return float(max(0.0, np.min(slack[pos] / ad[pos])))
 
 
+def skew(r: np.ndarray) -> np.ndarray:
+    """The matrix [r]x with [r]x v = r x v."""
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+def wrench_map(J: np.ndarray) -> np.ndarray:
+    """N = pinv(J^T), shape (6, n_arm): the end-effector wrench that explains joint torques."""
+    if J.shape[1] == 6:
+        # the square case: an LU solve is 3x cheaper than the SVD; fall back near singularities
+        try:
+            N = np.linalg.inv(J.T)
+            if np.max(np.abs(N)) < 1e6:
+                return N
+        except np.linalg.LinAlgError:
+            pass
+    return np.linalg.pinv(J.T, rcond=PINV_RCOND)
+
+
+def joint_torque_rows(
+    base: AllowableBaseWrenchSet,
+    ee_point: np.ndarray,
+    com: np.ndarray,
+    J: np.ndarray,
+    g: np.ndarray,
+    torque_limits: np.ndarray,
+    base_fraction: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Rows of the joint-torque-limit model at an arm pose, with a fixed row structure.
+
+    The stance (contact set about the foot centroid) comes from ``base``; the end-effector point,
+    centre of gravity, Jacobian and g(q) are those of the current pose, so this is exact at that
+    pose. The base rows come first, then :math:`\tau \le \tau_{max}`, then
+    :math:`-\tau \le \tau_{max}`.
+
+    Args:
+        base: The allowable base wrench set of the current stance.
+        ee_point: End-effector point (3,) [m].
+        com: Centre of gravity (3,) [m].
+        J: End-effector point Jacobian, arm columns (6, n_arm).
+        g: Gravity torques (n_arm,) [N m].
+        torque_limits: Actuator limits (n_arm,) [N m].
+        base_fraction: Share of the base's quasi-static limit allowed, in (0, 1]: the base rows
+            are scaled about g (actuator rows are not: they are hard limits, not stability ones).
+
+    Returns:
+        ``(A, b, N)``: unit rows (m, n_arm), offsets (m,) [N m], and N = pinv(J^T).
+    """
+    H = base.contact_set.H
+    N = wrench_map(J)
+    # H S(r) N with S(r) [f; n] = [f; n + r x f]: the small 6x6 product first, then one m x 6
+    SN = N.copy()
+    SN[3:] += skew(ee_point - base.reference) @ N[:3]
+    A_base = H @ SN
+    m_g = base.mass * GRAVITY
+    arm = com - base.reference
+    w_grav = np.array(
+        [
+            m_g[0],
+            m_g[1],
+            m_g[2],
+            arm[1] * m_g[2] - arm[2] * m_g[1],
+            arm[2] * m_g[0] - arm[0] * m_g[2],
+            arm[0] * m_g[1] - arm[1] * m_g[0],
+        ]
+    )
+    ag = A_base @ g
+    b_base = base.contact_set.h + H @ w_grav + ag
+    if base_fraction != 1.0:
+        b_base = ag + base_fraction * (b_base - ag)
+    norms = np.sqrt(np.einsum("ij,ij->i", A_base, A_base))
+    norms[norms < 1e-12] = 1.0
+    n = J.shape[1]
+    eye = np.eye(n)
+    A = np.concatenate([A_base / norms[:, None], eye, -eye])
+    b = np.concatenate([b_base / norms, torque_limits, torque_limits])
+    return A, b, N
+
+
 class TorqueModeler:
     """Builds the joint-torque-limit model from the base and arm evaluators."""
 
@@ -172,12 +250,8 @@ class TorqueModeler:
                 reason="gravity_exceeds_actuator_limit",
                 details={"gravity_torques": g.tolist(), "torque_limits": lim.tolist()},
             )
-        N = np.linalg.pinv(state.ee_jacobian.T, rcond=PINV_RCOND)  # (6, n_arm)
-        A_tau = arm.A @ N
-        b_tau = arm.b + A_tau @ g
-        n = self.robot.n_arm
-        eye = np.eye(n)
-        polytope = Polytope(np.vstack([A_tau, eye, -eye]), np.concatenate([b_tau, lim, lim]))
+        A, b, N = joint_torque_rows(base, state.ee_point, state.com, state.ee_jacobian, g, lim)
+        polytope = Polytope(A, b)
         ellipsoid = inscribed_ellipsoid(polytope, g)
         N.setflags(write=False)
         return TorqueLimitModel(

@@ -1,0 +1,193 @@
+r"""High-speed torque adjuster [0056]-[0057]: coarse then fine adjustment, no QP solver.
+
+The model's rows ``A tau <= b`` are given at the current pose (refreshed every tick), so the
+output is checked against the model the arm is actually in.
+
+``projection="task"``: coarse = where the ray :math:`g + s(\tau_r - g)` meets the stored tangent
+hyperplane [0056]; fine = the level-set projection along that ray onto the model surface
+[0057]: the ratio test over all rows, one matrix-vector product. Exact by construction.
+
+``projection="euclidean"``: coarse = projection onto the stored optimum's active face (the
+hyperplane itself when one row is active), computed with the current rows; when its
+multipliers are >= 0 and it is inside, it *is* the exact projection (KKT). Otherwise the fine
+step runs a bounded primal active-set method from that face; if it has not converged within
+``max_iterations`` the last iterate is pulled into the model along the ray from g (certified
+inside, flagged as not exact).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from steadyarm.errors import ConfigError
+from steadyarm.sets import HalfSpace
+from steadyarm.stabilizer.torque_optimizer import PROJECTIONS, OptimizedTorque, task_scale
+
+TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Adjustment:
+    """One tick's adjustment.
+
+    Attributes:
+        tau: Adjusted torques, inside the model [N m].
+        coarse: The coarse adjustment joint torque set [N m] (FIG. 3C point 334).
+        adjusted: False when the request was inside and is returned unchanged.
+        exact: True when ``tau`` is the exact answer of the chosen projection.
+        iterations: Active-set iterations of the fine step (0 for the task projection).
+        margin: Model margin at ``tau`` (<= 1e-9).
+    """
+
+    tau: np.ndarray
+    coarse: np.ndarray
+    adjusted: bool
+    exact: bool
+    iterations: int
+    margin: float
+
+
+class HighSpeedTorqueAdjuster:
+    """Limits a request onto the model at 1 kHz using the stored optimum's local information."""
+
+    def __init__(self, projection: str = "task", max_iterations: int = 8) -> None:
+        """Check the choices.
+
+        Raises:
+            ConfigError: Unknown projection or a non-positive iteration count.
+        """
+        if projection not in PROJECTIONS:
+            raise ConfigError("projection", projection, f"one of {PROJECTIONS}")
+        if isinstance(max_iterations, bool) or not isinstance(max_iterations, int):
+            raise ConfigError("max_iterations", max_iterations, "an int >= 1")
+        if max_iterations < 1:
+            raise ConfigError("max_iterations", max_iterations, "an int >= 1")
+        self.projection = projection
+        self.max_iterations = max_iterations
+
+    def adjust(
+        self,
+        A: np.ndarray,
+        b: np.ndarray,
+        g: np.ndarray,
+        request: np.ndarray,
+        stored: OptimizedTorque | None,
+    ) -> Adjustment:
+        """Adjust ``request`` onto ``{tau : A tau <= b}`` (unit rows, containing ``g``).
+
+        Args:
+            A: Model rows at the current pose (m, n).
+            b: Offsets (m,) [N m].
+            g: Gravity torques at the current pose (n,) [N m], inside.
+            request: Requested torques (n,) [N m].
+            stored: The stored optimum closest to the request, or None.
+        """
+        viol = A @ request - b
+        if np.max(viol) <= 0.0:
+            return Adjustment(request, request, False, True, 0, float(np.max(viol)))
+        if self.projection == "task":
+            return self._task(A, b, g, request, stored)
+        return self._euclidean(A, b, g, request, viol, stored)
+
+    def _task(
+        self,
+        A: np.ndarray,
+        b: np.ndarray,
+        g: np.ndarray,
+        request: np.ndarray,
+        stored: OptimizedTorque | None,
+    ) -> Adjustment:
+        d = request - g
+        coarse = request
+        if stored is not None and stored.tangent is not None:
+            coarse = g + _ray_to_plane(stored.tangent, g, d) * d
+        # fine: the ratio test over every row, from one product with [request, g]
+        both = A @ np.stack([request, g], axis=1)
+        ad = both[:, 0] - both[:, 1]
+        slack = b - both[:, 1]
+        pos = ad > 1e-15
+        s = float(min(1.0, np.min(slack[pos] / ad[pos]))) if np.any(pos) else 1.0
+        tau = g + max(0.0, s) * d
+        return _certified(A, b, g, tau, coarse, exact=True, iterations=0)
+
+    def _euclidean(
+        self,
+        A: np.ndarray,
+        b: np.ndarray,
+        g: np.ndarray,
+        request: np.ndarray,
+        viol: np.ndarray,
+        stored: OptimizedTorque | None,
+    ) -> Adjustment:
+        n = A.shape[1]
+        active = list(stored.active) if stored is not None and stored.active else []
+        if not active:
+            active = [int(np.argmax(viol))]
+        x, lam = _face_projection(A, b, request, active)
+        coarse = x
+        for it in range(1, self.max_iterations + 1):
+            if lam.size and np.min(lam) < -TOL:
+                del active[int(np.argmin(lam))]
+                if not active:
+                    active = [int(np.argmax(A @ request - b))]
+                x, lam = _face_projection(A, b, request, active)
+                continue
+            v = A @ x - b
+            j = int(np.argmax(v))
+            if v[j] <= TOL:
+                return _certified(A, b, g, x, coarse, exact=True, iterations=it - 1)
+            if len(active) >= n or j in active:
+                break
+            active.append(j)
+            x, lam = _face_projection(A, b, request, active)
+        # not converged: pull the last iterate into the model along the ray from g
+        s, _row = task_scale(A, b, g, x - g)
+        return _certified(
+            A, b, g, g + s * (x - g), coarse, exact=False, iterations=self.max_iterations
+        )
+
+
+def _ray_to_plane(plane: HalfSpace, g: np.ndarray, d: np.ndarray) -> float:
+    """Scale in [0, 1] where g + s d meets the plane (1 when it does not, going outward)."""
+    nd = float(plane.normal @ d)
+    if nd <= 1e-15:
+        return 1.0
+    return float(min(1.0, max(0.0, (plane.offset - plane.normal @ g) / nd)))
+
+
+def _face_projection(
+    A: np.ndarray, b: np.ndarray, r: np.ndarray, active: list[int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Projection of r onto {x : A_S x = b_S} and its multipliers (least squares if dependent)."""
+    AS = A[active]
+    G = AS @ AS.T
+    rhs = AS @ r - b[active]
+    try:
+        lam = np.linalg.solve(G, rhs)
+    except np.linalg.LinAlgError:
+        lam = np.linalg.lstsq(G, rhs, rcond=None)[0]
+    return r - AS.T @ lam, lam
+
+
+def _certified(
+    A: np.ndarray,
+    b: np.ndarray,
+    g: np.ndarray,
+    tau: np.ndarray,
+    coarse: np.ndarray,
+    *,
+    exact: bool,
+    iterations: int,
+) -> Adjustment:
+    """Return tau if inside within TOL; otherwise back off along the ray from g until it is."""
+    margin = float(np.max(A @ tau - b))
+    if margin > TOL:
+        s, _row = task_scale(A, b, g, tau - g)
+        tau = g + s * (tau - g)
+        margin = float(np.max(A @ tau - b))
+        exact = False
+        if margin > TOL:  # only rounding can bring us here: g itself is the safe answer
+            tau, margin = g.copy(), float(np.max(A @ g - b))
+    return Adjustment(tau, coarse, True, exact, iterations, margin)

@@ -1,0 +1,72 @@
+"""Storage [0044]: what the base stabilizer leaves for the arm limiter, readable without blocking.
+
+The writer builds a complete, immutable :class:`StoredModel` and publishes it by replacing one
+tuple reference; a reader takes the reference once and works on that snapshot. Python makes the
+reference swap atomic, so a reader never sees a half-written entry and never waits for the
+writer (no lock on the read side).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet
+from steadyarm.stabilizer.torque_modeler import TorqueLimitModel
+from steadyarm.stabilizer.torque_optimizer import OptimizedTorque
+
+
+@dataclass(frozen=True)
+class StoredModel:
+    """One base-stabilizer update.
+
+    Attributes:
+        time: When the update was made [s] (the caller's clock).
+        q: The configuration it was built at.
+        model: The joint-torque-limit model at ``q`` (unscaled).
+        base_set: The allowable base wrench set (stance, mass) for per-tick refreshes.
+        optimized: The optimized request with its tangent, or None when no request was given.
+    """
+
+    time: float
+    q: np.ndarray
+    model: TorqueLimitModel
+    base_set: AllowableBaseWrenchSet
+    optimized: OptimizedTorque | None
+
+
+class TorqueStorage:
+    """The last few base-stabilizer updates, newest first."""
+
+    def __init__(self, capacity: int = 8) -> None:
+        """Keep at most ``capacity`` entries (>= 1)."""
+        self.capacity = max(1, int(capacity))
+        self._entries: tuple[StoredModel, ...] = ()
+
+    def put(self, entry: StoredModel) -> None:
+        """Publish a new entry (one atomic reference swap)."""
+        self._entries = (entry, *self._entries[: self.capacity - 1])
+
+    def snapshot(self) -> tuple[StoredModel, ...]:
+        """All entries, newest first: an immutable snapshot."""
+        return self._entries
+
+    def latest(self) -> StoredModel | None:
+        """The newest entry, or None."""
+        entries = self._entries
+        return entries[0] if entries else None
+
+    def nearest_optimum(
+        self, request: np.ndarray, entries: tuple[StoredModel, ...] | None = None
+    ) -> OptimizedTorque | None:
+        """The stored optimum whose request is closest to ``request`` [0056]; None if none."""
+        best, best_d = None, np.inf
+        for e in self._entries if entries is None else entries:
+            opt = e.optimized
+            if opt is None or opt.inside:
+                continue
+            d = float(np.sum((opt.request - request) ** 2))
+            if d < best_d:
+                best, best_d = opt, d
+        return best

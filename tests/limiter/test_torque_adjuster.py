@@ -1,0 +1,94 @@
+"""High-speed torque adjuster: inside always, unchanged inside, close to the exact answer."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from steadyarm import load_robot
+from steadyarm.limiter.torque_adjuster import HighSpeedTorqueAdjuster
+from steadyarm.sets import Polytope
+from steadyarm.stabilizer import BaseEvaluator, TorqueModeler
+from steadyarm.stabilizer.torque_modeler import joint_torque_rows
+from steadyarm.stabilizer.torque_optimizer import LowSpeedTorqueOptimizer
+
+ROBOT = load_robot("spot-arm")
+EVALUATOR = BaseEvaluator(ROBOT, friction=0.6, min_normal_force=15.0)
+MODEL = TorqueModeler(ROBOT, EVALUATOR).build(ROBOT.evaluate(ROBOT.pose()))
+
+vectors = st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6).map(np.array)
+
+
+def rows_at(arm_offset: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Model rows at the default pose with the arm moved by ``arm_offset`` [rad]."""
+    q = ROBOT.pose()
+    q[ROBOT.arm_q_idx] += arm_offset
+    t = ROBOT.arm_terms(q)
+    A, b, _ = joint_torque_rows(
+        MODEL.base_set,
+        t.ee_point,
+        t.com,
+        t.ee_jacobian,
+        t.gravity_torques,
+        ROBOT.torque_limits,
+        0.85,
+    )
+    return A, b, t.gravity_torques
+
+
+@settings(max_examples=150, deadline=None)
+@given(direction=vectors, size=st.floats(0.0, 200.0), drift=vectors)
+def test_output_is_inside_for_both_projections(
+    direction: np.ndarray, size: float, drift: np.ndarray
+) -> None:
+    """Whatever the request and however far the arm drifted, the output is in the model."""
+    A, b, g = rows_at(0.05 * drift)
+    stored = LowSpeedTorqueOptimizer("euclidean").optimize(
+        MODEL.polytope, MODEL.gravity_torques + size * direction, MODEL.gravity_torques
+    )
+    for projection in ("task", "euclidean"):
+        adj = HighSpeedTorqueAdjuster(projection).adjust(A, b, g, g + size * direction, stored)
+        assert np.max(A @ adj.tau - b) <= 1e-9
+
+
+@settings(max_examples=100, deadline=None)
+@given(direction=vectors, size=st.floats(0.0, 1.0))
+def test_request_inside_is_unchanged(direction: np.ndarray, size: float) -> None:
+    """A request inside the model is returned as it is."""
+    assume(np.linalg.norm(direction) > 1e-3)
+    A, b, g = rows_at(np.zeros(6))
+    r = g + 0.999 * size * Polytope(A, b).ray_limit(g, direction) * direction
+    for projection in ("task", "euclidean"):
+        adj = HighSpeedTorqueAdjuster(projection).adjust(A, b, g, r, None)
+        assert not adj.adjusted and np.array_equal(adj.tau, r)
+
+
+@settings(max_examples=150, deadline=None)
+@given(direction=vectors, size=st.floats(20.0, 200.0), jitter=vectors, drift=vectors)
+def test_euclidean_adjustment_matches_exact_projection(
+    direction: np.ndarray, size: float, jitter: np.ndarray, drift: np.ndarray
+) -> None:
+    """Exact (1e-9) when certified, and within 1% of the exact distance when not."""
+    A, b, g = rows_at(0.02 * drift)
+    P = Polytope(A, b)
+    request = g + size * direction
+    stored = LowSpeedTorqueOptimizer("euclidean").optimize(P, request + 3.0 * jitter, g)
+    adj = HighSpeedTorqueAdjuster("euclidean").adjust(A, b, g, request, stored)
+    exact = P.project(request)
+    if not exact.moved:
+        return
+    if adj.exact:
+        np.testing.assert_allclose(adj.tau, exact.point, atol=1e-7)
+    else:
+        assert np.linalg.norm(adj.tau - request) <= 1.01 * exact.distance + 1e-9
+
+
+def test_task_adjustment_keeps_direction_and_reaches_the_boundary() -> None:
+    """The task adjustment is g + s (r - g) on the boundary."""
+    A, b, g = rows_at(np.zeros(6))
+    r = g + np.array([80.0, -40.0, 30.0, 10.0, -5.0, 8.0])
+    adj = HighSpeedTorqueAdjuster("task").adjust(A, b, g, r, None)
+    s = (adj.tau - g) / (r - g)
+    assert np.allclose(s, s[0]) and 0 < s[0] < 1
+    assert abs(np.max(A @ adj.tau - b)) < 1e-9
