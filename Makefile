@@ -28,7 +28,9 @@ pytest: $(STAMP)
 	$(BIN)/pytest
 
 bench: $(STAMP)
+	$(BIN)/python -m pip install -q -e ".[sim,dev,bench]"
 	$(BIN)/python benchmarks/bench_torque_limit_model.py
+	$(BIN)/python benchmarks/bench_arm_limiter.py
 
 clean:
 	rm -rf $(VENV) report .pytest_cache .mypy_cache .ruff_cache

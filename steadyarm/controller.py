@@ -50,6 +50,7 @@ from steadyarm.stabilizer.storage import StoredModel, TorqueStorage
 from steadyarm.stabilizer.torque_modeler import (
     TorqueLimitModel,
     TorqueModeler,
+    TorqueRows,
     inscribed_ellipsoid,
     joint_torque_rows,
 )
@@ -220,6 +221,7 @@ class ArmController:
         self._observer_ready = False
         self._logged: set[str] = set()
         self._clock0 = time.monotonic()
+        self._rows: TorqueRows | None = None
 
     # -- base stabilizer ---------------------------------------------------------------------
 
@@ -360,9 +362,9 @@ class ArmController:
         fraction = self.limit_fraction * (self.stale_fraction if stale else 1.0)
         terms = self.robot.arm_terms(q)
         g = terms.gravity_torques
-        A, b, _N = joint_torque_rows(
-            entry.base_set, terms.ee_point, terms.com, terms.ee_jacobian, g, self._limits, fraction
-        )
+        if self._rows is None or self._rows.base is not entry.base_set:
+            self._rows = TorqueRows(entry.base_set, self._limits)
+        A, b = self._rows.update(terms.ee_point, terms.com, terms.ee_jacobian, g, fraction)
         if np.max(A @ g - b) > 0.0:
             return self._safe(
                 request,

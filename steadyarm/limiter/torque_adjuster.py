@@ -109,8 +109,12 @@ class HighSpeedTorqueAdjuster:
         slack = b - both[:, 1]
         pos = ad > 1e-15
         s = float(min(1.0, np.min(slack[pos] / ad[pos]))) if np.any(pos) else 1.0
-        tau = g + max(0.0, s) * d
-        return _certified(A, b, g, tau, coarse, exact=True, iterations=0)
+        s = max(0.0, s)
+        tau = g + s * d
+        margin = float(np.max(both[:, 1] + s * ad - b))  # A tau - b without another product
+        if margin > TOL:
+            return _certified(A, b, g, tau, coarse, exact=True, iterations=0)
+        return Adjustment(tau, coarse, True, True, 0, margin)
 
     def _euclidean(
         self,
@@ -131,13 +135,14 @@ class HighSpeedTorqueAdjuster:
             if lam.size and np.min(lam) < -TOL:
                 del active[int(np.argmin(lam))]
                 if not active:
-                    active = [int(np.argmax(A @ request - b))]
+                    active = [int(np.argmax(viol))]
                 x, lam = _face_projection(A, b, request, active)
                 continue
             v = A @ x - b
             j = int(np.argmax(v))
             if v[j] <= TOL:
-                return _certified(A, b, g, x, coarse, exact=True, iterations=it - 1)
+                # KKT holds: feasible, multipliers >= 0; x is the exact projection
+                return Adjustment(x, coarse, True, True, it - 1, float(v[j]))
             if len(active) >= n or j in active:
                 break
             active.append(j)
@@ -161,6 +166,10 @@ def _face_projection(
     A: np.ndarray, b: np.ndarray, r: np.ndarray, active: list[int]
 ) -> tuple[np.ndarray, np.ndarray]:
     """Projection of r onto {x : A_S x = b_S} and its multipliers (least squares if dependent)."""
+    if len(active) == 1:  # unit rows: the hyperplane projection in closed form
+        a = A[active[0]]
+        lam1 = float(a @ r - b[active[0]])
+        return r - lam1 * a, np.array([lam1])
     AS = A[active]
     G = AS @ AS.T
     rhs = AS @ r - b[active]

@@ -43,10 +43,18 @@ class TorqueStorage:
         """Keep at most ``capacity`` entries (>= 1)."""
         self.capacity = max(1, int(capacity))
         self._entries: tuple[StoredModel, ...] = ()
+        # stored requests stacked for a one-product nearest search, published with the entries
+        self._index: tuple[np.ndarray, tuple[OptimizedTorque, ...]] | None = None
 
     def put(self, entry: StoredModel) -> None:
-        """Publish a new entry (one atomic reference swap)."""
-        self._entries = (entry, *self._entries[: self.capacity - 1])
+        """Publish a new entry (one atomic reference swap each for entries and index)."""
+        entries = (entry, *self._entries[: self.capacity - 1])
+        optima = tuple(
+            e.optimized for e in entries if e.optimized is not None and not e.optimized.inside
+        )
+        index = (np.array([o.request for o in optima]), optima) if optima else None
+        self._entries = entries
+        self._index = index
 
     def snapshot(self) -> tuple[StoredModel, ...]:
         """All entries, newest first: an immutable snapshot."""
@@ -61,12 +69,19 @@ class TorqueStorage:
         self, request: np.ndarray, entries: tuple[StoredModel, ...] | None = None
     ) -> OptimizedTorque | None:
         """The stored optimum whose request is closest to ``request`` [0056]; None if none."""
-        best, best_d = None, np.inf
-        for e in self._entries if entries is None else entries:
-            opt = e.optimized
-            if opt is None or opt.inside:
-                continue
-            d = float(np.sum((opt.request - request) ** 2))
-            if d < best_d:
-                best, best_d = opt, d
-        return best
+        if entries is not None:
+            best, best_d = None, np.inf
+            for e in entries:
+                opt = e.optimized
+                if opt is None or opt.inside:
+                    continue
+                d = float(np.sum((opt.request - request) ** 2))
+                if d < best_d:
+                    best, best_d = opt, d
+            return best
+        index = self._index
+        if index is None:
+            return None
+        requests, optima = index
+        diff = requests - request
+        return optima[int(np.argmin(np.einsum("ij,ij->i", diff, diff)))]

@@ -216,6 +216,53 @@ def joint_torque_rows(
     return A, b, N
 
 
+class TorqueRows:
+    """Preallocated rows of the model for one stance, refreshed per arm pose at 1 kHz.
+
+    Same rows as :func:`joint_torque_rows`, computed with two small products and written into
+    buffers owned by this object: the arrays returned by :meth:`update` are overwritten by the
+    next call (copy them to keep them).
+    """
+
+    def __init__(self, base: AllowableBaseWrenchSet, torque_limits: np.ndarray) -> None:
+        """Allocate for ``base``'s stance and the actuator limits [N m]."""
+        self.base = base
+        H = base.contact_set.H
+        m, n = H.shape[0], torque_limits.shape[0]
+        self._H, self._h, self._m, self._n = H, base.contact_set.h, m, n
+        self._mg = base.mass * GRAVITY
+        self._ref = base.reference
+        self.A = np.empty((m + 2 * n, n))
+        self.A[m : m + n] = np.eye(n)
+        self.A[m + n :] = -np.eye(n)
+        self.b = np.empty(m + 2 * n)
+        self.b[m : m + n] = torque_limits
+        self.b[m + n :] = torque_limits
+        self._rhs = np.empty((6, n + 1))
+
+    def update(
+        self, ee_point: np.ndarray, com: np.ndarray, J: np.ndarray, g: np.ndarray, fraction: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Rows ``(A, b)`` at this pose, base rows scaled by ``fraction`` about g."""
+        n, m = self._n, self._m
+        N = wrench_map(J)
+        rhs = self._rhs
+        rhs[:, :n] = N
+        r = ee_point - self._ref
+        rhs[3:, :n] += skew(r) @ N[:3]
+        a, mg = com - self._ref, self._mg
+        rhs[:3, n] = mg
+        rhs[3, n] = a[1] * mg[2] - a[2] * mg[1]
+        rhs[4, n] = a[2] * mg[0] - a[0] * mg[2]
+        rhs[5, n] = a[0] * mg[1] - a[1] * mg[0]
+        P = self._H @ rhs  # (m, n + 1): base rows and the gravity wrench's share
+        A_base = P[:, :n]
+        inv = 1.0 / np.maximum(np.sqrt(np.einsum("ij,ij->i", A_base, A_base)), 1e-12)
+        np.multiply(A_base, inv[:, None], out=self.A[:m])
+        self.b[:m] = (A_base @ g + fraction * (self._h + P[:, n])) * inv
+        return self.A, self.b
+
+
 class TorqueModeler:
     """Builds the joint-torque-limit model from the base and arm evaluators."""
 

@@ -1,0 +1,219 @@
+"""Arm limiter benchmark: one stream of in-contact ticks on spot-arm, everything in one run.
+
+Prints arm_tick and base_tick times, the high-speed adjuster against exact QP solvers (daqp,
+and clarabel/osqp/proxsuite when installed) and SciPy's SLSQP (the patent's SQP) projecting
+the same requests onto the same model rows, their ratios, and the adjusted-vs-exact error.
+Times are also given as ratios to a baseline measured in this process (a 6x6 np.linalg.solve).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+from tqdm import tqdm
+
+from steadyarm import load_robot
+from steadyarm.controller import ArmController
+from steadyarm.sets import Polytope
+from steadyarm.stabilizer.torque_modeler import joint_torque_rows
+from steadyarm.stabilizer.torque_optimizer import LowSpeedTorqueOptimizer
+
+TICKS = 4000
+
+
+def stats(t: np.ndarray) -> tuple[float, float]:
+    return float(np.median(t) * 1e6), float(np.percentile(t, 99) * 1e6)
+
+
+def timed(fn: Callable[[], object], n: int = 3000) -> np.ndarray:
+    out = np.empty(n)
+    for k in range(n):
+        t0 = time.perf_counter()
+        fn()
+        out[k] = time.perf_counter() - t0
+    return out
+
+
+def row(name: str, med: float, p99: float, ratio: float, outside: int) -> None:
+    print(f"{name:26s}{med:10.1f}{p99:10.1f}{ratio:13.2f}{outside:9d}")
+
+
+def other_solvers() -> dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]]:
+    """Exact QP solvers at their default tolerances, where installed."""
+    solvers: dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]] = {}
+    try:
+        import clarabel
+        import scipy.sparse as sp
+
+        def clarabel_solve(A: np.ndarray, b: np.ndarray, r: np.ndarray) -> np.ndarray:
+            n = A.shape[1]
+            s = clarabel.DefaultSettings()
+            s.verbose = False
+            sol = clarabel.DefaultSolver(
+                sp.csc_matrix(np.eye(n)),
+                -r,
+                sp.csc_matrix(A),
+                b,
+                [clarabel.NonnegativeConeT(len(b))],
+                s,
+            ).solve()
+            return np.array(sol.x)
+
+        solvers["clarabel"] = clarabel_solve
+    except ImportError:
+        pass
+    try:
+        import osqp
+        import scipy.sparse as sp
+
+        def osqp_solve(A: np.ndarray, b: np.ndarray, r: np.ndarray) -> np.ndarray:
+            m = osqp.OSQP()
+            m.setup(
+                sp.csc_matrix(np.eye(A.shape[1])),
+                -r,
+                sp.csc_matrix(A),
+                -np.inf * np.ones(len(b)),
+                b,
+                verbose=False,
+            )
+            return np.array(m.solve().x)
+
+        solvers["osqp"] = osqp_solve
+    except ImportError:
+        pass
+    try:
+        import proxsuite
+
+        def prox_solve(A: np.ndarray, b: np.ndarray, r: np.ndarray) -> np.ndarray:
+            n = A.shape[1]
+            qp = proxsuite.proxqp.dense.QP(n, 0, A.shape[0])
+            qp.init(np.eye(n), -r, None, None, A, -1e20 * np.ones(len(b)), b)
+            qp.solve()
+            return np.array(qp.results.x)
+
+        solvers["proxsuite"] = prox_solve
+    except ImportError:
+        pass
+    return solvers
+
+
+def main() -> None:
+    robot = load_robot("spot-arm")
+    q0 = robot.pose()
+    dq = np.zeros(robot.model.nv)
+    rng = np.random.default_rng(0)
+    M = rng.normal(size=(6, 6)) + 6 * np.eye(6)
+    v = rng.normal(size=6)
+    base = timed(lambda: np.linalg.solve(M, v), 5000)
+    baseline = float(np.median(base))
+    print(f"baseline 6x6 np.linalg.solve: median {baseline * 1e6:.1f} us (ratios below are to it)")
+
+    results = {}
+    for projection in ("task", "euclidean"):
+        ctrl = ArmController(robot, friction=0.6, min_normal_force=15.0, projection=projection)
+        ctrl.base_tick(q0, None, t=0.0)  # the stance's contact set is built once, here
+        direction = rng.normal(size=6)
+        records, arm_times, base_times = [], [], []
+        for k in tqdm(range(TICKS), desc=f"stream ({projection})", unit="tick"):
+            q = q0.copy()
+            q[robot.arm_q_idx] += 0.05 * np.sin(2 * np.pi * 0.5 * k * 1e-3 + np.arange(6))
+            terms = robot.arm_terms(q)
+            g = terms.gravity_torques
+            direction += 0.05 * rng.normal(size=6)
+            d = direction / np.linalg.norm(direction)
+            entry = ctrl.storage.latest()
+            assert entry is not None
+            A, b, _ = joint_torque_rows(
+                entry.base_set,
+                terms.ee_point,
+                terms.com,
+                terms.ee_jacobian,
+                g,
+                robot.torque_limits,
+                ctrl.limit_fraction,
+            )
+            s_max = Polytope(A, b).ray_limit(g, d)
+            request = g + rng.uniform(0.5, 2.0) * s_max * d
+            if k % 5 == 0:
+                t0 = time.perf_counter()
+                ctrl.base_tick(q, request, t=k * 1e-3)
+                base_times.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            cmd = ctrl.arm_tick(q, dq, request, g, contact=True, t=k * 1e-3)
+            arm_times.append(time.perf_counter() - t0)
+            records.append((A, b, g, request, cmd.tau, ctrl.storage.nearest_optimum(request)))
+        results[projection] = (ctrl, records, np.array(arm_times), np.array(base_times))
+
+    print()
+    print(f"{'':34s}{'median us':>10s}{'p99 us':>10s}{'median/baseline':>17s}")
+    for projection, (_ctrl, _rec, at, bt) in results.items():
+        for name, t in ((f"arm_tick ({projection})", at), (f"base_tick ({projection})", bt)):
+            med, p99 = stats(t)
+            print(f"{name:34s}{med:10.1f}{p99:10.1f}{np.median(t) / baseline:17.1f}")
+
+    # the adjuster alone against exact solvers on the same rows and requests
+    ctrl, records, _at, _bt = results["euclidean"]
+    adjuster = ctrl.adjuster
+    P_cache = [Polytope(A, b) for A, b, *_ in records]
+    t_adj, t_daqp, errs, exact_flags, outside = [], [], [], [], 0
+    for (A, b, g, request, _tau, stored), P in zip(records, P_cache, strict=True):
+        t0 = time.perf_counter()
+        adj = adjuster.adjust(A, b, g, request, stored)
+        t_adj.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        ex = P.project(request).point
+        t_daqp.append(time.perf_counter() - t0)
+        outside += np.max(A @ adj.tau - b) > 1e-9
+        scale = max(float(np.linalg.norm(request - ex)), 1e-12)
+        errs.append(float(np.linalg.norm(adj.tau - ex)) / scale)
+        exact_flags.append(adj.exact)
+    errs_a, flags = np.array(errs), np.array(exact_flags)
+    print()
+    print(f"Euclidean projection onto the model ({len(records)} requests, {A.shape[0]} rows):")
+    print(f"{'':26s}{'median us':>10s}{'p99 us':>10s}{'vs adjuster':>13s}{'outside':>9s}")
+    adj_med = float(np.median(t_adj))
+    med, p99 = stats(np.array(t_adj))
+    print(f"{'high-speed adjuster':26s}{med:10.1f}{p99:10.1f}{1.0:13.2f}{outside:9d}")
+    med, p99 = stats(np.array(t_daqp))
+    row("daqp (checked, polished)", med, p99, float(np.median(t_daqp)) / adj_med, 0)
+    subset = records[:: max(1, len(records) // 300)]
+    for name, solve in other_solvers().items():
+        ts, out = [], 0
+        for A, b, _g, request, *_ in subset:
+            t0 = time.perf_counter()
+            x = solve(A, b, request)
+            ts.append(time.perf_counter() - t0)
+            out += np.max(A @ x - b) > 1e-9
+        med, p99 = stats(np.array(ts))
+        row(name + " (default tol)", med, p99, float(np.median(ts)) / adj_med, out)
+    opt = LowSpeedTorqueOptimizer("euclidean", "sqp")
+    ts = []
+    for (_A, _b, g, request, *_), P in list(zip(records, P_cache, strict=True))[
+        :: max(1, len(records) // 100)
+    ]:
+        t0 = time.perf_counter()
+        opt.optimize(P, request, g)
+        ts.append(time.perf_counter() - t0)
+    med, p99 = stats(np.array(ts))
+    print(
+        f"{'SciPy SLSQP (the SQP)':26s}{med:10.1f}{p99:10.1f}{np.median(ts) / adj_med:13.2f}{0:9d}"
+    )
+    print()
+    print(
+        "adjusted vs exact, relative to the size of the correction: "
+        f"median {np.median(errs_a):.2e}, p99 {np.percentile(errs_a, 99):.2e}, "
+        f"max {errs_a.max():.2e}; "
+        f"certified exact on {flags.mean() * 100:.1f}% of ticks (max error there "
+        f"{errs_a[flags].max() if flags.any() else float('nan'):.1e}); outputs outside: {outside}"
+    )
+    for projection, (ctrl, *_rest) in results.items():
+        print(
+            f"diagnostics ({projection}): adjusted {ctrl.diagnostics.adjusted}, "
+            f"inexact {ctrl.diagnostics.inexact}, faults {ctrl.diagnostics.faults}"
+        )
+
+
+if __name__ == "__main__":
+    main()
