@@ -156,6 +156,8 @@ class ArmController:
         min_force_model: str = "exact",
         storage_capacity: int = 8,
         max_iterations: int = 8,
+        max_base_displacement: tuple[float, float] | None = None,
+        leg_stiffness: tuple[float, float, float] | None = None,
     ) -> None:
         """Build both loops; every argument is checked here, none in the ticks.
 
@@ -180,6 +182,8 @@ class ArmController:
             min_force_model: ``"exact"`` or ``"reserved"`` (see BaseEvaluator).
             storage_capacity: Base ticks kept in storage [-].
             max_iterations: Fine-step iterations of the Euclidean adjuster [-].
+            max_base_displacement: Claim 2's metric (translation [m], rotation [rad]); None.
+            leg_stiffness: Leg stiffness at the feet [N/m]; default: the robot config's.
 
         Raises:
             ConfigError: An argument is out of range; the message names it.
@@ -199,6 +203,10 @@ class ArmController:
             friction_sides=friction_sides,
             foot_tolerance=foot_tolerance,
             min_force_model=min_force_model,
+            max_base_displacement=max_base_displacement,
+            leg_stiffness=leg_stiffness
+            if leg_stiffness is not None
+            else robot.config.leg_stiffness,
         )
         self.modeler = TorqueModeler(robot, self.base_evaluator, kind)
         self.kind = kind

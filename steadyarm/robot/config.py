@@ -25,6 +25,7 @@ TOP_LEVEL_KEYS = (
     "locked_joints",
     "poses",
     "default_pose",
+    "leg_stiffness",
 )
 FOOT_KEYS = ("frame", "offset", "radius")
 END_EFFECTOR_KEYS = ("frame", "offset")
@@ -86,6 +87,8 @@ class RobotConfig:
         locked_joints: Joints fixed at a value [rad or m] (removed from the model).
         poses: Named configurations.
         default_pose: Name of the pose used when none is given.
+        leg_stiffness: Stiffness of each leg at its foot along world x, y, z [N/m], for the
+            base-displacement metric (claim 2); None when unknown.
     """
 
     feet: tuple[FootConfig, ...]
@@ -95,6 +98,7 @@ class RobotConfig:
     locked_joints: Mapping[str, float] = field(default_factory=dict)
     poses: Mapping[str, PoseConfig] = field(default_factory=dict)
     default_pose: str | None = None
+    leg_stiffness: tuple[float, float, float] | None = None
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> RobotConfig:
@@ -160,7 +164,10 @@ class RobotConfig:
         default_pose = data.get("default_pose")
         if default_pose is not None and default_pose not in poses:
             raise ConfigError("default_pose", default_pose, f"one of poses {sorted(poses)}")
+        stiffness_raw = data.get("leg_stiffness")
+        stiffness = None if stiffness_raw is None else _positive3("leg_stiffness", stiffness_raw)
         return cls(
+            leg_stiffness=stiffness,
             feet=feet,
             arm_joints=tuple(arm),
             end_effector=ee,
@@ -200,6 +207,13 @@ def _vector3(where: str, value: Any) -> tuple[float, float, float]:
     if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != 3:
         raise ConfigError(where, value, "a list of 3 numbers [m]")
     x, y, z = (finite_float(f"{where}[{i}]", v) for i, v in enumerate(value))
+    return (x, y, z)
+
+
+def _positive3(where: str, value: Any) -> tuple[float, float, float]:
+    x, y, z = _vector3(where, value)
+    for i, v in enumerate((x, y, z)):
+        finite_float(f"{where}[{i}]", v, positive=True)
     return (x, y, z)
 
 

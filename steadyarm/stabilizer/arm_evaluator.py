@@ -52,6 +52,6 @@ def evaluate_arm(
         point: Where the wrench is applied [m, world]; the end-effector point by default.
     """
     p = state.ee_point if point is None else np.asarray(point, dtype=float)
-    A = base.contact_set.H @ shift_matrix(p - base.reference)
+    A = base.rows @ shift_matrix(p - base.reference)
     A.setflags(write=False)
     return AllowableArmForceSet(A=A, b=base.offset, point=p)

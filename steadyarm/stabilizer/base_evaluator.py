@@ -78,8 +78,17 @@ class AllowableBaseWrenchSet:
         support_polygon: Convex hull of the foot points in x-y, counter-clockwise [m].
         reference: Point the contact set was built about (foot centroid), shape (3,) [m].
         contact_set: Contact wrench set about ``reference``.
-        offset: :math:`h_c + H w_{grav}` about ``reference`` [N]: an external wrench
-            :math:`w_o` about the reference is allowable iff :math:`-H w_o \le` offset.
+        offset: Offsets of ``rows`` at this centre of gravity [N]: an external wrench
+            :math:`w_o` about the reference is allowable iff :math:`-R w_o \le` offset, with
+            ``R = rows`` (the contact rows, then the displacement rows if any).
+        rows: Rows acting on the contact wrench about ``reference``, shape (m, 6): the contact
+            set's facets, then the base-displacement rows of claim 2.
+        row_offsets: Their stance-only offsets, shape (m,) [N].
+        gravity_weight: Per row, 1 where the gravity wrench enters the offset (contact rows: the
+            feet carry the weight) and 0 for the displacement rows (the weight's deflection is
+            the reference the displacement is measured from), shape (m,).
+        base_stiffness: 6x6 stiffness of the base on its legs about ``reference`` [N/m, N m/rad]
+            when a leg stiffness is configured, else None.
         friction: Coulomb coefficient [-].
         min_normal_force: Preload every foot keeps [N].
     """
@@ -95,6 +104,10 @@ class AllowableBaseWrenchSet:
     offset: np.ndarray
     friction: float
     min_normal_force: float
+    rows: np.ndarray
+    row_offsets: np.ndarray
+    gravity_weight: np.ndarray
+    base_stiffness: np.ndarray | None = None
 
     def margin(self, wrench: np.ndarray) -> float:
         """Largest row violation for an external wrench about the CoM (<= 0 allowable) [N]."""
@@ -103,6 +116,17 @@ class AllowableBaseWrenchSet:
     def contains(self, wrench: np.ndarray, tol: float = 1e-9) -> bool:
         """True when the external wrench (about the CoM, world axes) is allowable."""
         return self.margin(wrench) <= tol
+
+    def displacement(self, wrench: np.ndarray) -> np.ndarray:
+        """Base displacement [dx, dy, dz, rx, ry, rz] under an external wrench about the CoM.
+
+        Small translation of the reference point [m] and rotation [rad], world axes, from the
+        legs' stiffness; raises ValueError when no stiffness is configured.
+        """
+        if self.base_stiffness is None:
+            raise ValueError("no leg stiffness configured")
+        w_o = shift_matrix(self.com - self.reference) @ wrench
+        return np.asarray(np.linalg.solve(self.base_stiffness, w_o))
 
     @property
     def com_margin(self) -> float:
@@ -129,6 +153,8 @@ class BaseEvaluator:
         foot_tolerance: float = 1e-3,
         cache_size: int = 4,
         min_force_model: str = "exact",
+        max_base_displacement: tuple[float, float] | None = None,
+        leg_stiffness: tuple[float, float, float] | None = None,
     ) -> None:
         """Validate the parameters.
 
@@ -144,6 +170,12 @@ class BaseEvaluator:
                 >= min_normal_force; ``"reserved"``: min_normal_force is a preload on top of a
                 force in the pyramid (carries no friction; smaller set, cheaper to build, needed
                 above four feet).
+            max_base_displacement: Claim 2's metric: the largest translation [m] and rotation
+                [rad] of the base, per world axis, that an external wrench may cause; None for
+                no such bound.
+            leg_stiffness: Stiffness of each leg at its foot along world x, y, z [N/m]; needed
+                for ``max_base_displacement``. The base then sits on the feet like a rigid body on
+                springs: base stiffness ``K = sum_i Phi_i diag(k) Phi_i^T``.
 
         Raises:
             ConfigError: A parameter is out of range.
@@ -168,6 +200,31 @@ class BaseEvaluator:
                 f"'reserved' for more than {MAX_EXACT_FEET} feet (got {len(robot.feet)})",
             )
         self.min_force_model = min_force_model
+        self.max_base_displacement: tuple[float, float] | None = None
+        self.leg_stiffness: np.ndarray | None = None
+        if leg_stiffness is not None:
+            if len(leg_stiffness) != 3:
+                raise ConfigError("leg_stiffness", leg_stiffness, "3 numbers [N/m] (x, y, z)")
+            self.leg_stiffness = np.array(
+                [
+                    finite_float(f"leg_stiffness[{i}]", v, positive=True)
+                    for i, v in enumerate(leg_stiffness)
+                ]
+            )
+        if max_base_displacement is not None:
+            if len(max_base_displacement) != 2:
+                raise ConfigError(
+                    "max_base_displacement", max_base_displacement, "(translation m, rotation rad)"
+                )
+            d, r = (
+                finite_float(f"max_base_displacement[{i}]", v, positive=True)
+                for i, v in enumerate(max_base_displacement)
+            )
+            if self.leg_stiffness is None:
+                raise ConfigError(
+                    "leg_stiffness", None, "a leg stiffness [N/m] when max_base_displacement is set"
+                )
+            self.max_base_displacement = (d, r)
         self._cache: list[ContactWrenchSet] = []
         self._cache_size = cache_size
         self.contact_set_builds = 0
@@ -189,6 +246,37 @@ class BaseEvaluator:
         del self._cache[self._cache_size :]
         return built
 
+    def _rows(
+        self, contact: ContactWrenchSet, rel: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+        """Contact rows plus claim 2's displacement rows, acting on the contact wrench about o.
+
+        The displacement under an external wrench is delta = K^-1 w_ext = -K^-1 (w_c + w_grav):
+        bounding +-delta_k gives rows -+e_k K^-1 on w_c whose offsets on the end-effector wrench
+        are the limits themselves (gravity weight 0).
+        """
+        H, h = contact.H, contact.h
+        if self.leg_stiffness is None:
+            return H, h, np.ones(len(h)), None
+        K = np.zeros((6, 6))
+        k = np.diag(self.leg_stiffness)
+        for r in rel:
+            Phi = np.vstack([np.eye(3), shift_matrix(r)[3:, :3]])  # force at r -> wrench about o
+            K += Phi @ k @ Phi.T
+        if self.max_base_displacement is None:
+            return H, h, np.ones(len(h)), _ro(K)
+        d, rot = self.max_base_displacement
+        C = np.linalg.inv(K)
+        D = np.vstack([-C, C])
+        limits = np.concatenate([np.full(3, d), np.full(3, rot), np.full(3, d), np.full(3, rot)])
+        norms = np.linalg.norm(D, axis=1)
+        rows = np.vstack([H, D / norms[:, None]])
+        offsets = np.concatenate([h, limits / norms])
+        weight = np.concatenate([np.ones(len(h)), np.zeros(len(limits))])
+        for a in (rows, offsets, weight):
+            a.setflags(write=False)
+        return rows, offsets, weight, _ro(K)
+
     def evaluate(self, state: RobotState) -> AllowableBaseWrenchSet:
         """The allowable base wrench set at ``state``.
 
@@ -202,10 +290,10 @@ class BaseEvaluator:
         m, c = state.mass, state.com
         gravity_force = m * GRAVITY
         w_grav = np.concatenate([gravity_force, np.cross(c - o, gravity_force)])
-        H = contact.H
-        # the contact wrench about o is -(w_ext + w_grav); it must satisfy H w <= h_c.
-        h = contact.h + H @ w_grav
-        A = -H @ shift_matrix(c - o)
+        rows, row_offsets, weight, K = self._rows(contact, feet - o)
+        # the contact wrench about o is -(w_ext + w_grav); contact rows: H w <= h_c
+        h = row_offsets + weight * (rows @ w_grav)
+        A = -rows @ shift_matrix(c - o)
         polygon = support_polygon(feet[:, :2])
         base = AllowableBaseWrenchSet(
             A=_ro(A),
@@ -219,6 +307,10 @@ class BaseEvaluator:
             offset=_ro(h.copy()),
             friction=self.friction,
             min_normal_force=self.min_normal_force,
+            rows=rows,
+            row_offsets=row_offsets,
+            gravity_weight=weight,
+            base_stiffness=K,
         )
         worst = float(np.min(h))
         if worst < -FEASIBILITY_TOL:

@@ -185,7 +185,7 @@ def joint_torque_rows(
     Returns:
         ``(A, b, N)``: unit rows (m, n_arm), offsets (m,) [N m], and N = pinv(J^T).
     """
-    H = base.contact_set.H
+    H = base.rows
     N = wrench_map(J)
     # H S(r) N with S(r) [f; n] = [f; n + r x f]: the small 6x6 product first, then one m x 6
     SN = N.copy()
@@ -204,7 +204,7 @@ def joint_torque_rows(
         ]
     )
     ag = A_base @ g
-    b_base = base.contact_set.h + H @ w_grav + ag
+    b_base = base.row_offsets + base.gravity_weight * (H @ w_grav) + ag
     if base_fraction != 1.0:
         b_base = ag + base_fraction * (b_base - ag)
     norms = np.sqrt(np.einsum("ij,ij->i", A_base, A_base))
@@ -227,9 +227,10 @@ class TorqueRows:
     def __init__(self, base: AllowableBaseWrenchSet, torque_limits: np.ndarray) -> None:
         """Allocate for ``base``'s stance and the actuator limits [N m]."""
         self.base = base
-        H = base.contact_set.H
+        H = base.rows
         m, n = H.shape[0], torque_limits.shape[0]
-        self._H, self._h, self._m, self._n = H, base.contact_set.h, m, n
+        self._H, self._h, self._m, self._n = H, base.row_offsets, m, n
+        self._sign = base.gravity_weight
         self._mg = base.mass * GRAVITY
         self._ref = base.reference
         self.A = np.empty((m + 2 * n, n))
@@ -259,7 +260,7 @@ class TorqueRows:
         A_base = P[:, :n]
         inv = 1.0 / np.maximum(np.sqrt(np.einsum("ij,ij->i", A_base, A_base)), 1e-12)
         np.multiply(A_base, inv[:, None], out=self.A[:m])
-        self.b[:m] = (A_base @ g + fraction * (self._h + P[:, n])) * inv
+        self.b[:m] = (A_base @ g + fraction * (self._h + self._sign * P[:, n])) * inv
         return self.A, self.b
 
 
@@ -351,6 +352,8 @@ def torque_limit_model(
     friction_sides: int = 8,
     kind: str = "polytope",
     min_force_model: str = "exact",
+    max_base_displacement: tuple[float, float] | None = None,
+    leg_stiffness: tuple[float, float, float] | None = None,
 ) -> TorqueLimitModel:
     """Joint-torque-limit model of ``robot`` at configuration ``q``.
 
@@ -366,6 +369,9 @@ def torque_limit_model(
         kind: ``"polytope"`` (exact, default) or ``"ellipsoid"``.
         min_force_model: ``"exact"`` (default) or ``"reserved"``, see
             :class:`~steadyarm.stabilizer.base_evaluator.BaseEvaluator`.
+        max_base_displacement: Claim 2's metric, (translation [m], rotation [rad]) per axis;
+            None (default) for none.
+        leg_stiffness: Leg stiffness at the feet [N/m] (x, y, z); default: the robot config's.
 
     Raises:
         ConfigError: A parameter or ``q`` is invalid.
@@ -379,5 +385,7 @@ def torque_limit_model(
         friction_sides=friction_sides,
         foot_tolerance=0.0,
         min_force_model=min_force_model,
+        max_base_displacement=max_base_displacement,
+        leg_stiffness=leg_stiffness if leg_stiffness is not None else robot.config.leg_stiffness,
     )
     return TorqueModeler(robot, evaluator, kind).build(robot.evaluate(q))

@@ -177,3 +177,54 @@ def test_contact_set_is_rebuilt_only_when_feet_move() -> None:
     q3[idx] += 0.2  # a leg moves its foot
     ev.evaluate(robot.evaluate(q3))
     assert ev.contact_set_builds == 2
+
+
+def test_displacement_metric_bounds_a_low_push_by_translation(tmp_path: Path) -> None:
+    """Claim 2: a push at the feet plane moves the base F / (4 k): limit 4 k d_max."""
+    k, d_max = 2.0e4, 0.002
+    robot = box_robot(tmp_path, 0.4, 0.3, 0.101)  # arm tip 1 mm above the feet plane
+    model = torque_limit_model(
+        robot,
+        standing_q(robot),
+        friction=3.0,
+        min_normal_force=0.0,
+        max_base_displacement=(d_max, 1.0),
+        leg_stiffness=(k, k, k),
+    )
+    assert model.max_ee_force(np.array([1.0, 0.0, 0.0])) == pytest.approx(4 * k * d_max, rel=2e-3)
+
+
+def test_displacement_metric_bounds_a_high_push_by_rotation(tmp_path: Path) -> None:
+    """Claim 2: a push at height h pitches the base F h / (4 k a^2): limit 4 k a^2 rot / h."""
+    k, a, h, rot = 2.0e4, 0.4, 0.8, 0.002
+    robot = box_robot(tmp_path, a, 0.3, h)
+    model = torque_limit_model(
+        robot,
+        standing_q(robot),
+        friction=3.0,
+        min_normal_force=0.0,
+        max_base_displacement=(1.0, rot),
+        leg_stiffness=(k, k, k),
+    )
+    expected = 4 * k * a**2 * rot / h
+    assert expected < robot.mass * G * a / h  # the metric binds before tipping
+    assert model.max_ee_force(np.array([1.0, 0.0, 0.0])) == pytest.approx(expected, rel=1e-6)
+    delta = model.base_set.displacement(
+        -shift_matrix(model.state.ee_point - model.state.com) @ np.array([expected, 0, 0, 0, 0, 0])
+    )
+    assert abs(delta[4]) == pytest.approx(rot, rel=1e-6)
+
+
+def test_displacement_metric_needs_a_stiffness() -> None:
+    """max_base_displacement without a leg stiffness names the missing field."""
+    from steadyarm import ConfigError, load_robot
+
+    robot = load_robot("spot-arm")
+    with pytest.raises(ConfigError, match="leg_stiffness"):
+        torque_limit_model(
+            robot,
+            robot.pose(),
+            friction=0.6,
+            min_normal_force=0.0,
+            max_base_displacement=(0.01, 0.01),
+        )
