@@ -126,13 +126,13 @@ def exact_facets(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
         for i, d in enumerate(pattern):
             R = rows[(i, d)]
             n_opt = R.shape[0]
-            Y = np.repeat(X, n_opt, axis=0)
+            Y = np.broadcast_to(X[:, None, :], (X.shape[0], n_opt, X.shape[1]))
             for r in range(d):
+                # wedge every combination so far with row r of every option of this foot
                 src, comp, sign, scatter = _WEDGE[grade]
-                V = np.tile(R[:, r, :], (X.shape[0], 1))
-                Y = (Y[:, src] * V[:, comp] * sign) @ scatter
+                Y = (Y[:, :, src] * (R[None, :, r, comp] * sign)) @ scatter
                 grade += 1
-            X = Y
+            X = Y.reshape(-1, Y.shape[2])
             choice = np.concatenate(
                 [np.repeat(choice, n_opt, axis=0), np.tile(np.arange(n_opt), len(choice))[:, None]],
                 axis=1,
@@ -141,25 +141,34 @@ def exact_facets(points: np.ndarray, edges: np.ndarray) -> np.ndarray:
         norm = np.linalg.norm(a, axis=1)
         keep = norm > 1e-12  # five independent directions
         a, choice = a[keep] / norm[keep, None], choice[keep]
-        for orientation in (1.0, -1.0):
-            s = orientation * a
-            vals = s @ G.T
-            good = np.all(vals <= _TOL, axis=1)  # in the polar of the cone: bounded support
-            per_foot = vals.reshape(len(s), n, k)
+        vals = a @ G.T
+        # one product serves both orientations: -a has values -vals
+        for orientation, good in (
+            (1.0, np.all(vals <= _TOL, axis=1)),
+            (-1.0, np.all(vals >= -_TOL, axis=1)),
+        ):
+            if not np.any(good):
+                continue  # not in the polar of the cone: the support is unbounded
+            idx = np.flatnonzero(good)
+            per_foot = (orientation * vals[idx]).reshape(len(idx), n, k)
             best = per_foot.max(axis=2)
+            ok = np.ones(len(idx), dtype=bool)
             for i, d in enumerate(pattern):
-                check = options[d][1][choice[:, i]]
+                check = options[d][1][choice[idx, i]]
                 has = check >= 0
                 if np.any(has):
-                    v = per_foot[np.arange(len(s)), i, np.maximum(check, 0)]
-                    good &= ~has | (v >= best[:, i] - _TOL)  # the bottom edge maximises a
-            found.append(s[good])
+                    v = per_foot[np.arange(len(idx)), i, np.maximum(check, 0)]
+                    ok &= ~has | (v >= best[:, i] - _TOL)  # the bottom edge maximises a
+            found.append(orientation * a[idx[ok]])
     if not found:
         return np.zeros((0, DIM))
     H = np.concatenate(found)
     if H.shape[0] == 0:
         return H
-    H = np.unique(np.round(H, 9), axis=0)
+    # coplanar feet repeat facets many times: deduplicate on the rounded rows' bytes
+    R = np.ascontiguousarray(np.round(H, 9) + 0.0)  # + 0.0 folds -0.0 into 0.0
+    _, first = np.unique(R.view(np.dtype((np.void, R.dtype.itemsize * DIM))), return_index=True)
+    H = R[np.sort(first)]
     return np.asarray(H / np.linalg.norm(H, axis=1, keepdims=True))
 
 
