@@ -13,6 +13,10 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
+	@# MuJoCo's offscreen pictures need OSMesa (Debian libosmesa6); without it the report is
+	@# still written and says why the pictures are missing.
+	@dpkg -s libosmesa6 >/dev/null 2>&1 || (apt-get update -qq && apt-get install -y -qq libosmesa6) \
+		|| echo "libosmesa6 could not be installed: the report will have no pictures"
 	MUJOCO_GL=$${MUJOCO_GL:-osmesa} $(BIN)/steadyarm demo --report report
 
 test: $(STAMP) lint typecheck pytest

@@ -43,8 +43,19 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--kind", choices=KINDS, default="polytope")
     m.add_argument("--json", action="store_true", help="print the model as JSON")
     m.add_argument("--plot", help="write a PNG plot to this file")
-    d = sub.add_parser("demo", help="the main job on the default robot, written as a report")
+    s = sub.add_parser("sim", help="run one scenario in MuJoCo")
+    s.add_argument("scenario", help="scenario YAML file (or a shipped scenario's name)")
+    s.add_argument("--limiter", choices=("on", "off"), help="override the scenario's limiter")
+    s.add_argument("--json", dest="json_path", help="write the run's metrics as JSON")
+    s.add_argument("--report", dest="report_dir", help="write an HTML report into this folder")
+    d = sub.add_parser("demo", help="every shipped scenario, limiter on and off, as a report")
     d.add_argument("--report", default="report", help="output folder (default report/)")
+    d.add_argument(
+        "--robots",
+        nargs="+",
+        default=None,
+        help="built-in robots to run (default: spot-arm, b1-z1, anymal-kinova)",
+    )
     return p
 
 
@@ -54,7 +65,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "model":
             return _model(args)
-        return _demo(Path(args.report))
+        if args.command == "sim":
+            from steadyarm.sim.cli_commands import run_sim
+
+            return run_sim(args.scenario, args.limiter, args.json_path, args.report_dir)
+        return _demo(Path(args.report), args.robots)
     except SteadyArmError as e:
         print(f"steadyarm: {type(e).__name__}: {e}", file=sys.stderr)
         return 1
@@ -99,12 +114,12 @@ def _model(args: argparse.Namespace) -> int:
     return 0
 
 
-def _demo(report: Path) -> int:
-    from steadyarm.report.demo import write_demo_report
+def _demo(report: Path, robots: list[str] | None) -> int:
+    from steadyarm.sim.cli_commands import run_demo
 
-    path = write_demo_report(report)
-    print(f"report written to {path}")
-    return 0
+    if robots is None:
+        return run_demo(report)
+    return run_demo(report, robots)
 
 
 if __name__ == "__main__":

@@ -39,6 +39,7 @@ import numpy as np
 
 from steadyarm.errors import ConfigError, SteadyArmError
 from steadyarm.limiter.contact_detector import ContactDetector, ContactThresholds
+from steadyarm.limiter.free_motion_limiter import FreeMotionLimiter
 from steadyarm.limiter.torque_adjuster import Adjustment, HighSpeedTorqueAdjuster
 from steadyarm.limiter.torque_observer import make_observer
 from steadyarm.limiter.torque_selector import TorqueSelector
@@ -158,6 +159,7 @@ class ArmController:
         max_iterations: int = 8,
         max_base_displacement: tuple[float, float] | None = None,
         leg_stiffness: tuple[float, float, float] | None = None,
+        free_motion_limit: bool = True,
     ) -> None:
         """Build both loops; every argument is checked here, none in the ticks.
 
@@ -184,6 +186,8 @@ class ArmController:
             max_iterations: Fine-step iterations of the Euclidean adjuster [-].
             max_base_displacement: Claim 2's metric (translation [m], rotation [rad]); None.
             leg_stiffness: Leg stiffness at the feet [N/m]; default: the robot config's.
+            free_motion_limit: In free motion, scale requests whose arm accelerations would push
+                the base out of its allowable set (the optional limiter of [0054]).
 
         Raises:
             ConfigError: An argument is out of range; the message names it.
@@ -220,6 +224,7 @@ class ArmController:
             raise ConfigError("thresholds", thresholds.n_arm, f"levels for {robot.n_arm} joints")
         self.detector = ContactDetector(thresholds)
         self.selector = TorqueSelector(robot.torque_limits)
+        self.free_motion = FreeMotionLimiter(robot) if free_motion_limit else None
         self.storage = TorqueStorage(storage_capacity)
         self.diagnostics = Diagnostics()
         self._limits = robot.torque_limits
@@ -354,6 +359,9 @@ class ArmController:
             )
         if not (selection.adjust or stale):
             tau = self.selector.free_motion(request)
+            if self.free_motion is not None:
+                # clip first, then scale towards b_a: the result stays within the limits
+                tau = self.free_motion.limit(q, dq, tau, entry.base_set, self.limit_fraction).tau
             self._safe_tau = tau
             return ArmCommand(
                 tau,

@@ -60,7 +60,7 @@ def test_method_400_adjusts_a_second_request_with_the_stored_optimum() -> None:
 
 def test_method_500_passes_free_motion_and_limits_contact() -> None:
     """FIG. 5: without contact the request is executed; with contact it is adjusted."""
-    ctrl = controller()
+    ctrl = controller(free_motion_limit=False)
     g = ROBOT.evaluate(Q0).gravity_torques
     ctrl.base_tick(Q0, None, t=0.0)
     big = g + np.array([60.0, -30.0, 20.0, 5.0, 5.0, 2.0])

@@ -17,6 +17,7 @@ Conventions (see ``NOTES.md``):
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -262,7 +263,10 @@ def settle(scene: Scene, q: np.ndarray | None = None) -> np.ndarray:
 
 
 def build_scene(
-    robot: Robot, options: SceneOptions | None = None, description: str | Path | None = None
+    robot: Robot,
+    options: SceneOptions | None = None,
+    description: str | Path | None = None,
+    edit_spec: Callable[[mujoco.MjSpec], None] | None = None,
 ) -> Scene:
     """Build the MuJoCo scene of ``robot``: the robot, its foot spheres, motors and a floor.
 
@@ -271,6 +275,8 @@ def build_scene(
         options: How to build the scene; defaults when None.
         description: The URDF or MJCF file ``robot`` was loaded from; needed unless the robot is
             built in (a :class:`Robot` does not keep its file path).
+        edit_spec: Called with the MuJoCo spec just before the final compile, to add task
+            geometry (walls, handles, payloads) to the world.
 
     Returns:
         The compiled scene, at MuJoCo's reference configuration (call :func:`settle`).
@@ -287,7 +293,7 @@ def build_scene(
         spec.delete(key)  # keyframes index the description's qpos and ctrl, which change here
     _lock_joints(spec, robot)
     model_pin = robot.model
-    leg_names = _leg_joint_names(robot)
+    leg_names = leg_joint_names(robot)
     arm_names = set(robot.arm_joints)
     for j in spec.joints:
         if j.type == mujoco.mjtJoint.mjJNT_FREE:
@@ -365,6 +371,8 @@ def build_scene(
         for g in spec.worldbody.geoms:
             g.contype, g.conaffinity = 1, 2
     ee_body, ee_point = locate(robot.ee_frame_id, robot.ee_offset)
+    if edit_spec is not None:
+        edit_spec(spec)
     mj_model = _compile(spec, path)
     foot_ids = np.array(
         [mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in foot_specs], dtype=int
@@ -514,7 +522,7 @@ def _lock_joints(spec: mujoco.MjSpec, robot: Robot) -> None:
         spec.delete(j)
 
 
-def _leg_joint_names(robot: Robot) -> set[str]:
+def leg_joint_names(robot: Robot) -> set[str]:
     """Joints on the path from the base to a foot frame."""
     model = robot.model
     out: set[str] = set()

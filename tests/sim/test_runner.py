@@ -1,0 +1,135 @@
+"""The simulation runner: rate checks, and short runs that show the scenarios mean something."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from steadyarm.errors import ConfigError
+from steadyarm.sim.cli_commands import run_sim
+from steadyarm.sim.runner import PassThroughController, Runner, rate_ratios, run_scenario
+from steadyarm.sim.scenario import Rates, Scenario, load_scenario, scenario_dir, scenario_from_dict
+
+HAS_CONTROLLER = importlib.util.find_spec("steadyarm.controller") is not None
+
+
+def test_rate_ratios_default() -> None:
+    """1 kHz physics, 1 kHz arm, 200 Hz base: 1 and 5 physics steps per tick."""
+    assert rate_ratios(1000, 1000, 200) == (1, 5)
+    assert rate_ratios(2000, 1000, 250) == (2, 8)
+
+
+@pytest.mark.parametrize(
+    ("rates", "field"),
+    [
+        ((1000, 300, 100), "rates.arm_hz"),
+        ((1000, 1000, 300), "rates.base_hz"),
+        ((1000, 2000, 200), "rates.arm_hz"),
+        ((1000, 500, 1000), "rates.base_hz"),
+    ],
+)
+def test_rate_ratios_must_be_integers(rates: tuple[float, float, float], field: str) -> None:
+    """A rate that does not divide the faster loop is a ConfigError naming it."""
+    with pytest.raises(ConfigError) as info:
+        rate_ratios(*rates)
+    assert info.value.field == field
+
+
+def test_runner_checks_rates_when_built() -> None:
+    """The runner refuses a 300 Hz base loop under a 1 kHz arm loop when it is built."""
+    s = scenario_from_dict(
+        {"name": "r", "robot": "spot-arm", "task": {"kind": "fast-swing"}, "limiter": False}
+    )
+    s = dataclasses.replace(s, rates=Rates(1000.0, 1000.0, 300.0))
+    with pytest.raises(ConfigError) as info:
+        Runner(s)
+    assert info.value.field == "rates.base_hz"
+
+
+def test_pass_through_clips_to_torque_limits() -> None:
+    """Limiter off sends the request, clipped only to the arm's torque limits."""
+    from steadyarm.robot import load_robot
+
+    robot = load_robot("spot-arm")
+    ctrl = PassThroughController(robot, friction=0.6, min_normal_force=15.0)
+    request = np.array([500.0, -500.0, 1.0, 0.0, 0.0, 0.0])
+    q = robot.pose()
+    cmd = ctrl.arm_tick(q, np.zeros(robot.model.nv), request, np.zeros(6))
+    assert np.allclose(cmd.tau, np.clip(request, -robot.torque_limits, robot.torque_limits))
+    assert not cmd.adjusted and not cmd.contact
+
+
+def _heavy_push(limiter: bool) -> Scenario:
+    s = load_scenario(scenario_dir() / "push-wall.yaml").with_limiter(limiter)
+    params = dict(s.task.params, push_force=250.0, ramp_time=0.5)
+    return dataclasses.replace(
+        s,
+        duration=1.6,
+        settle_time=0.3,
+        task=dataclasses.replace(s.task, params=params),
+    )
+
+
+def test_push_wall_without_limiter_upsets_spot() -> None:
+    """Limiter off, a push beyond the quasi-static limit tips or slides Spot."""
+    r = run_scenario(_heavy_push(False))
+    m = r.metrics
+    assert m.failed, m
+    assert set(m.failure) & {"tip", "slip", "lift"}
+    assert m.peak_ee_force_N > m.quasi_static_limit_N
+    assert m.model_violations > 0
+    assert r.trace.ee_force[:, 0].max() > 0  # the wall is pushed along +x
+
+
+@pytest.mark.skipif(not HAS_CONTROLLER, reason="steadyarm.controller not available")
+def test_push_wall_with_limiter_holds() -> None:
+    """Limiter on, the same push leaves Spot standing and uses most of the margin."""
+    r = run_scenario(_heavy_push(True))
+    m = r.metrics
+    assert not m.failed, m
+    assert m.model_violations == 0
+    assert m.ticks_adjusted > 0
+    assert m.limit_fraction_used > 0.8 * r.scenario.limiter.limit_fraction
+
+
+def test_payload_force_is_its_weight() -> None:
+    """Holding a 5 kg payload still, the hand exerts about its weight upward."""
+    s = load_scenario(scenario_dir() / "lift-payload.yaml").with_limiter(False)
+    params = dict(s.task.params, lift_height=0.0, grasp_time=0.1)
+    s = dataclasses.replace(
+        s, duration=1.0, settle_time=0.2, task=dataclasses.replace(s.task, params=params)
+    )
+    r = run_scenario(s)
+    late = r.trace.t > 0.6
+    F = r.trace.ee_force[late].mean(axis=0)
+    assert np.allclose(F, [0.0, 0.0, 5.0 * 9.81], atol=2.0)
+
+
+def test_run_sim_writes_json_and_report(tmp_path: Path) -> None:
+    """`steadyarm sim` writes the run's JSON and an HTML report; a held run exits 0."""
+    path = tmp_path / "swing.yaml"
+    path.write_text(
+        "name: short-swing\nrobot: spot-arm\ntask: {kind: fast-swing, amplitude: 0.05}\n"
+        "duration: 0.4\nsettle_time: 0.2\n"
+    )
+    out = tmp_path / "run.json"
+    code = run_sim(path, "off", out, tmp_path / "report")
+    assert code == 0
+    data = json.loads(out.read_text())
+    assert data["schema"] == "steadyarm.sim/1"
+    assert data["limiter"] == "off"
+    assert not data["metrics"]["failed"]
+    assert (tmp_path / "report" / "index.html").is_file()
+    assert (tmp_path / "report" / "sim.json").is_file()
+
+
+def test_run_sim_bad_scenario_is_exit_1(tmp_path: Path) -> None:
+    """A scenario with an unknown key exits 1 with the field named on stderr."""
+    path = tmp_path / "bad.yaml"
+    path.write_text("name: b\nrobot: spot-arm\ntask: {kind: push-wall}\ncolour: red\n")
+    assert run_sim(path, None, None, None) == 1

@@ -1,0 +1,116 @@
+"""Scenario YAML: the shipped files load, and every wrong key or value names its field."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from steadyarm.errors import ConfigError
+from steadyarm.sim.scenario import (
+    TASK_KINDS,
+    TASK_PARAMETERS,
+    load_scenario,
+    scenario_from_dict,
+    shipped_scenarios,
+)
+
+BASE: dict[str, Any] = {
+    "name": "t",
+    "robot": "spot-arm",
+    "task": {"kind": "push-wall"},
+}
+
+
+def _with(**changes: Any) -> dict[str, Any]:
+    raw = dict(BASE)
+    raw.update(changes)
+    return raw
+
+
+def test_every_task_kind_is_shipped() -> None:
+    """Each task kind has a shipped scenario file that loads."""
+    kinds = {load_scenario(p).task.kind for p in shipped_scenarios()}
+    assert kinds == set(TASK_KINDS)
+
+
+def test_defaults_are_filled_in() -> None:
+    """A minimal scenario gets every task parameter's default and the limiter on."""
+    s = scenario_from_dict(BASE)
+    assert set(s.task.params) == set(TASK_PARAMETERS["push-wall"])
+    assert s.limiter.enabled and s.limiter.limit_fraction == 0.85
+    assert (s.rates.physics_hz, s.rates.arm_hz, s.rates.base_hz) == (1000, 1000, 200)
+
+
+def test_limiter_on_off_shorthand(tmp_path: Path) -> None:
+    """`limiter: off` in YAML (a boolean in YAML 1.1) switches the limiter off."""
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(BASE) + "limiter: off\n")
+    assert not load_scenario(path).limiter.enabled
+
+
+def test_direction_is_normalised() -> None:
+    """A push direction is stored as a unit vector."""
+    s = scenario_from_dict(_with(task={"kind": "push-wall", "direction": [2, 0, 0]}))
+    assert s.task.params["direction"] == (1.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("raw", "field"),
+    [
+        (_with(colour="red"), "colour"),
+        (_with(robot="no-such-robot"), "robot"),
+        (_with(robot={"description": "x.urdf"}), "robot.config"),
+        (_with(task={"kind": "dance"}), "task.kind"),
+        (_with(task={"kind": "push-wall", "wall_distanse": 0.1}), "task.wall_distanse"),
+        (_with(task={"kind": "push-wall", "wall_distance": -0.1}), "task.wall_distance"),
+        (_with(task={"kind": "push-wall", "direction": [0, 0, 0]}), "task.direction"),
+        (_with(task={"kind": "lift-payload", "payload_mass": "heavy"}), "task.payload_mass"),
+        (_with(friction=0), "friction"),
+        (_with(duration=float("nan")), "duration"),
+        (_with(settle_time=5.0, duration=1.0), "settle_time"),
+        (_with(seed=-1), "seed"),
+        (_with(limiter={"limit_fraction": 1.5}), "limiter.limit_fraction"),
+        (_with(limiter={"projection": "nearest"}), "limiter.projection"),
+        (_with(limiter={"enabled": "yes please"}), "limiter.enabled"),
+        (_with(rates={"physics_hz": 500}), "rates.physics_hz"),
+        (_with(rates={"arm_khz": 1}), "rates.arm_khz"),
+        (_with(impedance={"stiffness": [1, 2]}), "impedance.stiffness"),
+        (_with(start_pose={"pose": 3}), "start_pose.pose"),
+        (_with(faults=[{"kind": "sensor_dropout"}]), "faults[0].kind"),
+    ],
+)
+def test_errors_name_the_field(raw: dict[str, Any], field: str) -> None:
+    """A wrong key or value raises ConfigError naming the field."""
+    with pytest.raises(ConfigError) as info:
+        scenario_from_dict(raw)
+    assert info.value.field == field
+
+
+def test_missing_required_key() -> None:
+    """A scenario without a task names `task` as missing."""
+    raw = dict(BASE)
+    del raw["task"]
+    with pytest.raises(ConfigError) as info:
+        scenario_from_dict(raw)
+    assert info.value.field == "task"
+
+
+def test_relative_robot_paths(tmp_path: Path) -> None:
+    """Robot files are looked up relative to the scenario file."""
+    (tmp_path / "r.xml").write_text("<mujoco/>")
+    (tmp_path / "r.yaml").write_text("{}")
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(_with(robot={"description": "r.xml", "config": "r.yaml"})))
+    s = load_scenario(path)
+    assert s.robot.description == tmp_path / "r.xml"
+    assert s.robot.label == "r"
+
+
+def test_unreadable_file(tmp_path: Path) -> None:
+    """A missing file is a ConfigError naming the scenario."""
+    with pytest.raises(ConfigError) as info:
+        load_scenario(tmp_path / "missing.yaml")
+    assert info.value.field == "scenario"
