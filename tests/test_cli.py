@@ -43,10 +43,28 @@ def test_negative_friction_is_a_usage_error() -> None:
     assert info.value.code == 2
 
 
-def test_demo_writes_report(tmp_path: Path) -> None:
-    """The demo writes index.html, models.json and PNGs."""
-    assert main(["demo", "--report", str(tmp_path)]) == 0
+def test_model_report_writes_every_builtin(tmp_path: Path) -> None:
+    """The model part of the demo writes index.html, models.json and PNGs."""
+    from steadyarm.report.demo import write_demo_report
+
+    write_demo_report(tmp_path)
     assert (tmp_path / "index.html").exists()
     models = json.loads((tmp_path / "models.json").read_text())["models"]
     assert len(models) >= 3
     assert list(tmp_path.glob("*.png"))
+
+
+def test_sim_command_runs_a_short_scenario(tmp_path: Path) -> None:
+    """The sim command runs a scenario file and writes its JSON."""
+    from steadyarm.sim.scenario import scenario_dir
+
+    text = (scenario_dir() / "push-wall.yaml").read_text()
+    text = text.replace("duration: 4.0", "duration: 0.4").replace(
+        "settle_time: 0.5", "settle_time: 0.2"
+    )
+    path = tmp_path / "short.yaml"
+    path.write_text(text)
+    out = tmp_path / "run.json"
+    assert main(["sim", str(path), "--limiter", "on", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["schema"] == "steadyarm.sim/1" and data["limiter"] == "on"
