@@ -29,6 +29,7 @@ from scipy.optimize import linprog
 from steadyarm.robot import GRAVITY, Robot, RobotState, load_robot
 from steadyarm.sim import SceneOptions, build_scene, settle
 from steadyarm.sim.force_ramp import FailureCriteria, ForceRamp, run_force_ramp
+from steadyarm.sim.stance import StanceGains
 
 DIRECTIONS = {
     "+x": np.array([1.0, 0.0, 0.0]),
@@ -95,12 +96,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--slip", type=float, default=0.005, help="slip threshold [m] (0.02: whole-base sliding)"
     )
+    parser.add_argument(
+        "--soft",
+        action="store_true",
+        help="the stock Menagerie leg gains (kp 500, kv 40) instead of the stiff stance",
+    )
     args = parser.parse_args(argv)
+    gains = StanceGains(leg_kp=500.0, leg_kv=40.0) if args.soft else StanceGains()
     settle_time, ramp_time = (0.5, 3.0) if args.quick else (1.0, 5.0)
     print(
         f"friction {FRICTION}, f_min {MIN_NORMAL_FORCE} N, ramp 0 -> 2 x predicted over "
         f"{ramp_time} s after {settle_time} s; failure: lift > 5 mm, slip > "
-        f"{1000 * args.slip:g} mm, tilt > 3 deg"
+        f"{1000 * args.slip:g} mm, tilt > 3 deg; legs kp {gains.leg_kp:g} kv {gains.leg_kv:g}"
     )
     header = (
         f"{'robot':14s} {'pose':15s} {'dir':3s} {'sim [N]':>8s} {'model [N]':>9s} "
@@ -133,7 +140,9 @@ def main(argv: list[str] | None = None) -> None:
                     continue
                 ramp = ForceRamp(d, 2.0 * predicted, settle_time, ramp_time)
                 t0 = time.perf_counter()
-                res = run_force_ramp(scene, q, ramp, criteria=FailureCriteria(slip=args.slip))
+                res = run_force_ramp(
+                    scene, q, ramp, criteria=FailureCriteria(slip=args.slip), gains=gains
+                )
                 total_wall += time.perf_counter() - t0
                 total_sim += res.sim_time
                 ratio = res.failure_force / predicted if res.failed else math.nan
