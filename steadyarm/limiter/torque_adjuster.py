@@ -17,7 +17,7 @@ inside, flagged as not exact).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,9 +28,8 @@ from steadyarm.stabilizer.torque_optimizer import PROJECTIONS, OptimizedTorque, 
 TOL = 1e-9
 
 
-@dataclass(frozen=True)
-class Adjustment:
-    """One tick's adjustment.
+class Adjustment(NamedTuple):
+    """One tick's adjustment (a NamedTuple: built every tick, cheaper than a dataclass).
 
     Attributes:
         tau: Adjusted torques, inside the model [N m].
@@ -84,9 +83,11 @@ class HighSpeedTorqueAdjuster:
             request: Requested torques (n,) [N m].
             stored: The stored optimum closest to the request, or None.
         """
-        viol = A @ request - b
-        if np.max(viol) <= 0.0:
-            return Adjustment(request, request, False, True, 0, float(np.max(viol)))
+        viol = A @ request
+        viol -= b
+        worst = int(viol.argmax())
+        if viol[worst] <= 0.0:
+            return Adjustment(request, request, False, True, 0, float(viol[worst]))
         if self.projection == "task":
             return self._task(A, b, g, request, stored)
         return self._euclidean(A, b, g, request, viol, stored)
@@ -128,7 +129,19 @@ class HighSpeedTorqueAdjuster:
         n = A.shape[1]
         active = list(stored.active) if stored is not None and stored.active else []
         if not active:
-            active = [int(np.argmax(viol))]
+            active = [int(viol.argmax())]
+        if len(active) == 1:
+            # the common case, inline: projection onto one (unit) row's hyperplane
+            i = active[0]
+            a = A[i]
+            lam1 = float(a @ request - b[i])
+            if lam1 >= -TOL:
+                x = request - lam1 * a
+                v = A @ x
+                v -= b
+                j = int(v.argmax())
+                if v[j] <= TOL:
+                    return Adjustment(x, x, True, True, 0, float(v[j]))
         x, lam = _face_projection(A, b, request, active)
         coarse = x
         for it in range(1, self.max_iterations + 1):
