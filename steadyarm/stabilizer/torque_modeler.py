@@ -149,7 +149,7 @@ def wrench_map(J: np.ndarray) -> np.ndarray:
         # the square case: an LU solve is 3x cheaper than the SVD; fall back near singularities
         try:
             N = np.linalg.inv(J.T)
-            if np.max(np.abs(N)) < 1e6:
+            if np.abs(N).max() < 1e6:
                 return N
         except np.linalg.LinAlgError:
             pass
