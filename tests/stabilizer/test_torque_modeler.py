@@ -29,13 +29,13 @@ def lp_contains(model: TorqueLimitModel, tau: np.ndarray) -> bool:
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_contains_agrees_with_lp_on_random_torques(name: str) -> None:
-    """contains(tau) equals the LP's verdict on 1500 random torques around the boundary."""
+    """contains(tau) equals the LP's verdict on 2500 random torques around the boundary."""
     robot = robot_named(name)
     model = torque_limit_model(robot, robot.pose(), friction=0.6, min_normal_force=15.0)
     rng = np.random.default_rng(7)
     g = model.gravity_torques
     n_in = n_out = 0
-    for _ in range(1500):
+    for _ in range(2500):
         d = rng.normal(size=robot.n_arm)
         d /= np.linalg.norm(d)
         s = model.polytope.ray_limit(g, d) * rng.uniform(0.5, 1.5)
@@ -47,7 +47,7 @@ def test_contains_agrees_with_lp_on_random_torques(name: str) -> None:
         assert ours == lp_contains(model, tau), (tau, margin)
         n_in += ours
         n_out += not ours
-    assert n_in > 300 and n_out > 300
+    assert n_in > 800 and n_out > 800
 
 
 @pytest.mark.parametrize("name", ROBOTS)
