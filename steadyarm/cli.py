@@ -56,6 +56,9 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="built-in robots to run (default: spot-arm, b1-z1, anymal-kinova)",
     )
+    d.add_argument("--no-faults", action="store_true", help="skip the fault-injection runs")
+    f = sub.add_parser("faults", help="the fault-injection scenarios on spot-arm, as a report")
+    f.add_argument("--report", default="report/faults", help="output folder")
     return p
 
 
@@ -69,7 +72,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             from steadyarm.sim.cli_commands import run_sim
 
             return run_sim(args.scenario, args.limiter, args.json_path, args.report_dir)
-        return _demo(Path(args.report), args.robots)
+        if args.command == "faults":
+            from steadyarm.sim.cli_commands import run_fault_demo
+
+            return run_fault_demo(args.report)
+        return _demo(Path(args.report), args.robots, not args.no_faults)
     except SteadyArmError as e:
         print(f"steadyarm: {type(e).__name__}: {e}", file=sys.stderr)
         return 1
@@ -114,12 +121,10 @@ def _model(args: argparse.Namespace) -> int:
     return 0
 
 
-def _demo(report: Path, robots: list[str] | None) -> int:
-    from steadyarm.sim.cli_commands import run_demo
+def _demo(report: Path, robots: list[str] | None, faults: bool) -> int:
+    from steadyarm.sim.cli_commands import DEMO_ROBOT, OTHER_ROBOTS, run_demo
 
-    if robots is None:
-        return run_demo(report)
-    return run_demo(report, robots)
+    return run_demo(report, robots or (DEMO_ROBOT, *OTHER_ROBOTS), faults=faults)
 
 
 if __name__ == "__main__":

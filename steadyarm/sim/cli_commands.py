@@ -1,9 +1,12 @@
 """The ``steadyarm sim`` and ``steadyarm demo`` commands, as functions the CLI calls.
 
 ``run_sim(SCENARIO.yaml, limiter, json_path, report_dir)`` runs one scenario;
-``run_demo(report_dir)`` runs every shipped scenario on ``spot-arm`` with the limiter on and off
-and writes the report. Both return an exit code (0 ok, 1 a steadyarm error, 3 a run failed
-with the limiter on) and print one summary line per run.
+``run_demo(report_dir)`` runs every shipped scenario on each robot with the limiter on and off,
+then the fault-injection scenarios on ``spot-arm``, and writes the report;
+``run_fault_demo(report_dir)`` runs only the fault-injection scenarios (and the nominal runs
+they are compared with). They return an exit code (0 ok, 1 a steadyarm error, 3 a run without
+injected faults failed with the limiter on; a fault run that fails is a result, not an error)
+and print one summary line per run.
 """
 
 from __future__ import annotations
@@ -20,7 +23,14 @@ from tqdm import tqdm
 from steadyarm.errors import ConfigError, SteadyArmError
 from steadyarm.sim.metrics import CONTACT_FORCE
 from steadyarm.sim.runner import RunResult, run_scenario
-from steadyarm.sim.scenario import RobotSpec, Scenario, load_scenario, shipped_scenarios
+from steadyarm.sim.scenario import (
+    RobotSpec,
+    Scenario,
+    load_scenario,
+    scenario_dir,
+    shipped_fault_scenarios,
+    shipped_scenarios,
+)
 
 DEMO_ROBOT = "spot-arm"
 OTHER_ROBOTS = ("b1-z1", "anymal-kinova")
@@ -49,7 +59,8 @@ def run_sim(
     """``steadyarm sim SCENARIO.yaml [--limiter on|off] [--json FILE] [--report DIR]``.
 
     Args:
-        scenario_path: The scenario YAML file, or the name of a shipped one (``push-wall``).
+        scenario_path: The scenario YAML file, or the name of a shipped one (``push-wall``,
+            ``push-wall-friction``).
         limiter: ``"on"`` or ``"off"`` to override the file's setting; None keeps it.
         json_path: Write the run's JSON (schema ``steadyarm.sim/1``) here; ``"-"`` prints it.
         report_dir: Write an HTML report into this folder.
@@ -61,7 +72,7 @@ def run_sim(
     try:
         path = Path(scenario_path)
         if not path.exists():
-            by_name = {p.stem: p for p in shipped_scenarios()}
+            by_name = {p.stem: p for p in [*shipped_scenarios(), *shipped_fault_scenarios()]}
             path = by_name.get(str(scenario_path), path)  # a shipped scenario by its name
         scenario = load_scenario(path)
         if limiter is not None:
@@ -99,33 +110,119 @@ def demo_scenarios(robots: Sequence[str] = (DEMO_ROBOT,)) -> list[Scenario]:
     return out
 
 
+def fault_scenarios(robot: str = DEMO_ROBOT) -> list[Scenario]:
+    """The shipped fault-injection scenarios on ``robot``, as their files set them."""
+    return [
+        dataclasses.replace(load_scenario(p), robot=RobotSpec(name=robot))
+        for p in shipped_fault_scenarios()
+    ]
+
+
+def _run_all(scenarios: Sequence[Scenario], desc: str) -> list[RunResult]:
+    results = []
+    for s in tqdm(scenarios, desc=desc, unit="run"):
+        r = run_scenario(s, progress=True)
+        tqdm.write(_summary(r))
+        results.append(r)
+    return results
+
+
+def _nominal_scenarios(faulty: Sequence[Scenario]) -> list[Scenario]:
+    """The shipped scenario of each task the fault scenarios use, on their robot, limiter on."""
+    out = []
+    for key in dict.fromkeys((s.task.kind, s.robot.label) for s in faulty):
+        kind, robot = key
+        path = scenario_dir() / f"{kind}.yaml"
+        if path.is_file():
+            s = dataclasses.replace(load_scenario(path), robot=RobotSpec(name=robot))
+            out.append(s.with_limiter(True))
+    return out
+
+
+def _fault_lines(fault_runs: Sequence[RunResult], results: Sequence[RunResult]) -> str:
+    from steadyarm.report.sim_report import explain_fault_run, nominal_run
+
+    return "\n".join(
+        f"  {r.scenario.name}: {explain_fault_run(r, nominal_run(r, results))}" for r in fault_runs
+    )
+
+
+def run_fault_demo(report_dir: str | Path = "report/faults", robot: str = DEMO_ROBOT) -> int:
+    """The fault-injection scenarios on ``robot`` (limiter on) and the nominal runs of their tasks.
+
+    Writes ``DIR/index.html`` (the fault-injection table and plots) and ``DIR/sim.json``
+    (``runs``: the nominal runs; ``fault_runs``: each with ``held`` and ``why``), and prints
+    one line per fault run.
+
+    Returns:
+        0 when the runs completed and every nominal run held (a fault run that fails is a
+        result), 3 when a nominal run failed, 1 on a steadyarm error.
+    """
+    from steadyarm.report.sim_report import write_sim_report
+
+    try:
+        faulty = fault_scenarios(robot)
+        wall0 = time.perf_counter()
+        nominal = _run_all(_nominal_scenarios(faulty), "nominal runs")
+        fault_runs = _run_all(faulty, "fault runs")
+        wall = time.perf_counter() - wall0
+        print("fault injection:\n" + _fault_lines(fault_runs, nominal))
+        index = write_sim_report(
+            nominal,
+            report_dir,
+            title="steadyarm: fault injection in MuJoCo",
+            intro=f"<p>{len(nominal)} nominal and {len(fault_runs)} fault runs on {robot}, "
+            f"wall time {wall:.0f} s.</p>",
+            pictures=False,
+            fault_results=fault_runs,
+        )
+        print(f"fault-injection report: {index}")
+    except SteadyArmError as e:
+        print(f"steadyarm: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
+    return 3 if any(r.metrics.failed for r in nominal) else 0
+
+
 def run_demo(
-    report_dir: str | Path = "report", robots: Sequence[str] = (DEMO_ROBOT, *OTHER_ROBOTS)
+    report_dir: str | Path = "report",
+    robots: Sequence[str] = (DEMO_ROBOT, *OTHER_ROBOTS),
+    faults: bool = True,
 ) -> int:
     """``steadyarm demo [--report DIR]``: the shipped scenarios, limiter on and off.
 
-    Spot with arm first, then the other built-in robots (``robots``).
+    Spot with arm first, then the other built-in robots (``robots``); then, when ``faults`` and
+    ``spot-arm`` is among the robots, the fault-injection scenarios on ``spot-arm`` (limiter
+    on; a table in the simulation report).
 
     Writes ``DIR/index.html`` (the model report of the built-in robots, with a link to the
     simulation), ``DIR/sim/index.html`` and ``DIR/sim/sim.json``.
 
     Returns:
-        0 when every limiter-on run held, 3 otherwise, 1 on a steadyarm error.
+        0 when every limiter-on run without injected faults held, 3 otherwise, 1 on a
+        steadyarm error.
     """
     from steadyarm.report.sim_report import write_sim_report
 
     folder = Path(report_dir)
     try:
         scenarios = demo_scenarios(robots)
-        results = []
         wall0 = time.perf_counter()
-        for s in tqdm(scenarios, desc="scenarios", unit="run"):
-            r = run_scenario(s, progress=True)
-            tqdm.write(_summary(r))
-            results.append(r)
-        intro = _demo_intro(results, time.perf_counter() - wall0)
+        results = _run_all(scenarios, "scenarios")
+        wall = time.perf_counter() - wall0
+        fault_runs: list[RunResult] = []
+        fault_wall = 0.0
+        if faults and DEMO_ROBOT in robots:
+            wall1 = time.perf_counter()
+            fault_runs = _run_all(fault_scenarios(DEMO_ROBOT), "fault scenarios")
+            fault_wall = time.perf_counter() - wall1
+            print("fault injection:\n" + _fault_lines(fault_runs, results))
+        intro = _demo_intro(results, wall, fault_runs, fault_wall)
         index = write_sim_report(
-            results, folder / "sim", title="steadyarm demo: MuJoCo simulation", intro=intro
+            results,
+            folder / "sim",
+            title="steadyarm demo: MuJoCo simulation",
+            intro=intro,
+            fault_results=fault_runs,
         )
         print(f"simulation report: {index}")
         try:
@@ -149,7 +246,12 @@ def run_demo(
     return 3 if failed else 0
 
 
-def _demo_intro(results: list[RunResult], wall: float) -> str:
+def _demo_intro(
+    results: list[RunResult],
+    wall: float,
+    fault_runs: Sequence[RunResult] = (),
+    fault_wall: float = 0.0,
+) -> str:
     lines = []
     for robot in dict.fromkeys(r.scenario.robot.label for r in results):
         mine = [r for r in results if r.scenario.robot.label == robot]
@@ -183,5 +285,13 @@ def _demo_intro(results: list[RunResult], wall: float) -> str:
         "impedance whose target lies behind the wall, beyond the handle or below the table, "
         "so it asks for more than the base can carry.</p><ul>"
         + "".join(lines)
-        + f"</ul><p>Total wall time {wall:.0f} s.</p>"
+        + f"</ul><p>Total wall time {wall:.0f} s"
+        + (
+            f"; then {len(fault_runs)} fault-injection runs on {DEMO_ROBOT}, "
+            f"{sum(not r.metrics.failed for r in fault_runs)} of them held, in {fault_wall:.0f} s "
+            "(<a href='#fault-injection'>table</a>)"
+            if fault_runs
+            else ""
+        )
+        + ".</p>"
     )

@@ -20,6 +20,10 @@ Definitions (all from the end of settling on, task time ``t >= 0``):
 * contact detection delay: from the first true contact (force above :data:`CONTACT_FORCE`) to
   the first tick the controller reported contact; false detections: rising edges of the
   controller's contact flag with no true contact in the :data:`FALSE_CONTACT_WINDOW` before.
+* friction used: the largest ratio, over time, of the feet's summed tangential (friction) force
+  magnitudes to their summed normal force (while they carry at least
+  :data:`FRICTION_MIN_NORMAL`). With one coefficient on every foot it cannot exceed the floor's:
+  at the floor's coefficient every foot slides.
 * model violations: arm ticks whose sent torque is outside the current torque-limit model by
   more than :data:`VIOLATION_MARGIN` (the polytope's signed margin).
 """
@@ -46,6 +50,8 @@ FALSE_CONTACT_WINDOW = 0.1
 """A detection with no true contact this long before it is false [s]."""
 HOLD_WINDOW = 0.5
 """Window at the end of the run over which the sustained force is averaged [s]."""
+FRICTION_MIN_NORMAL = 10.0
+"""Below this summed normal force on the feet the friction used is not evaluated [N]."""
 VIOLATION_MARGIN = 1e-9
 """Margin beyond which a sent torque violates the model [-] (the polytope's margin units)."""
 
@@ -73,6 +79,10 @@ class Trace:
         model_margin: Polytope margin of the sent torque in the current model [-], (n,).
         com_xy: Centre of gravity over the floor [m], (n, 2).
         ee_xyz: End-effector point [m], (n, 3).
+        foot_tangential: Tangential (friction) force on each foot [N], (n, n_feet); None when
+            not recorded.
+        flagged: The controller flagged a fault on the tick (``ArmCommand.fault``), (n,); None
+            when not recorded.
         unstable: MuJoCo reported a bad acceleration (the run blew up).
         sim_time: Simulated time, settling included [s].
         wall_time: Wall-clock time of the run [s].
@@ -95,6 +105,8 @@ class Trace:
     model_margin: np.ndarray
     com_xy: np.ndarray
     ee_xyz: np.ndarray
+    foot_tangential: np.ndarray | None = None
+    flagged: np.ndarray | None = None
     unstable: bool = False
     sim_time: float = 0.0
     wall_time: float = 0.0
@@ -112,6 +124,8 @@ class RunMetrics:
         max_foot_lift_m: Largest gap under a foot, >= 0 [m].
         max_foot_slip_m: Largest foot slip [m].
         min_foot_normal_force_N: Smallest normal force on a foot [N].
+        max_friction_used: Largest summed tangential / summed normal force on the feet [-];
+            NaN when the trace has no tangential forces.
         peak_ee_force_N: Largest end-effector force magnitude [N].
         mean_ee_force_N: Mean magnitude while in contact [N]; 0 without contact.
         sustained_ee_force_N: Mean component along ``ee_force_direction`` over the last
@@ -139,6 +153,7 @@ class RunMetrics:
     max_foot_lift_m: float
     max_foot_slip_m: float
     min_foot_normal_force_N: float
+    max_friction_used: float
     peak_ee_force_N: float
     mean_ee_force_N: float
     sustained_ee_force_N: float
@@ -202,6 +217,13 @@ def compute_metrics(
     max_lift = float(max(0.0, gap.max())) if n else 0.0
     max_slip = float(slip.max()) if n else 0.0
     min_normal = float(normal.min()) if n else math.nan
+    friction_used = math.nan
+    if trace.foot_tangential is not None and n:
+        total_t = trace.foot_tangential[keep].sum(axis=1)
+        total_n = normal.sum(axis=1)
+        loaded = total_n >= FRICTION_MIN_NORMAL
+        if loaded.any():
+            friction_used = float(np.max(total_t[loaded] / total_n[loaded]))
     tipped = max_tilt > TIP_TILT_DEG or trace.unstable
     failure = []
     if trace.unstable:
@@ -264,6 +286,7 @@ def compute_metrics(
         max_foot_lift_m=max_lift,
         max_foot_slip_m=max_slip,
         min_foot_normal_force_N=min_normal,
+        max_friction_used=friction_used,
         peak_ee_force_N=peak,
         mean_ee_force_N=mean_mag,
         sustained_ee_force_N=sustained,

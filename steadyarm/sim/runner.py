@@ -11,6 +11,12 @@ The arm controller sees only what the robot measures: joint positions and veloci
 state as a perfect state estimate) and the arm torques it sent on the previous tick. MuJoCo's
 contact and constraint forces go only to the metrics.
 
+Faults (:mod:`steadyarm.sim.faults`) enter where a real robot would meet them: the floor's true
+friction in MuJoCo's geoms, an unknown payload in MuJoCo's hand body, the torque sensors in the
+``tau_measured`` the controller is given, and late or lost base updates between
+:meth:`ArmController.base_tick` and the arm limiter (each update is computed from the state at
+its own time and stamped with it, then handed to the controller when it arrives).
+
 With ``limiter.enabled`` false the :class:`PassThroughController` sends the requested torques,
 clipped to the arm's torque limits (the motors saturate); it still builds the torque-limit model
 (at :data:`PASS_THROUGH_MODEL_HZ`) so that the metrics can say how far outside it the run went.
@@ -22,7 +28,8 @@ import contextlib
 import dataclasses
 import math
 import time
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import mujoco
@@ -32,8 +39,16 @@ import steadyarm.sim.scene as scene_module
 from steadyarm.errors import ConfigError, SteadyArmError
 from steadyarm.limiter.torque_instructor import EndEffectorTarget, ImpedanceInstructor
 from steadyarm.robot import Robot, load_robot
+from steadyarm.sim.faults import FaultInjector, physics_friction
 from steadyarm.sim.metrics import CONTACT_FORCE, RunMetrics, Trace, compute_metrics
-from steadyarm.sim.scenario import Scenario, Task, TaskContext, make_task
+from steadyarm.sim.scenario import (
+    Scenario,
+    Task,
+    TaskContext,
+    attach_point_mass,
+    make_task,
+    point_velocity,
+)
 from steadyarm.sim.scene import Scene, SceneOptions, build_scene, settle
 from steadyarm.sim.stance import StanceController, StanceGains
 from steadyarm.stabilizer.torque_modeler import TorqueLimitModel, torque_limit_model
@@ -283,7 +298,8 @@ def build_task_scene(scenario: Scenario, robot: Robot, task: Task, q_start: np.n
     """Build the MuJoCo scene of the scenario: the robot, a floor and the task's geometry.
 
     Args:
-        scenario: The scenario (friction, rates, robot files).
+        scenario: The scenario (friction, rates, robot files); a ``friction`` fault sets the
+            floor's and feet's coefficient.
         robot: Its robot.
         task: Its task; :meth:`Task.add_geometry` edits the spec, :meth:`Task.bind` gets the ids.
         q_start: Start configuration; the geometry is placed relative to the end effector there,
@@ -294,7 +310,7 @@ def build_task_scene(scenario: Scenario, robot: Robot, task: Task, q_start: np.n
     """
     options = SceneOptions(
         timestep=1.0 / scenario.rates.physics_hz,
-        friction=scenario.friction,
+        friction=physics_friction(scenario.faults, scenario.friction),
         arm_armature=ARM_ARMATURE,
     )
     description = scenario.robot.description
@@ -332,6 +348,11 @@ class RunResult:
         robot: The robot.
         notes: Messages from the run (e.g. why it stopped early).
         contact_threshold: The controller's per-joint contact level [N m], or None.
+        controller_faults: Arm-tick faults flagged by the controller, by reason code [-]
+            (``ArmController.diagnostics.faults``; empty for the limiter-off controller).
+        base_faults: Base-tick faults by reason code [-].
+        injected: What the fault injector did (base updates sent, dropped, delivered, the
+            oldest on arrival [s]); empty without a base-updates fault.
     """
 
     scenario: Scenario
@@ -344,6 +365,9 @@ class RunResult:
     robot: Robot
     notes: tuple[str, ...] = ()
     contact_threshold: np.ndarray | None = None
+    controller_faults: Mapping[str, int] = field(default_factory=dict)
+    base_faults: Mapping[str, int] = field(default_factory=dict)
+    injected: Mapping[str, Any] = field(default_factory=dict)
 
     def limit_bound_by(self) -> str | None:
         """What binds the quasi-static limit along the force direction: ``base`` or ``actuators``.
@@ -376,6 +400,11 @@ class RunResult:
             "limit_fraction": s.limiter.limit_fraction,
             "projection": s.limiter.projection,
             "friction": s.friction,
+            "true_friction": physics_friction(s.faults, s.friction),
+            "faults": [f.to_json() for f in s.faults],
+            "controller_faults": dict(self.controller_faults),
+            "base_faults": dict(self.base_faults),
+            "injected": dict(self.injected),
             "min_normal_force_N": s.min_normal_force,
             "duration_s": s.duration,
             "seed": s.seed,
@@ -396,8 +425,8 @@ class Runner:
             progress: Show a tqdm progress bar.
 
         Raises:
-            ConfigError: Rates that do not divide, bad start pose, or the limiter is on but no
-                controller is available.
+            ConfigError: Rates that do not divide, bad start pose, a per-joint fault value of
+                the wrong length, or the limiter is on but no controller is available.
         """
         r = scenario.rates
         self.n_arm, self.n_base = rate_ratios(r.physics_hz, r.arm_hz, r.base_hz)
@@ -408,6 +437,14 @@ class Runner:
         self.task = make_task(scenario)
         self.scene = build_task_scene(scenario, self.robot, self.task, self.q_start)
         self.controller = make_controller(scenario, self.robot)
+        self.faults = FaultInjector(scenario.faults, n_arm=self.robot.n_arm, seed=scenario.seed)
+        if self.faults.payload_mass > 0:
+            attach_point_mass(
+                self.scene.model,
+                self.scene.ee_body_id,
+                self.faults.payload_mass,
+                self.scene.ee_point_in_body,
+            )
         imp = scenario.impedance
         self.instructor = ImpedanceInstructor(
             self.robot,
@@ -454,6 +491,7 @@ class Runner:
             "foot_gap": np.zeros((n_samples, n_feet)),
             "foot_slip": np.zeros((n_samples, n_feet)),
             "foot_normal": np.zeros((n_samples, n_feet)),
+            "foot_tangential": np.zeros((n_samples, n_feet)),
             "ee_force": np.zeros((n_samples, 3)),
             "limit_along_task": np.full(n_samples, np.nan),
             "true_contact": np.zeros(n_samples, dtype=bool),
@@ -466,6 +504,7 @@ class Runner:
             "model_margin": np.full(n_samples, np.nan),
             "com_xy": np.zeros((n_samples, 2)),
             "ee_xyz": np.zeros((n_samples, 3)),
+            "flagged": np.zeros(n_samples, dtype=bool),
         }
         snap_every = max(1, round(1.0 / (SNAPSHOT_HZ * dt)))
         snaps_t: list[float] = []
@@ -484,6 +523,11 @@ class Runner:
         direction = task.direction
         unstable = False
         f6 = np.zeros(6)
+        faults = self.faults
+        payload = faults.payload_mass
+        gravity = -np.asarray(m.opt.gravity, dtype=float)
+        v_payload: np.ndarray | None = None
+        f_payload = np.zeros(3)
         bar = None
         if self.progress:
             from tqdm import tqdm
@@ -512,7 +556,9 @@ class Runner:
                     q = jm.to_pin_q(d.qpos)
                     dq = jm.to_pin_v(d.qpos, d.qvel)
                     if k % self.n_base == 0:
-                        upd = self.controller.base_tick(q, tau_req, t=float(d.time))
+                        faults.base_update(float(d.time), t_task, q, tau_req)
+                    for u in faults.arrivals(float(d.time)):
+                        upd = self.controller.base_tick(u.q, u.tau_request, t=u.t)
                         if k >= n_settle and start_model is None:
                             start_model = getattr(upd, "model", None)
                     if k >= n_settle:
@@ -522,8 +568,9 @@ class Runner:
                     if target.rotation is None:
                         target = dataclasses.replace(target, rotation=R_rest)
                     tau_req = self.instructor.request(q, dq, target)
+                    measured = faults.measured_torque(tau_sent, t_task)
                     cmd = self.controller.arm_tick(
-                        q, dq, tau_req, tau_sent, t=float(d.time), dt=arm_dt
+                        q, dq, tau_req, measured, t=float(d.time), dt=arm_dt
                     )
                     tau_sent = np.asarray(cmd.tau, dtype=float).copy()
                 task.before_step(m, d, t_task)
@@ -534,6 +581,11 @@ class Runner:
                 d.ctrl[:] = tau
                 mujoco.mj_step(m, d)
                 task.after_step(m, d, t_task)
+                if payload > 0:  # the unknown payload's force on the hand, m (g + a)
+                    v = point_velocity(m, d, scene.ee_body_id, scene.ee_point_in_body)
+                    if v_payload is not None:
+                        f_payload = payload * ((v - v_payload) / dt + gravity)
+                    v_payload = v
                 if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
                     unstable = True
                     notes.append(f"MuJoCo reported a bad acceleration at t = {d.time:.3f} s")
@@ -556,6 +608,7 @@ class Runner:
                 tr["foot_gap"][i] = d.geom_xpos[feet, 2] - radius
                 tr["foot_slip"][i] = np.linalg.norm(slip_vec, axis=1)
                 normal = tr["foot_normal"][i]
+                tangential = tr["foot_tangential"][i]
                 for c_i in range(d.ncon):
                     c = d.contact[c_i]
                     foot = foot_index.get(int(c.geom1), foot_index.get(int(c.geom2)))
@@ -563,7 +616,8 @@ class Runner:
                         continue
                     mujoco.mj_contactForce(m, d, c_i, f6)
                     normal[foot] += f6[0]
-                F = task.ee_force_on_world(m, d)
+                    tangential[foot] += math.hypot(f6[1], f6[2])
+                F = task.ee_force_on_world(m, d) + f_payload
                 tr["ee_force"][i] = F
                 tr["true_contact"][i] = float(np.linalg.norm(F)) > CONTACT_FORCE
                 tr["com_xy"][i] = d.subtree_com[root, :2]
@@ -575,6 +629,7 @@ class Runner:
                 tr["residual"][i] = cmd.residual
                 tr["detected_contact"][i] = bool(cmd.contact)
                 tr["adjusted"][i] = bool(cmd.adjusted)
+                tr["flagged"][i] = getattr(cmd, "fault", None) is not None
                 model = getattr(upd, "model", None)
                 own = float(getattr(cmd, "margin", math.nan))
                 if math.isfinite(own):  # the controller's margin in its model at this pose
@@ -604,7 +659,11 @@ class Runner:
         detector = getattr(self.controller, "detector", None)
         thresholds = getattr(detector, "thresholds", None)
         level = getattr(thresholds, "contact_on", None)
+        diagnostics = getattr(self.controller, "diagnostics", None)
         return RunResult(
+            controller_faults=dict(getattr(diagnostics, "faults", {})),
+            base_faults=dict(getattr(diagnostics, "base_faults", {})),
+            injected=faults.summary(),
             contact_threshold=None if level is None else np.asarray(level, dtype=float),
             scenario=sc,
             metrics=metrics,

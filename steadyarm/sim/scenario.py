@@ -28,7 +28,12 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
     rates: {physics_hz: 1000, arm_hz: 1000, base_hz: 200}
     impedance: {stiffness: [800, 800, 800], damping: [80, 80, 80],
                 rot_stiffness: [30, 30, 30], rot_damping: [2, 2, 2], joint_damping: 0.5}
-    faults: []                       # reserved: fault injection, one mapping per fault
+    faults:                          # fault injection (steadyarm.sim.faults), each kind once
+      - {kind: torque_sensor, noise_std: 1.0, bias: 2.0}         # [N m], scalar or per joint
+      - {kind: base_updates, delay: 0.05, drop_probability: 0.1,
+         drop_windows: [[0.5, 1.0]]}                             # [s], [-], task time [s]
+      - {kind: friction, true_friction: 0.4}                     # MuJoCo's floor [-]
+      - {kind: payload, mass: 2.0}                               # unknown mass at the hand [kg]
 
 Positions of the task geometry are given relative to the end effector's start point (after the
 robot is put on the floor), so one scenario file works on every robot.
@@ -56,6 +61,8 @@ import yaml
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.torque_instructor import EndEffectorTarget
 from steadyarm.robot.config import finite_float
+from steadyarm.sim.faults import FAULT_KINDS as FAULT_KINDS  # the schema's fault kinds
+from steadyarm.sim.faults import Fault, parse_faults
 
 TASK_KINDS = (
     "push-wall",
@@ -66,8 +73,6 @@ TASK_KINDS = (
     "lift-payload",
 )
 PROJECTIONS = ("task", "euclidean")
-FAULT_KINDS: tuple[str, ...] = ()
-"""Fault-injection kinds; none yet (the ``faults`` key is reserved and must be empty)."""
 
 TOP_LEVEL_KEYS = (
     "name",
@@ -287,7 +292,7 @@ class Scenario:
         limiter: Controller settings.
         rates: Loop rates.
         impedance: Torque instructor gains.
-        faults: Fault-injection entries (reserved; empty).
+        faults: Injected faults (:mod:`steadyarm.sim.faults`), each kind at most once.
         source: File the scenario was read from, or None.
     """
 
@@ -303,7 +308,7 @@ class Scenario:
     limiter: LimiterSpec = field(default_factory=LimiterSpec)
     rates: Rates = field(default_factory=Rates)
     impedance: ImpedanceSpec = field(default_factory=ImpedanceSpec)
-    faults: tuple[Mapping[str, Any], ...] = ()
+    faults: tuple[Fault, ...] = ()
     source: Path | None = None
 
     def with_limiter(self, enabled: bool) -> Scenario:
@@ -317,8 +322,18 @@ def scenario_dir() -> Path:
 
 
 def shipped_scenarios() -> list[Path]:
-    """The shipped scenario files, sorted by name."""
+    """The shipped scenario files, sorted by name (not the fault-injection ones)."""
     return sorted(scenario_dir().glob("*.yaml"))
+
+
+def fault_scenario_dir() -> Path:
+    """Folder of the shipped fault-injection scenarios (``scenarios/faults``)."""
+    return scenario_dir() / "faults"
+
+
+def shipped_fault_scenarios() -> list[Path]:
+    """The shipped fault-injection scenario files, sorted by name."""
+    return sorted(fault_scenario_dir().glob("*.yaml"))
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -383,7 +398,7 @@ def scenario_from_dict(
         limiter=_limiter(raw.get("limiter", True)),
         rates=_rates(raw.get("rates", {})),
         impedance=_impedance(raw.get("impedance", {})),
-        faults=_faults(raw.get("faults", [])),
+        faults=parse_faults(raw.get("faults", [])),
         source=source,
     )
 
@@ -528,21 +543,6 @@ def _impedance(raw: Any) -> ImpedanceSpec:
         "impedance.joint_damping", raw.get("joint_damping", default.joint_damping), nonneg=True
     )
     return ImpedanceSpec(**out)
-
-
-def _faults(raw: Any) -> tuple[Mapping[str, Any], ...]:
-    if not isinstance(raw, list):
-        raise ConfigError("faults", raw, "a list of fault mappings")
-    out = []
-    for i, entry in enumerate(raw):
-        entry = _mapping(f"faults[{i}]", entry)
-        kind = entry.get("kind")
-        if kind not in FAULT_KINDS:
-            raise ConfigError(
-                f"faults[{i}].kind", kind, f"a fault kind ({', '.join(FAULT_KINDS) or 'none yet'})"
-            )
-        out.append(MappingProxyType(dict(entry)))
-    return tuple(out)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -865,7 +865,7 @@ class LiftPayload(Task):
             g = spec.body(ctx.ee_body).add_geom()
             g.name = TASK_GEOM_PREFIX + "payload_visual"
             g.type = mujoco.mjtGeom.mjGEOM_BOX
-            side = 0.5 * (self.p["payload_mass"] / 2000.0) ** (1 / 3)  # 2000 kg/m^3
+            side = 0.5 * (self.p["payload_mass"] / PAYLOAD_DENSITY) ** (1 / 3)
             g.size = [side, side, side]
             g.pos = ctx.ee_point_in_body
             g.mass = 0.0
@@ -891,34 +891,10 @@ class LiftPayload(Task):
         )
 
     def _attach(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        b = self._ee_body_id
         assert self.ctx is not None
-        m0, c0, q0, I0 = self._inertial0
-        mp = self.p["payload_mass"]
-        cp = np.asarray(self.ctx.ee_point_in_body)
-        m = m0 + mp
-        c = (m0 * c0 + mp * cp) / m
-        flat = np.empty(9)
-        mujoco.mju_quat2Mat(flat, q0)
-        R0 = flat.reshape(3, 3)
-        side = 2 * 0.5 * (mp / 2000.0) ** (1 / 3)
-        Ip = np.eye(3) * mp * side**2 / 6.0
-        inertia = R0 @ np.diag(I0) @ R0.T + Ip
-
-        def shift(mass: float, r: np.ndarray) -> np.ndarray:
-            return mass * (float(r @ r) * np.eye(3) - np.outer(r, r))
-
-        inertia = inertia + shift(m0, c0 - c) + shift(mp, cp - c)
-        w, V = np.linalg.eigh(inertia)
-        if np.linalg.det(V) < 0:
-            V[:, 0] *= -1
-        quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, V.ravel())
-        model.body_mass[b] = m
-        model.body_ipos[b] = c
-        model.body_iquat[b] = quat
-        model.body_inertia[b] = w
-        mujoco.mj_setConst(model, mujoco.MjData(model))  # it overwrites the data it is given
+        attach_point_mass(
+            model, self._ee_body_id, self.p["payload_mass"], self.ctx.ee_point_in_body
+        )
         self._attached = True
 
     def before_step(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None:
@@ -928,13 +904,8 @@ class LiftPayload(Task):
 
     def after_step(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None:
         """Estimate the payload's acceleration for the force metric."""
-        b = self._ee_body_id
         assert self.ctx is not None
-        v6 = np.zeros(6)
-        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, b, v6, 0)
-        # velocity of the payload point: body origin velocity + omega x r
-        r = data.xmat[b].reshape(3, 3) @ self.ctx.ee_point_in_body
-        v = v6[3:] + np.cross(v6[:3], r)
+        v = point_velocity(model, data, self._ee_body_id, self.ctx.ee_point_in_body)
         if self._attached and self._v_prev is not None:
             a = (v - self._v_prev) / model.opt.timestep
             self._force = self.p["payload_mass"] * (a + np.array([0.0, 0.0, 9.81]))
@@ -949,6 +920,59 @@ class LiftPayload(Task):
     def ee_force_on_world(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """Force the hand exerts on the payload, ``m (a + g)`` [N] (zero before the grasp)."""
         return self._force.copy() if self._attached else np.zeros(3)
+
+
+PAYLOAD_DENSITY = 2000.0
+"""Density of the box a payload is modelled as (for its inertia) [kg/m^3]."""
+
+
+def attach_point_mass(
+    model: mujoco.MjModel, body: int, mass: float, point_in_body: np.ndarray
+) -> None:
+    """Add a payload to a body of the compiled model: a small cube of ``mass`` [kg] at a point.
+
+    The body's mass, centre of mass and inertia become those of the body and the cube together
+    (the cube of :data:`PAYLOAD_DENSITY` centred at ``point_in_body`` [m], body frame), and
+    MuJoCo's derived constants are recomputed. Robot models built from the description never
+    know it.
+    """
+    m0 = float(model.body_mass[body])
+    c0 = model.body_ipos[body].copy()
+    flat = np.empty(9)
+    mujoco.mju_quat2Mat(flat, model.body_iquat[body])
+    R0 = flat.reshape(3, 3)
+    cp = np.asarray(point_in_body, dtype=float)
+    m = m0 + mass
+    c = (m0 * c0 + mass * cp) / m
+    side = (mass / PAYLOAD_DENSITY) ** (1 / 3)
+    Ip = np.eye(3) * mass * side**2 / 6.0
+
+    def shift(mass: float, r: np.ndarray) -> np.ndarray:
+        return mass * (float(r @ r) * np.eye(3) - np.outer(r, r))
+
+    inertia = R0 @ np.diag(model.body_inertia[body]) @ R0.T + Ip
+    inertia = inertia + shift(m0, c0 - c) + shift(mass, cp - c)
+    w, V = np.linalg.eigh(inertia)
+    if np.linalg.det(V) < 0:
+        V[:, 0] *= -1
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, V.ravel())
+    model.body_mass[body] = m
+    model.body_ipos[body] = c
+    model.body_iquat[body] = quat
+    model.body_inertia[body] = w
+    mujoco.mj_setConst(model, mujoco.MjData(model))  # it overwrites the data it is given
+
+
+def point_velocity(
+    model: mujoco.MjModel, data: mujoco.MjData, body: int, point_in_body: np.ndarray
+) -> np.ndarray:
+    """World velocity of a point fixed in a body [m/s], (3,)."""
+    v6 = np.zeros(6)
+    mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, v6, 0)
+    # body origin velocity + omega x r, both in world axes
+    r = data.xmat[body].reshape(3, 3) @ np.asarray(point_in_body, dtype=float)
+    return v6[3:] + np.cross(v6[:3], r)
 
 
 TASKS: Mapping[str, type[Task]] = {
