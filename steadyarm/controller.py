@@ -15,8 +15,9 @@ are hard limits and are not scaled): the arm may use that share of the quasi-sta
 
 Faults never raise in either tick. ``ArmCommand.fault`` carries a reason code:
 
-- ``"input_invalid"``: wrong size or non-finite q, dq, request or measured torque, or q's
-  quaternion is not unit: the safe torque is the last good g(q) clipped to the actuator limits.
+- ``"input_invalid"``: wrong size or non-finite q, dq, request or measured torque, an absurd
+  magnitude (|dq| > 1e3, |torque| > 1e6, |q| > 1e4), or q's quaternion is not unit: the safe
+  torque is the last good g(q) clipped to the actuator limits.
 - ``"no_model"``: no base tick yet: safe torque g(q) clipped.
 - ``"no_allowable_set"``: the last base tick found no allowable set (the base cannot even hold
   the unloaded arm), or g(q) is outside the refreshed model: safe torque g(q) clipped.
@@ -32,6 +33,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -55,9 +57,16 @@ from steadyarm.stabilizer.torque_modeler import (
     inscribed_ellipsoid,
     joint_torque_rows,
 )
+from steadyarm.stabilizer.torque_optimizer import METHODS as OPTIMIZER_METHODS
 from steadyarm.stabilizer.torque_optimizer import LowSpeedTorqueOptimizer, OptimizedTorque
 
 LOG = logging.getLogger("steadyarm")
+MAX_VELOCITY = 1e3
+"""Largest |dq| entry accepted per tick [rad/s, m/s]; beyond it the tick input is invalid."""
+MAX_TORQUE = 1e6
+"""Largest |torque| entry accepted per tick [N m]; beyond it the tick input is invalid."""
+MAX_POSITION = 1e4
+"""Largest |q| entry accepted per tick [m, rad, -]."""
 DEFAULT_LIMIT_FRACTION = 0.85
 """Share of the quasi-static limit the arm may use by default (see the README's measurements)."""
 
@@ -192,6 +201,8 @@ class ArmController:
         Raises:
             ConfigError: An argument is out of range; the message names it.
         """
+        if not isinstance(robot, Robot):
+            raise ConfigError("robot", robot, "a Robot from steadyarm.load_robot")
         self.robot = robot
         self.limit_fraction = finite_float("limit_fraction", limit_fraction, positive=True)
         if self.limit_fraction > 1.0:
@@ -214,17 +225,37 @@ class ArmController:
         )
         self.modeler = TorqueModeler(robot, self.base_evaluator, kind)
         self.kind = kind
+        if optimizer not in OPTIMIZER_METHODS:  # named as the argument, not the optimizer's field
+            raise ConfigError("optimizer", optimizer, f"one of {OPTIMIZER_METHODS}")
         self.optimizer = LowSpeedTorqueOptimizer(projection, optimizer)
         self.adjuster = HighSpeedTorqueAdjuster(projection, max_iterations)
         self.projection = projection
-        self.observer = make_observer(observer, robot, **(observer_options or {}))
+        options = {} if observer_options is None else observer_options
+        if not isinstance(options, Mapping) or not all(isinstance(k, str) for k in options):
+            raise ConfigError("observer_options", options, "a mapping of keyword arguments")
+        try:
+            self.observer = make_observer(observer, robot, **options)
+        except TypeError as e:  # an unknown keyword of the observer's constructor
+            raise ConfigError(
+                "observer_options",
+                dict(options),
+                f"keyword arguments of observer {observer!r} ({e})",
+            ) from e
         if thresholds is None:
             thresholds = ContactThresholds.uniform(robot.n_arm, 8.0, 4.0, on_ticks=3, off_ticks=50)
+        if not isinstance(thresholds, ContactThresholds):
+            raise ConfigError("thresholds", thresholds, "a ContactThresholds or None")
         if thresholds.n_arm != robot.n_arm:
             raise ConfigError("thresholds", thresholds.n_arm, f"levels for {robot.n_arm} joints")
         self.detector = ContactDetector(thresholds)
         self.selector = TorqueSelector(robot.torque_limits)
         self.free_motion = FreeMotionLimiter(robot) if free_motion_limit else None
+        if (
+            isinstance(storage_capacity, bool)
+            or not isinstance(storage_capacity, int)
+            or storage_capacity < 1
+        ):
+            raise ConfigError("storage_capacity", storage_capacity, "an int >= 1 [entries]")
         self.storage = TorqueStorage(storage_capacity)
         self.diagnostics = Diagnostics()
         self._limits = robot.torque_limits
@@ -287,6 +318,21 @@ class ArmController:
         self.storage.put(StoredModel(now, state.q, model, model.base_set, optimized))
         return BaseUpdate(now, model, optimized, None, "", time.perf_counter() - t0)
 
+    def receive_base_update(
+        self, entry: StoredModel | None, fault: tuple[float, str] | None = None
+    ) -> None:
+        """Hand over a base-stabilizer result computed elsewhere (another thread or process).
+
+        Args:
+            entry: The stored model to publish, or None when that base tick failed.
+            fault: ``(time [s], reason code)`` of a failed base tick; ignored with an entry.
+        """
+        if entry is not None:
+            self.storage.put(entry)
+            self._base_fault = None
+        elif fault is not None:
+            self._base_fault = fault
+
     # -- arm limiter -------------------------------------------------------------------------
 
     def arm_tick(
@@ -322,11 +368,18 @@ class ArmController:
             and request.shape == (self._n,)
             and measured.shape == (self._n,)
         )
-        total = (
-            float(np.sum(q) + np.sum(dq) + np.sum(request) + np.sum(measured)) if ok_shapes else 0.0
-        )
+        total = float(q.sum() + dq.sum() + request.sum() + measured.sum()) if ok_shapes else 0.0
         quat_ok = ok_shapes and abs(float(q[3:7] @ q[3:7]) - 1.0) < 1e-3
-        if not (ok_shapes and math.isfinite(total) and quat_ok and math.isfinite(dt) and dt > 0):
+        # absurd magnitudes (finite but far beyond any robot) would poison the observer's state
+        sane = (
+            quat_ok
+            and math.isfinite(total)
+            and float(np.abs(dq).max()) <= MAX_VELOCITY
+            and float(np.abs(request).max()) <= MAX_TORQUE
+            and float(np.abs(measured).max()) <= MAX_TORQUE
+            and float(np.abs(q).max()) <= MAX_POSITION
+        )
+        if not (ok_shapes and sane and math.isfinite(dt) and dt > 0):
             return self._safe(request, "input_invalid", "bad tick input")
         # observer: contact from the torques that acted during the last tick
         if not self._observer_ready:
@@ -360,8 +413,11 @@ class ArmController:
         if not (selection.adjust or stale):
             tau = self.selector.free_motion(request)
             if self.free_motion is not None:
-                # clip first, then scale towards b_a: the result stays within the limits
+                # clip first, then scale towards b_a (the torques that keep the arm from
+                # accelerating)
                 tau = self.free_motion.limit(q, dq, tau, entry.base_set, self.limit_fraction).tau
+                # at high arm speed b_a itself can exceed the motors: they cannot give more
+                tau = self.selector.free_motion(tau)
             self._safe_tau = tau
             return ArmCommand(
                 tau,
@@ -416,7 +472,8 @@ class ArmController:
         self, A: np.ndarray, b: np.ndarray, g: np.ndarray, request: np.ndarray, entry: StoredModel
     ) -> Adjustment:
         if self.kind == "polytope":
-            stored = self.storage.nearest_optimum(request)
+            # only optima of this stance: their active rows index these rows
+            stored = self.storage.nearest_optimum(request, base_set=entry.base_set)
             return self.adjuster.adjust(A, b, g, request, stored)
         ellipsoid = inscribed_ellipsoid(Polytope(A, b), g)
         m = ellipsoid.margin(request)

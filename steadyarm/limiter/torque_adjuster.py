@@ -127,7 +127,8 @@ class HighSpeedTorqueAdjuster:
         stored: OptimizedTorque | None,
     ) -> Adjustment:
         n = A.shape[1]
-        active = list(stored.active) if stored is not None and stored.active else []
+        m = A.shape[0]
+        active = [i for i in (stored.active if stored is not None else ()) if 0 <= i < m]
         if not active:
             active = [int(viol.argmax())]
         if len(active) == 1:

@@ -107,13 +107,17 @@ class RobotConfig:
         Raises:
             ConfigError: The file is missing or not YAML, or a key or value is wrong.
         """
+        if not isinstance(path, str | Path):
+            raise ConfigError("config", path, "a YAML file path or a RobotConfig")
         path = Path(path)
         try:
             text = path.read_text()
         except OSError as e:
             raise ConfigError("config", str(path), "a readable YAML file") from e
         try:
-            data = yaml.safe_load(text)
+            data = yaml.load(text, Loader=_UniqueKeyLoader)  # safe_load, duplicate keys refused
+        except _DuplicateKey as e:
+            raise ConfigError(e.field, e.value, f"each key once in {path}") from None
         except yaml.YAMLError as e:
             raise ConfigError("config", str(path), f"valid YAML ({e})") from e
         return cls.from_dict(data)
@@ -162,6 +166,8 @@ class RobotConfig:
             raise ConfigError("poses", poses_raw, "a mapping from pose name to {base, joints}")
         poses = {str(k): _pose(f"poses.{k}", v) for k, v in poses_raw.items()}
         default_pose = data.get("default_pose")
+        if default_pose is not None and not isinstance(default_pose, str):
+            raise ConfigError("default_pose", default_pose, f"a pose name, one of {sorted(poses)}")
         if default_pose is not None and default_pose not in poses:
             raise ConfigError("default_pose", default_pose, f"one of poses {sorted(poses)}")
         stiffness_raw = data.get("leg_stiffness")
@@ -176,6 +182,32 @@ class RobotConfig:
             poses=poses,
             default_pose=default_pose,
         )
+
+
+class _DuplicateKey(Exception):
+    """A mapping key given twice in a YAML file (raised inside the loader)."""
+
+    def __init__(self, field: str, value: Any) -> None:
+        self.field = field
+        self.value = value
+        super().__init__(field)
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses a key given twice in one mapping (YAML lets it win)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                duplicate = key in seen
+            except TypeError:  # unhashable: the base class reports it
+                break
+            if duplicate:
+                raise _DuplicateKey(f"config.{key}", f"line {key_node.start_mark.line + 1}")
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
 
 
 def _check_keys(

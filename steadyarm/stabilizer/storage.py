@@ -44,15 +44,16 @@ class TorqueStorage:
         self.capacity = max(1, int(capacity))
         self._entries: tuple[StoredModel, ...] = ()
         # stored requests stacked for a one-product nearest search, published with the entries
-        self._index: tuple[np.ndarray, tuple[OptimizedTorque, ...]] | None = None
+        self._index: tuple[np.ndarray, tuple[OptimizedTorque, ...], tuple[int, ...]] | None = None
 
     def put(self, entry: StoredModel) -> None:
         """Publish a new entry (one atomic reference swap each for entries and index)."""
         entries = (entry, *self._entries[: self.capacity - 1])
-        optima = tuple(
-            e.optimized for e in entries if e.optimized is not None and not e.optimized.inside
-        )
-        index = (np.array([o.request for o in optima]), optima) if optima else None
+        kept = [e for e in entries if e.optimized is not None and not e.optimized.inside]
+        optima = tuple(e.optimized for e in kept if e.optimized is not None)
+        # a stance is its contact set (cached per stance, alive while stored): same rows
+        stances = tuple(id(e.base_set.contact_set) for e in kept)
+        index = (np.array([o.request for o in optima]), optima, stances) if optima else None
         self._entries = entries
         self._index = index
 
@@ -66,9 +67,15 @@ class TorqueStorage:
         return entries[0] if entries else None
 
     def nearest_optimum(
-        self, request: np.ndarray, entries: tuple[StoredModel, ...] | None = None
+        self,
+        request: np.ndarray,
+        entries: tuple[StoredModel, ...] | None = None,
+        base_set: AllowableBaseWrenchSet | None = None,
     ) -> OptimizedTorque | None:
-        """The stored optimum whose request is closest to ``request`` [0056]; None if none."""
+        """The stored optimum whose request is closest to ``request`` [0056]; None if none.
+
+        With ``base_set``, only optima computed for that stance (the same model rows) count.
+        """
         if entries is not None:
             best, best_d = None, np.inf
             for e in entries:
@@ -82,6 +89,12 @@ class TorqueStorage:
         index = self._index
         if index is None:
             return None
-        requests, optima = index
+        requests, optima, stances = index
         diff = requests - request
-        return optima[int(np.argmin(np.einsum("ij,ij->i", diff, diff)))]
+        dist = np.einsum("ij,ij->i", diff, diff)
+        if base_set is not None:
+            same = np.array([s == id(base_set.contact_set) for s in stances])
+            if not same.any():
+                return None
+            dist = np.where(same, dist, np.inf)
+        return optima[int(np.argmin(dist))]
