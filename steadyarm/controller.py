@@ -260,6 +260,13 @@ class ArmController:
         self.diagnostics = Diagnostics()
         self._limits = robot.torque_limits
         self._nq, self._nv, self._n = robot.model.nq, robot.model.nv, robot.n_arm
+        self._input_bounds = np.concatenate(
+            [
+                np.full(self._nq, MAX_POSITION),
+                np.full(self._nv, MAX_VELOCITY),
+                np.full(2 * self._n, MAX_TORQUE),
+            ]
+        )
         self._base_fault: tuple[float, str] | None = None
         self._safe_tau = np.zeros(self._n)
         self._observer_ready = False
@@ -368,18 +375,16 @@ class ArmController:
             and request.shape == (self._n,)
             and measured.shape == (self._n,)
         )
-        total = float(q.sum() + dq.sum() + request.sum() + measured.sum()) if ok_shapes else 0.0
-        quat_ok = ok_shapes and abs(float(q[3:7] @ q[3:7]) - 1.0) < 1e-3
-        # absurd magnitudes (finite but far beyond any robot) would poison the observer's state
-        sane = (
-            quat_ok
-            and math.isfinite(total)
-            and float(np.abs(dq).max()) <= MAX_VELOCITY
-            and float(np.abs(request).max()) <= MAX_TORQUE
-            and float(np.abs(measured).max()) <= MAX_TORQUE
-            and float(np.abs(q).max()) <= MAX_POSITION
-        )
-        if not (ok_shapes and sane and math.isfinite(dt) and dt > 0):
+        sane = False
+        if ok_shapes:
+            # one pass for NaN, Inf and absurd magnitudes (which would poison the observer):
+            # every comparison with NaN is False
+            x = np.concatenate((q, dq, request, measured))
+            np.abs(x, out=x)
+            sane = (
+                bool((x <= self._input_bounds).all()) and abs(float(q[3:7] @ q[3:7]) - 1.0) < 1e-3
+            )
+        if not (sane and math.isfinite(dt) and dt > 0):
             return self._safe(request, "input_invalid", "bad tick input")
         # observer: contact from the torques that acted during the last tick
         if not self._observer_ready:
@@ -450,7 +455,7 @@ class ArmController:
         adj = self._adjust(A, b, g, request, entry)
         self.diagnostics.adjusted += adj.adjusted
         self.diagnostics.inexact += adj.adjusted and not adj.exact
-        self._safe_tau = np.clip(g, -self._limits, self._limits)
+        self._safe_tau = np.minimum(np.maximum(g, -self._limits), self._limits)
         fault = None
         if stale:
             fault = "stale_model"

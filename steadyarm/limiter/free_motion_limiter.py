@@ -71,8 +71,8 @@ class FreeMotionLimiter:
         M_aa = np.triu(M)[np.ix_(v, v)]
         M_aa = M_aa + np.triu(M_aa, 1).T
         b_a = pin.nonLinearEffects(model, data, q, dq)[v]
-        Ag = pin.computeCentroidalMap(model, data, q)
-        dAg = pin.computeCentroidalMapTimeVariation(model, data, q, dq)
+        dAg = pin.computeCentroidalMapTimeVariation(model, data, q, dq)  # also fills data.Ag
+        Ag = data.Ag
         com = pin.centerOfMass(model, data, q, False)
         W = np.linalg.solve(M_aa.T, Ag[:, v].T).T  # A_G,a M_aa^-1, (6, n_arm)
         mg = base.mass * GRAVITY

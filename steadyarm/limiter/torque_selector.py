@@ -44,4 +44,5 @@ class TorqueSelector:
 
     def free_motion(self, request: np.ndarray) -> np.ndarray:
         """The request clipped to the actuator limits."""
-        return np.clip(request, -self.torque_limits, self.torque_limits)
+        # minimum/maximum: np.clip costs several times more on a 6-vector
+        return np.minimum(np.maximum(request, -self.torque_limits), self.torque_limits)
