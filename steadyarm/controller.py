@@ -441,6 +441,10 @@ class ArmController:
         g = terms.gravity_torques
         if self._rows is None or self._rows.base is not entry.base_set:
             self._rows = TorqueRows(entry.base_set, self._limits)
+        if self.kind == "polytope" and self.projection == "task":
+            fast = self._task_fast(terms, g, request, fraction, entry)
+            if fast is not None:
+                return self._contact_command(fast, selection.contact, request, residual, g, stale)
         A, b = self._rows.update(terms.ee_point, terms.com, terms.ee_jacobian, g, fraction)
         if np.max(A @ g - b) > 0.0:
             return self._safe(
@@ -453,6 +457,45 @@ class ArmController:
                 g=g,
             )
         adj = self._adjust(A, b, g, request, entry)
+        return self._contact_command(adj, selection.contact, request, residual, g, stale)
+
+    def _task_fast(
+        self, terms: Any, g: np.ndarray, request: np.ndarray, fraction: float, entry: StoredModel
+    ) -> Adjustment | None:
+        """The task projection without building the rows; None to take the full path.
+
+        The full path is taken when g(q) itself is not allowable (the safe fallback lives
+        there) or when rounding leaves the answer a hair outside (its certified back-off).
+        """
+        assert self._rows is not None
+        tau, s, margin, g_inside = self._rows.task_limit(
+            terms.ee_point, terms.com, terms.ee_jacobian, g, request, fraction
+        )
+        if not g_inside or margin > 1e-9:
+            return None
+        if s >= 1.0:
+            return Adjustment(request, request, False, True, 0, margin)
+        coarse = tau
+        opt = entry.optimized
+        if opt is not None and opt.tangent is not None:
+            # coarse step [0056]: where the ray meets the stored tangent hyperplane
+            d = request - g
+            nd = float(opt.tangent.normal @ d)
+            if nd > 1e-15:
+                sc = (opt.tangent.offset - float(opt.tangent.normal @ g)) / nd
+                coarse = g + min(1.0, max(0.0, sc)) * d
+        return Adjustment(tau, coarse, True, True, 0, margin)
+
+    def _contact_command(
+        self,
+        adj: Adjustment,
+        contact: bool,
+        request: np.ndarray,
+        residual: np.ndarray,
+        g: np.ndarray,
+        stale: bool,
+    ) -> ArmCommand:
+        """The in-contact (or stale) command for an adjustment, with diagnostics."""
         self.diagnostics.adjusted += adj.adjusted
         self.diagnostics.inexact += adj.adjusted and not adj.exact
         self._safe_tau = np.minimum(np.maximum(g, -self._limits), self._limits)
@@ -462,7 +505,7 @@ class ArmController:
             self._count(self.diagnostics.faults, fault, "no base tick for too long")
         return ArmCommand(
             adj.tau,
-            selection.contact,
+            contact,
             adj.adjusted,
             fault,
             request,

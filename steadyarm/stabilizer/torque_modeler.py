@@ -263,6 +263,67 @@ class TorqueRows:
         self.b[:m] = (A_base @ g + fraction * (self._h + self._sign * P[:, n])) * inv
         return self.A, self.b
 
+    def task_limit(
+        self,
+        ee_point: np.ndarray,
+        com: np.ndarray,
+        J: np.ndarray,
+        g: np.ndarray,
+        request: np.ndarray,
+        fraction: float,
+    ) -> tuple[np.ndarray, float, float, bool]:
+        r"""The task-preserving limit :math:`g + s (\tau_r - g)` at this pose, rows never built.
+
+        The same answer as the ratio test on :meth:`update`'s rows, from two products: the
+        base rows act on the end-effector wrench through :math:`H S`, so with
+        :math:`u = S N (\tau_r - g)` their ratio test needs only :math:`H [u, w_{grav}]`;
+        the slack of a base row at g is ``fraction`` times its wrench-space offset.
+
+        Returns:
+            ``(tau, s, margin, g_inside)``: the limited torques [N m], the scale kept [-], the
+            margin of tau in the unit-row model [N m] and whether g(q) itself is allowable.
+        """
+        n = self._n
+        N = wrench_map(J)
+        SN = self._rhs[:, :n]
+        SN[:] = N
+        SN[3:] += skew(ee_point - self._ref) @ N[:3]
+        d = request - g
+        a, mg = com - self._ref, self._mg
+        u = SN @ d
+        w = np.array(
+            [
+                mg[0],
+                mg[1],
+                mg[2],
+                a[1] * mg[2] - a[2] * mg[1],
+                a[2] * mg[0] - a[0] * mg[2],
+                a[0] * mg[1] - a[1] * mg[0],
+            ]
+        )
+        X = np.stack([u, w], axis=1)
+        P = self._H @ X  # (m, 2): base rows along d, and the gravity wrench's share
+        slack = fraction * (self._h + self._sign * P[:, 1])  # base slack at g
+        ad = P[:, 0]
+        lim = self.b[self._m : self._m + n]
+        g_inside = bool(slack.min() >= 0.0) and bool(np.all(np.abs(g) <= lim))
+        s = 1.0
+        pos = ad > 1e-15
+        if pos.any():
+            s = min(s, float((slack[pos] / ad[pos]).min()))
+        up, lo = d > 1e-15, d < -1e-15
+        if up.any():
+            s = min(s, float(((lim - g)[up] / d[up]).min()))
+        if lo.any():
+            s = min(s, float(((-lim - g)[lo] / d[lo]).min()))
+        s = max(0.0, s)
+        tau = g + s * d
+        # margin in the unit-row model: the base rows' norms are those of H S N
+        A_base = self._H @ SN
+        norms = np.maximum(np.sqrt(np.einsum("ij,ij->i", A_base, A_base)), 1e-12)
+        margin = max(float(((s * ad - slack) / norms).max()), float((np.abs(tau) - lim).max()))
+        return tau, s, margin, g_inside
+
 
 class TorqueModeler:
     """Builds the joint-torque-limit model from the base and arm evaluators."""
