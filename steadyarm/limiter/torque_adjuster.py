@@ -187,11 +187,39 @@ def _face_projection(
     AS = A[active]
     G = AS @ AS.T
     rhs = AS @ r - b[active]
+    k = len(active)
+    if k <= 3:
+        # Cramer's rule on Python floats: np.linalg.solve's call overhead is most of its time
+        lam_small = _small_solve(G.tolist(), rhs.tolist(), k)
+        if lam_small is not None:
+            lam = np.array(lam_small)
+            return r - AS.T @ lam, lam
     try:
         lam = np.linalg.solve(G, rhs)
     except np.linalg.LinAlgError:
         lam = np.linalg.lstsq(G, rhs, rcond=None)[0]
     return r - AS.T @ lam, lam
+
+
+def _small_solve(G: list[list[float]], y: list[float], k: int) -> list[float] | None:
+    """Solve a 2x2 or 3x3 system by Cramer's rule; None when it is near singular."""
+    if k == 2:
+        (a, b_), (c, d) = G
+        det = a * d - b_ * c
+        if abs(det) < 1e-12:
+            return None
+        return [(d * y[0] - b_ * y[1]) / det, (a * y[1] - c * y[0]) / det]
+    (a, b_, c), (d, e, f), (g, h, i) = G
+    co0, co1, co2 = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * co0 + b_ * co1 + c * co2
+    if abs(det) < 1e-12:
+        return None
+    y0, y1, y2 = y
+    return [
+        (y0 * co0 + b_ * (f * y2 - y1 * i) + c * (y1 * h - e * y2)) / det,
+        (a * (y1 * i - f * y2) + y0 * co1 + c * (d * y2 - y1 * g)) / det,
+        (a * (e * y2 - y1 * h) + b_ * (y1 * g - d * y2) + y0 * co2) / det,
+    ]
 
 
 def _certified(

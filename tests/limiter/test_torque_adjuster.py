@@ -92,3 +92,18 @@ def test_task_adjustment_keeps_direction_and_reaches_the_boundary() -> None:
     s = (adj.tau - g) / (r - g)
     assert np.allclose(s, s[0]) and 0 < s[0] < 1
     assert abs(np.max(A @ adj.tau - b)) < 1e-9
+
+
+def test_small_solve_matches_numpy() -> None:
+    """Cramer's rule for the 2x2 and 3x3 active faces equals np.linalg.solve."""
+    from steadyarm.limiter.torque_adjuster import _small_solve
+
+    rng = np.random.default_rng(0)
+    for k in (2, 3):
+        for _ in range(200):
+            M = rng.normal(size=(k, k))
+            G = M @ M.T + 0.1 * np.eye(k)
+            y = rng.normal(size=k)
+            x = _small_solve(G.tolist(), y.tolist(), k)
+            assert x is not None
+            np.testing.assert_allclose(x, np.linalg.solve(G, y), atol=1e-9)
