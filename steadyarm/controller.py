@@ -43,7 +43,7 @@ from steadyarm.errors import ConfigError, SteadyArmError
 from steadyarm.limiter.contact_detector import ContactDetector, ContactThresholds
 from steadyarm.limiter.free_motion_limiter import FreeMotionLimiter
 from steadyarm.limiter.torque_adjuster import Adjustment, HighSpeedTorqueAdjuster
-from steadyarm.limiter.torque_observer import make_observer
+from steadyarm.limiter.torque_observer import OBSERVERS, make_observer
 from steadyarm.limiter.torque_selector import TorqueSelector
 from steadyarm.robot.config import finite_float
 from steadyarm.robot.robot import Robot
@@ -233,6 +233,8 @@ class ArmController:
         options = {} if observer_options is None else observer_options
         if not isinstance(options, Mapping) or not all(isinstance(k, str) for k in options):
             raise ConfigError("observer_options", options, "a mapping of keyword arguments")
+        if observer not in OBSERVERS:
+            raise ConfigError("observer", observer, f"one of {sorted(OBSERVERS)}")
         try:
             self.observer = make_observer(observer, robot, **options)
         except TypeError as e:  # an unknown keyword of the observer's constructor
@@ -241,6 +243,8 @@ class ArmController:
                 dict(options),
                 f"keyword arguments of observer {observer!r} ({e})",
             ) from e
+        except ConfigError as e:  # a bad value: name it as the caller wrote it
+            raise ConfigError(f"observer_options.{e.field}", e.value, e.expected) from e
         if thresholds is None:
             thresholds = ContactThresholds.uniform(robot.n_arm, 8.0, 4.0, on_ticks=3, off_ticks=50)
         if not isinstance(thresholds, ContactThresholds):

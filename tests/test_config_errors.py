@@ -20,7 +20,6 @@ from steadyarm import (
     InvalidFrame,
     InvalidJoint,
     RobotDescriptionError,
-    SteadyArmError,
     load_robot,
     torque_limit_model,
 )
@@ -73,8 +72,8 @@ CONTROLLER_CASES = [
     ({"optimizer": "newton"}, "optimizer", "'newton'"),
     ({"observer_options": {"gian": 5.0}}, "observer_options", "gian"),
     ({"observer_options": [("gain", 5.0)]}, "observer_options", "gain"),
-    ({"observer_options": {"gain": -5.0}}, "gain", "-5.0"),
-    ({"observer_options": {"gain": math.nan}}, "gain", "nan"),
+    ({"observer_options": {"gain": -5.0}}, "observer_options.gain", "-5.0"),
+    ({"observer_options": {"gain": math.nan}}, "observer_options.gain", "nan"),
     ({"thresholds": ContactThresholds.uniform(3, 8.0, 4.0)}, "thresholds", "3"),
     ({"thresholds": {"contact_on": 8.0}}, "thresholds", "contact_on"),
     ({"foot_tolerance": -1e-3}, "foot_tolerance", "-0.001"),
@@ -101,9 +100,10 @@ def test_controller_argument_errors_name_field_and_value(
 
 
 def test_controller_unknown_observer_lists_the_observers() -> None:
-    """An unknown observer name raises our error listing the registered observers."""
-    with pytest.raises(SteadyArmError, match=r"unknown observer 'kalman'.*momentum"):
+    """An unknown observer name is a ConfigError on 'observer' listing the registered ones."""
+    with pytest.raises(ConfigError, match=r"observer: got 'kalman'.*momentum") as info:
         ArmController(ROBOT, friction=0.6, min_normal_force=15.0, observer="kalman")
+    assert info.value.field == "observer"
 
 
 def test_controller_rejects_what_is_not_a_robot() -> None:
