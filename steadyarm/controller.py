@@ -55,7 +55,6 @@ from steadyarm.stabilizer.torque_modeler import (
     TorqueModeler,
     TorqueRows,
     inscribed_ellipsoid,
-    joint_torque_rows,
 )
 from steadyarm.stabilizer.torque_optimizer import METHODS as OPTIMIZER_METHODS
 from steadyarm.stabilizer.torque_optimizer import LowSpeedTorqueOptimizer, OptimizedTorque
@@ -300,16 +299,7 @@ class ArmController:
                     request = None  # the model is still worth publishing
             state = self.robot.evaluate(q)
             model = self.modeler.build(state)
-            A, b, _N = joint_torque_rows(
-                model.base_set,
-                state.ee_point,
-                state.com,
-                state.ee_jacobian,
-                state.gravity_torques,
-                self._limits,
-                self.limit_fraction,
-            )
-            limited = Polytope(A, b)
+            limited = model.limited(self.limit_fraction)
             target_set = (
                 limited
                 if self.kind == "polytope"

@@ -29,7 +29,6 @@ import numpy as np
 
 from steadyarm.report.model_plot import slice_outline
 from steadyarm.report.render import render_frames
-from steadyarm.sets import Polytope
 from steadyarm.sim.faults import (
     BaseUpdatesFault,
     FrictionFault,
@@ -38,7 +37,6 @@ from steadyarm.sim.faults import (
 )
 from steadyarm.sim.metrics import MAX_LIFT, MAX_SLIP, TIP_TILT_DEG
 from steadyarm.sim.runner import RunResult
-from steadyarm.stabilizer.torque_modeler import joint_torque_rows
 
 DEFAULT_CONTACT_THRESHOLD = 8.0
 """Contact level drawn on the residual plot when the run does not give one [N m]."""
@@ -242,11 +240,7 @@ def plot_torque_slice(r: RunResult, path: Path) -> Path | None:
     o = np.vstack([o, o[:1]])
     ax.plot(o[:, 0], o[:, 1], "-", color="k", label="torque model (quasi-static)")
     frac = r.scenario.limiter.limit_fraction
-    st = model.state
-    A, b, _ = joint_torque_rows(
-        model.base_set, st.ee_point, st.com, st.ee_jacobian, g, model.torque_limits, frac
-    )
-    o2 = slice_outline(Polytope(A, b), g, i, j)  # base rows scaled about g, actuator rows not
+    o2 = slice_outline(model.limited(frac), g, i, j)  # base rows scaled about g, actuators not
     o2 = np.vstack([o2, o2[:1]])
     ax.plot(o2[:, 0], o2[:, 1], "--", color="gray", label=f"limited set ({frac:g} of the base)")
     idx = np.flatnonzero(adjusted)

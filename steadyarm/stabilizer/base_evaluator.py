@@ -39,6 +39,22 @@ def shift_matrix(r: np.ndarray) -> np.ndarray:
     return S
 
 
+def gravity_wrench(mass: float, com: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """The gravity wrench ``[m g; (c - o) x m g]`` about ``reference`` o, world axes [N, N m]."""
+    mg = mass * GRAVITY
+    a = com - reference
+    return np.array(
+        [
+            mg[0],
+            mg[1],
+            mg[2],
+            a[1] * mg[2] - a[2] * mg[1],
+            a[2] * mg[0] - a[0] * mg[2],
+            a[0] * mg[1] - a[1] * mg[0],
+        ]
+    )
+
+
 def support_polygon(points_xy: np.ndarray) -> np.ndarray:
     """Convex hull of the foot points in x-y, counter-clockwise, shape (n_vertices, 2) [m]."""
     try:
@@ -289,7 +305,7 @@ class BaseEvaluator:
         contact = self.contact_set_for(feet - o)
         m, c = state.mass, state.com
         gravity_force = m * GRAVITY
-        w_grav = np.concatenate([gravity_force, np.cross(c - o, gravity_force)])
+        w_grav = gravity_wrench(m, c, o)
         rows, row_offsets, weight, K = self._rows(contact, feet - o)
         # the contact wrench about o is -(w_ext + w_grav); contact rows: H w <= h_c
         h = row_offsets + weight * (rows @ w_grav)

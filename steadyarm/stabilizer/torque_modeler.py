@@ -20,10 +20,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from steadyarm.errors import ConfigError, InfeasibleBaseError
-from steadyarm.robot.robot import GRAVITY, Robot, RobotState
+from steadyarm.robot.robot import Robot, RobotState
 from steadyarm.sets import ConvexSet, Ellipsoid, HalfSpace, Polytope, Projection
 from steadyarm.stabilizer.arm_evaluator import AllowableArmForceSet, evaluate_arm
-from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet, BaseEvaluator
+from steadyarm.stabilizer.base_evaluator import (
+    AllowableBaseWrenchSet,
+    BaseEvaluator,
+    gravity_wrench,
+)
 
 KINDS = ("polytope", "ellipsoid")
 PINV_RCOND = 1e-6
@@ -94,6 +98,20 @@ class TorqueLimitModel:
     def ray_limit(self, origin: np.ndarray, direction: np.ndarray) -> float:
         """Largest s >= 0 with origin + s direction in the set."""
         return self.set.ray_limit(origin, direction)
+
+    def limited(self, fraction: float) -> Polytope:
+        """The exact polytope with its base rows scaled by ``fraction`` about g(q).
+
+        The actuator rows (the last ``2 n_arm``) are hard limits and stay as they are: the
+        set the controller limits to with ``limit_fraction``.
+        """
+        if fraction == 1.0:
+            return self.polytope
+        A, b = self.polytope.A, self.polytope.b.copy()
+        base = slice(0, A.shape[0] - 2 * self.n_arm)
+        ag = A[base] @ self.gravity_torques
+        b[base] = ag + fraction * (b[base] - ag)
+        return Polytope(A, b)
 
     def ee_wrench(self, tau: np.ndarray) -> np.ndarray:
         """End-effector wrench on the world implied by ``tau``: N (tau - g) [N, N m]."""
@@ -183,45 +201,20 @@ def joint_torque_rows(
             are scaled about g (actuator rows are not: they are hard limits, not stability ones).
 
     Returns:
-        ``(A, b, N)``: unit rows (m, n_arm), offsets (m,) [N m], and N = pinv(J^T).
+        ``(A, b, N)``: unit rows (m, n_arm), offsets (m,) [N m], and N = pinv(J^T), all owned by
+        the caller.
     """
-    H = base.rows
-    N = wrench_map(J)
-    # H S(r) N with S(r) [f; n] = [f; n + r x f]: the small 6x6 product first, then one m x 6
-    SN = N.copy()
-    SN[3:] += skew(ee_point - base.reference) @ N[:3]
-    A_base = H @ SN
-    m_g = base.mass * GRAVITY
-    arm = com - base.reference
-    w_grav = np.array(
-        [
-            m_g[0],
-            m_g[1],
-            m_g[2],
-            arm[1] * m_g[2] - arm[2] * m_g[1],
-            arm[2] * m_g[0] - arm[0] * m_g[2],
-            arm[0] * m_g[1] - arm[1] * m_g[0],
-        ]
-    )
-    ag = A_base @ g
-    b_base = base.row_offsets + base.gravity_weight * (H @ w_grav) + ag
-    if base_fraction != 1.0:
-        b_base = ag + base_fraction * (b_base - ag)
-    norms = np.sqrt(np.einsum("ij,ij->i", A_base, A_base))
-    norms[norms < 1e-12] = 1.0
-    n = J.shape[1]
-    eye = np.eye(n)
-    A = np.concatenate([A_base / norms[:, None], eye, -eye])
-    b = np.concatenate([b_base / norms, torque_limits, torque_limits])
-    return A, b, N
+    rows = TorqueRows(base, torque_limits)
+    A, b = rows.update(ee_point, com, J, g, base_fraction)
+    return A, b, rows.N
 
 
 class TorqueRows:
-    """Preallocated rows of the model for one stance, refreshed per arm pose at 1 kHz.
+    r"""Rows of the model for one stance, refreshed per arm pose at 1 kHz into its own buffers.
 
-    Same rows as :func:`joint_torque_rows`, computed with two small products and written into
-    buffers owned by this object: the arrays returned by :meth:`update` are overwritten by the
-    next call (copy them to keep them).
+    Base rows :math:`H S(p_e - o) N` with :math:`N = (J^\top)^+`, unit-normalised, then the
+    actuator rows. The arrays returned by :meth:`update` are overwritten by the next call (copy
+    them to keep them).
     """
 
     def __init__(self, base: AllowableBaseWrenchSet, torque_limits: np.ndarray) -> None:
@@ -231,7 +224,7 @@ class TorqueRows:
         m, n = H.shape[0], torque_limits.shape[0]
         self._H, self._h, self._m, self._n = H, base.row_offsets, m, n
         self._sign = base.gravity_weight
-        self._mg = base.mass * GRAVITY
+        self._mass = base.mass
         self._ref = base.reference
         self.A = np.empty((m + 2 * n, n))
         self.A[m : m + n] = np.eye(n)
@@ -240,25 +233,30 @@ class TorqueRows:
         self.b[m : m + n] = torque_limits
         self.b[m + n :] = torque_limits
         self._rhs = np.empty((6, n + 1))
+        self.N = np.zeros((6, n))
+        """The wrench map of the last update, pinv(J^T)."""
+
+    def _load(self, ee_point: np.ndarray, com: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """Fill ``[S N | w_grav]`` for this pose; returns the (6, n + 1) buffer."""
+        n = self._n
+        self.N = wrench_map(J)
+        rhs = self._rhs
+        # S(r) [f; n] = [f; n + r x f]: the end-effector wrench moved to the reference point
+        rhs[:, :n] = self.N
+        rhs[3:, :n] += skew(ee_point - self._ref) @ self.N[:3]
+        rhs[:, n] = gravity_wrench(self._mass, com, self._ref)
+        return rhs
 
     def update(
         self, ee_point: np.ndarray, com: np.ndarray, J: np.ndarray, g: np.ndarray, fraction: float
     ) -> tuple[np.ndarray, np.ndarray]:
         """Rows ``(A, b)`` at this pose, base rows scaled by ``fraction`` about g."""
         n, m = self._n, self._m
-        N = wrench_map(J)
-        rhs = self._rhs
-        rhs[:, :n] = N
-        r = ee_point - self._ref
-        rhs[3:, :n] += skew(r) @ N[:3]
-        a, mg = com - self._ref, self._mg
-        rhs[:3, n] = mg
-        rhs[3, n] = a[1] * mg[2] - a[2] * mg[1]
-        rhs[4, n] = a[2] * mg[0] - a[0] * mg[2]
-        rhs[5, n] = a[0] * mg[1] - a[1] * mg[0]
-        P = self._H @ rhs  # (m, n + 1): base rows and the gravity wrench's share
+        P = self._H @ self._load(ee_point, com, J)  # (m, n + 1): rows and gravity's share
         A_base = P[:, :n]
-        inv = 1.0 / np.maximum(np.sqrt(np.einsum("ij,ij->i", A_base, A_base)), 1e-12)
+        norms = np.sqrt(np.einsum("ij,ij->i", A_base, A_base))
+        norms[norms < 1e-12] = 1.0  # a zero row stays zero (it constrains nothing)
+        inv = 1.0 / norms
         np.multiply(A_base, inv[:, None], out=self.A[:m])
         self.b[:m] = (A_base @ g + fraction * (self._h + self._sign * P[:, n])) * inv
         return self.A, self.b
@@ -284,25 +282,10 @@ class TorqueRows:
             margin of tau in the unit-row model [N m] and whether g(q) itself is allowable.
         """
         n = self._n
-        N = wrench_map(J)
-        SN = self._rhs[:, :n]
-        SN[:] = N
-        SN[3:] += skew(ee_point - self._ref) @ N[:3]
+        rhs = self._load(ee_point, com, J)
+        SN = rhs[:, :n]
         d = request - g
-        a, mg = com - self._ref, self._mg
-        u = SN @ d
-        w = np.array(
-            [
-                mg[0],
-                mg[1],
-                mg[2],
-                a[1] * mg[2] - a[2] * mg[1],
-                a[2] * mg[0] - a[0] * mg[2],
-                a[0] * mg[1] - a[1] * mg[0],
-            ]
-        )
-        X = np.stack([u, w], axis=1)
-        P = self._H @ X  # (m, 2): base rows along d, and the gravity wrench's share
+        P = self._H @ np.stack([SN @ d, rhs[:, n]], axis=1)  # (m, 2): along d, gravity's share
         slack = fraction * (self._h + self._sign * P[:, 1])  # base slack at g
         ad = P[:, 0]
         lim = self.b[self._m : self._m + n]

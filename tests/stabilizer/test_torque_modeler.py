@@ -139,3 +139,24 @@ def test_weak_arm_binds_on_actuators_for_b1_z1() -> None:
     limits = model.ee_force_limits()
     assert limits["+z"]["binding"] == "actuators"
     assert float(limits["+z"]["force_N"]) < float(limits["+z"]["base_limit_N"])
+
+
+def test_limited_model_equals_rows_scaled_at_the_pose() -> None:
+    """limited(f) is the same set as the rows built with base_fraction f."""
+    from steadyarm.stabilizer.torque_modeler import joint_torque_rows
+
+    robot = robot_named("spot-arm")
+    model = torque_limit_model(robot, robot.pose(), friction=0.6, min_normal_force=15.0)
+    s = model.state
+    A, b, _ = joint_torque_rows(
+        model.base_set,
+        s.ee_point,
+        s.com,
+        s.ee_jacobian,
+        model.gravity_torques,
+        model.torque_limits,
+        0.85,
+    )
+    limited = model.limited(0.85)
+    np.testing.assert_allclose(limited.A, A, atol=1e-12)
+    np.testing.assert_allclose(limited.b, b, atol=1e-9)
