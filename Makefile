@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test lint typecheck pytest bench clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml setup.py steadyarm/_kernels.c
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e ".[sim,dev]"
@@ -22,14 +22,17 @@ demo: $(STAMP)
 test: $(STAMP) lint typecheck pytest
 
 lint: $(STAMP)
-	$(BIN)/ruff check steadyarm tests benchmarks
-	$(BIN)/ruff format --check steadyarm tests benchmarks
+	$(BIN)/ruff check steadyarm tests benchmarks setup.py
+	$(BIN)/ruff format --check steadyarm tests benchmarks setup.py
 
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
 pytest: $(STAMP)
 	$(BIN)/pytest
+	@# the NumPy reference code the compiled kernels replace, where no C compiler is found
+	STEADYARM_NO_KERNELS=1 $(BIN)/pytest -q tests/test_kernels.py tests/limiter tests/stabilizer \
+		tests/test_controller.py tests/test_fuzz.py
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -e ".[sim,dev,bench]"
@@ -37,4 +40,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_arm_limiter.py
 
 clean:
-	rm -rf $(VENV) report .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) report .pytest_cache .mypy_cache .ruff_cache build steadyarm/*.so

@@ -35,10 +35,11 @@ import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from steadyarm import kernels
 from steadyarm.errors import ConfigError, SteadyArmError
 from steadyarm.limiter.contact_detector import ContactDetector, ContactThresholds
 from steadyarm.limiter.free_motion_limiter import FreeMotionLimiter
@@ -91,9 +92,11 @@ class BaseUpdate:
     build_time: float = 0.0
 
 
-@dataclass(frozen=True)
-class ArmCommand:
-    """Result of one arm tick.
+class ArmCommand(NamedTuple):
+    """Result of one arm tick: an immutable value.
+
+    A NamedTuple because it is built 1000 times a second: a frozen dataclass costs five times as
+    much to build.
 
     Attributes:
         tau: Torques to transmit (n_arm,) [N m]; always finite.
@@ -272,6 +275,8 @@ class ArmController:
         )
         self._base_fault: tuple[float, str] | None = None
         self._safe_tau = np.zeros(self._n)
+        self._kernel = kernels.compiled
+        self._task_polytope = self.kind == "polytope" and self.projection == "task"
         self._observer_ready = False
         self._logged: set[str] = set()
         self._clock0 = time.monotonic()
@@ -358,7 +363,7 @@ class ArmController:
             dt: Time since the previous arm tick [s].
         """
         self.diagnostics.arm_ticks += 1
-        now = self._now(t)
+        now = time.monotonic() - self._clock0 if t is None else float(t)
         q = np.asarray(q, dtype=float)
         dq = np.asarray(dq, dtype=float)
         request = np.asarray(tau_request, dtype=float)
@@ -370,7 +375,9 @@ class ArmController:
             and measured.shape == (self._n,)
         )
         sane = False
-        if ok_shapes:
+        if ok_shapes and self._kernel is not None:
+            sane = self._kernel.tick_input_ok(self._input_bounds, q, dq, request, measured)
+        elif ok_shapes:
             # one pass for NaN, Inf and absurd magnitudes (which would poison the observer):
             # every comparison with NaN is False
             x = np.concatenate((q, dq, request, measured))
@@ -386,7 +393,7 @@ class ArmController:
             self._observer_ready = True
             residual = np.zeros(self._n)
         else:
-            residual = self.observer.update(q, dq, measured, dt)
+            residual = self.observer.update_checked(q, dq, measured, dt)
         observed = self.detector.update(residual)
         selection = self.selector.select(observed, contact)
         entry = self.storage.latest()
@@ -431,11 +438,12 @@ class ArmController:
                 "free",
             )
         fraction = self.limit_fraction * (self.stale_fraction if stale else 1.0)
-        terms = self.robot.arm_terms(q)
+        # g(q) is a by-product of the momentum observer at this q: not computed twice
+        terms = self.robot.arm_terms(q, self.observer.last_gravity)
         g = terms.gravity_torques
         if self._rows is None or self._rows.base is not entry.base_set:
             self._rows = TorqueRows(entry.base_set, self._limits)
-        if self.kind == "polytope" and self.projection == "task":
+        if self._task_polytope:
             fast = self._task_fast(terms, g, request, fraction, entry)
             if fast is not None:
                 return self._contact_command(fast, selection.contact, request, residual, g, stale)
@@ -492,7 +500,7 @@ class ArmController:
         """The in-contact (or stale) command for an adjustment, with diagnostics."""
         self.diagnostics.adjusted += adj.adjusted
         self.diagnostics.inexact += adj.adjusted and not adj.exact
-        self._safe_tau = np.minimum(np.maximum(g, -self._limits), self._limits)
+        self._safe_tau = g  # clipped when used: most ticks never need it
         fault = None
         if stale:
             fault = "stale_model"
@@ -552,7 +560,7 @@ class ArmController:
                 g = self.robot.arm_terms(q).gravity_torques
             except Exception:  # the safe path must not raise
                 g = None
-        tau = self._safe_tau if g is None else np.clip(g, -self._limits, self._limits)
+        tau = np.clip(self._safe_tau if g is None else g, -self._limits, self._limits)
         tau = np.where(np.isfinite(tau), tau, 0.0)
         self._safe_tau = tau
         req = request if request.shape == (self._n,) else np.full(self._n, np.nan)

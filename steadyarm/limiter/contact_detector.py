@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from steadyarm import kernels
 from steadyarm.errors import ConfigError
 
 
@@ -147,6 +148,7 @@ class ContactDetector:
             raise ConfigError("thresholds", thresholds, "a ContactThresholds")
         self.thresholds = thresholds
         self._latched = np.zeros(thresholds.n_arm, dtype=bool)
+        self._kernel = kernels.compiled
         self.in_contact = False
         self.in_collision = False
         self.last_input_ok = True
@@ -177,12 +179,30 @@ class ContactDetector:
             ``True`` while the arm is in contact (always ``True`` while in collision).
         """
         th = self.thresholds
+        if self._kernel is not None:
+            flags = self._kernel.latch_update(
+                np.asarray(tau_fil, dtype=float),
+                th.contact_on,
+                th.contact_off,
+                th.collision,
+                self._latched,
+            )
+            self.last_input_ok = bool(flags & 4)
+            return self._debounce(bool(flags & 1), bool(flags & 2))
         finite = np.isfinite(tau_fil)
         self.last_input_ok = bool(np.all(finite))
         magnitude = np.where(finite, np.abs(tau_fil), np.inf)  # NaN -> "above every level"
         still_on = magnitude >= th.contact_off
         self._latched = np.where(self._latched, still_on, magnitude > th.contact_on)
-        if np.any(self._latched):
+        hit = th.collision is not None and bool(
+            np.any(np.where(finite, magnitude > th.collision, False))
+        )
+        return self._debounce(bool(np.any(self._latched)), hit)
+
+    def _debounce(self, latched: bool, hit: bool) -> bool:
+        """Advance the debounce counters by one update; returns the contact state."""
+        th = self.thresholds
+        if latched:
             self._on_count += 1
             self._off_count = 0
         else:
@@ -193,7 +213,6 @@ class ContactDetector:
         elif self.in_contact and self._off_count >= th.off_ticks:
             self.in_contact = False
         if th.collision is not None:
-            hit = bool(np.any(np.where(finite, magnitude > th.collision, False)))
             self._collision_count = self._collision_count + 1 if hit else 0
             if self._collision_count >= th.on_ticks:
                 self.in_collision = True

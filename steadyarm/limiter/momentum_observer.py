@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from steadyarm import kernels
 from steadyarm.limiter.torque_observer import TorqueObserver, per_joint_values, register_observer
 from steadyarm.robot import Robot
 
@@ -73,25 +74,44 @@ class MomentumObserver(TorqueObserver):
         q0 = pin.neutral(self._model)
         M0 = pin.crba(self._model, self._data, q0)
         self._symmetric_crba = bool(np.allclose(M0, M0.T))
+        # the compiled step reads the arm rows as one block (and M's upper triangle only)
+        self._kernel = kernels.compiled if isinstance(self._arm_v, slice) else None
+        self._lo = self._arm_v.start if isinstance(self._arm_v, slice) else 0
 
     def _momentum_and_beta(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Arm rows of ``p = M dq`` [N m s] and of ``beta = g - C^T dq`` [N m]."""
-        model, data, arm = self._model, self._data, self._arm_v
-        M = pin.crba(model, data, q)  # (nv, nv)
+        arm = self._arm_v
+        M, C, g = self._dynamics(q, dq)  # (nv, nv), (nv, nv), (nv,)
         if not self._symmetric_crba:
             M = np.triu(M) + np.triu(M, 1).T
-        C = pin.computeCoriolisMatrix(model, data, q, dq)  # (nv, nv)
-        g = pin.computeGeneralizedGravity(model, data, q)  # (nv,)
         p = M[arm] @ dq
         beta = g[arm] - C[:, arm].T @ dq
         return p, beta
 
+    def _dynamics(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Whole-model ``M`` (upper triangle at least), ``C`` and ``g`` at ``(q, dq)``."""
+        model, data = self._model, self._data
+        g = pin.computeGeneralizedGravity(model, data, q)
+        self.last_gravity = g
+        return pin.crba(model, data, q), pin.computeCoriolisMatrix(model, data, q, dq), g
+
     def _reset(self, q: np.ndarray, dq: np.ndarray) -> None:
+        if self._kernel is not None:
+            self._p, self._beta = np.zeros(self.n_arm), np.zeros(self.n_arm)
+            self._kernel.momentum_reset(*self._dynamics(q, dq), dq, self._lo, self._p, self._beta)
+            return
         self._p, self._beta = self._momentum_and_beta(q, dq)
 
     def _update(
         self, q: np.ndarray, dq: np.ndarray, tau_commanded: np.ndarray, dt: float
     ) -> np.ndarray:
+        if self._kernel is not None:
+            r = self._residual.copy()
+            M, C, g = self._dynamics(q, dq)
+            self._kernel.momentum_step(
+                M, C, g, dq, self._lo, tau_commanded, dt, self.gain, self._p, self._beta, r
+            )
+            return r
         p, beta = self._momentum_and_beta(q, dq)
         tau_ext = (p - self._p) / dt - tau_commanded + 0.5 * (self._beta + beta)
         alpha = 1.0 - np.exp(-self.gain * dt)

@@ -114,14 +114,14 @@ class TorqueObserver(abc.ABC):
         self.n_arm = robot.n_arm
         self._nq = robot.model.nq
         self._nv = robot.model.nv
-        arm_v = np.array(robot.arm_v_idx, dtype=int)
-        contiguous = arm_v.size > 0 and np.array_equal(arm_v, np.arange(arm_v[0], arm_v[-1] + 1))
-        # a slice gives views instead of fancy-indexed copies on the hot path
-        self._arm_v: slice | np.ndarray = slice(arm_v[0], arm_v[-1] + 1) if contiguous else arm_v
+        self._arm_v = robot.arm_v
         self._residual = np.zeros(self.n_arm)
         self._skipped_dt = 0.0
         self._is_reset = False
         self.last_input_ok = True
+        self.last_gravity: np.ndarray | None = None
+        """The whole model's g(q), shape (nv,) [N m], at the last :meth:`update_checked`'s q,
+        where the observer computed it (a by-product others may reuse); otherwise None."""
 
     @property
     def residual(self) -> np.ndarray:
@@ -179,6 +179,28 @@ class TorqueObserver(abc.ABC):
             if self._is_reset and np.isfinite(dt) and dt > 0.0:
                 self._skipped_dt += dt
             return self._residual.copy()
+        return self.update_checked(q, dq, np.asarray(tau_commanded, dtype=float), dt)
+
+    def update_checked(
+        self, q: np.ndarray, dq: np.ndarray, tau_commanded: np.ndarray, dt: float
+    ) -> np.ndarray:
+        """:meth:`update` for input the caller has already checked: one check per tick.
+
+        Args:
+            q: Configuration, shape (nq,), finite float64.
+            dq: Generalized velocity, shape (nv,), finite float64 [m/s, rad/s].
+            tau_commanded: Arm torques that acted since the previous sample, shape (n_arm,),
+                finite float64 [N m].
+            dt: Time since the previous sample [s], > 0.
+
+        Returns:
+            ``tau_fil``, shape (n_arm,) [N m] (a copy); zeros before the first :meth:`reset`.
+        """
+        if not self._is_reset:
+            self.last_input_ok = False
+            return self._residual.copy()
+        self.last_input_ok = True
+        self.last_gravity = None
         dt_total = dt + self._skipped_dt
         self._skipped_dt = 0.0
         self._residual = self._update(q, dq, tau_commanded, dt_total)

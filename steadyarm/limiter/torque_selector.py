@@ -3,20 +3,19 @@
 Decision block 326: in contact (from the external torque observer's detector, or stated by the
 caller) the request is adjusted onto the joint-torque-limit model; in free motion it passes
 through with only the actuator limits applied (the "first limit" of [0053]). The optional
-free-motion limiter of [0054], which would bound the arm's inertial reaction on the base, is not
-implemented.
+free-motion limiter of [0054], which bounds the arm's inertial reaction on the base, is
+:mod:`steadyarm.limiter.free_motion_limiter`; the controller applies it after this selector.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 
-@dataclass(frozen=True)
-class Selection:
-    """The decision for one tick.
+class Selection(NamedTuple):
+    """The decision for one tick (a NamedTuple: it is built every tick).
 
     Attributes:
         adjust: True when the request must go through the high-speed adjuster.

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -15,8 +16,12 @@ import pinocchio as pin
 from steadyarm.errors import ConfigError, InvalidFrame, InvalidJoint, RobotDescriptionError
 from steadyarm.robot.config import RobotConfig
 
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 GRAVITY = np.array([0.0, 0.0, -9.81])
 """Gravity in the world frame [m/s^2]; the model's own gravity is set to this."""
+
+EE_POINT_FRAME = "steadyarm_ee_point"
+"""Name of the frame :class:`Robot` adds at the end-effector point (the configured offset)."""
 
 
 @dataclass(frozen=True)
@@ -103,7 +108,6 @@ class Robot:
             joint_names = [str(n) for n in model.names]
         model.gravity.linear = GRAVITY.copy()
         self.model = model
-        self.data = model.createData()
         self.config = config
         self.name = name
         frame_names = [f.name for f in model.frames]
@@ -124,6 +128,21 @@ class Robot:
         )
         self.ee_frame_id = frame_id("end_effector.frame", config.end_effector.frame)
         self.ee_offset = _readonly(np.array(config.end_effector.offset, dtype=float))
+        # A frame at the end-effector point itself: its Jacobian is the point's, with no
+        # offset correction per tick.
+        ee = model.frames[self.ee_frame_id]
+        self.ee_point_frame_id = int(
+            model.addFrame(
+                pin.Frame(
+                    EE_POINT_FRAME,
+                    ee.parentJoint,
+                    self.ee_frame_id,
+                    ee.placement * pin.SE3(np.eye(3), self.ee_offset.copy()),
+                    pin.FrameType.OP_FRAME,
+                )
+            )
+        )
+        self.data = model.createData()
         idx_v, idx_q = [], []
         for j in config.arm_joints:
             if j not in joint_names:
@@ -135,6 +154,11 @@ class Robot:
             idx_q.append(jm.idx_q)
         self.arm_joints = tuple(config.arm_joints)
         self.arm_v_idx = _readonly(np.array(idx_v, dtype=int))
+        contiguous = idx_v == list(range(idx_v[0], idx_v[0] + len(idx_v)))
+        self.arm_v: slice | np.ndarray = (
+            slice(idx_v[0], idx_v[0] + len(idx_v)) if contiguous else self.arm_v_idx
+        )
+        """The arm's velocity indices, as a slice when contiguous (views, not copies)."""
         self.arm_q_idx = _readonly(np.array(idx_q, dtype=int))
         if config.torque_limits is not None:
             limits = np.array([config.torque_limits[j] for j in self.arm_joints], dtype=float)
@@ -205,26 +229,21 @@ class Robot:
             raise ConfigError(field, q[3:7], "a unit quaternion (x, y, z, w) in q[3:7]")
         return q
 
-    def arm_terms(self, q: np.ndarray) -> ArmTerms:
+    def arm_terms(self, q: np.ndarray, gravity: np.ndarray | None = None) -> ArmTerms:
         """End-effector point and Jacobian, centre of gravity and g(q): the lean 1 kHz pass.
 
         Args:
             q: Configuration, shape (nq,), assumed valid.
+            gravity: The whole model's g(q), shape (nv,) [N m], when the caller has it already
+                (it is then not computed again).
         """
         model, data = self.model, self.data
-        J_frame = pin.computeFrameJacobian(
-            model, data, q, self.ee_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        )[:, self.arm_v_idx]  # also runs forward kinematics and places the frame
-        oMe = data.oMf[self.ee_frame_id]
-        r = oMe.rotation @ self.ee_offset
-        J = J_frame.copy()
-        # v_point = v_origin + omega x r = v_origin - [r]x omega
-        J[:3] -= (
-            np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]]) @ J_frame[3:]
-        )
-        com = pin.centerOfMass(model, data, q, False).copy()
-        g = pin.computeGeneralizedGravity(model, data, q)[self.arm_v_idx]
-        return ArmTerms(ee_point=oMe.translation + r, com=com, ee_jacobian=J, gravity_torques=g)
+        J = pin.computeFrameJacobian(model, data, q, self.ee_point_frame_id, LWA)[:, self.arm_v]
+        ee_point = data.oMf[self.ee_point_frame_id].translation
+        com = pin.centerOfMass(model, data, q, False)
+        if gravity is None:
+            gravity = pin.computeGeneralizedGravity(model, data, q)
+        return ArmTerms(ee_point, com, J, gravity[self.arm_v])
 
     def evaluate(self, q: np.ndarray) -> RobotState:
         """Kinematics, centre of gravity and gravity torques at ``q`` in one pass.
@@ -260,9 +279,10 @@ class Robot:
         )
 
 
-@dataclass(frozen=True)
-class ArmTerms:
+class ArmTerms(NamedTuple):
     """The per-tick subset of :class:`RobotState` the arm limiter needs; world axes.
+
+    A NamedTuple because it is built every tick (cheaper than a frozen dataclass).
 
     Attributes:
         ee_point: End-effector point (3,) [m].

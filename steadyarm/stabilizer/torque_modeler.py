@@ -19,8 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from steadyarm import kernels
 from steadyarm.errors import ConfigError, InfeasibleBaseError
-from steadyarm.robot.robot import Robot, RobotState
+from steadyarm.robot.robot import GRAVITY, Robot, RobotState
 from steadyarm.sets import ConvexSet, Ellipsoid, HalfSpace, Polytope, Projection
 from steadyarm.stabilizer.arm_evaluator import AllowableArmForceSet, evaluate_arm
 from steadyarm.stabilizer.base_evaluator import (
@@ -226,6 +227,11 @@ class TorqueRows:
         self._sign = base.gravity_weight
         self._mass = base.mass
         self._ref = base.reference
+        self._mg = base.mass * GRAVITY
+        # the compiled rows handle the square (6-joint) case; the NumPy code everything else
+        self._kernel = kernels.compiled if n == 6 and m <= 4096 else None
+        if self._kernel is not None:
+            self._H = np.ascontiguousarray(H)
         self.A = np.empty((m + 2 * n, n))
         self.A[m : m + n] = np.eye(n)
         self.A[m + n :] = -np.eye(n)
@@ -252,6 +258,22 @@ class TorqueRows:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Rows ``(A, b)`` at this pose, base rows scaled by ``fraction`` about g."""
         n, m = self._n, self._m
+        if self._kernel is not None and self._kernel.torque_rows(
+            self._H,
+            self._h,
+            self._sign,
+            J,
+            ee_point,
+            com,
+            self._ref,
+            self._mg,
+            g,
+            fraction,
+            self.A,
+            self.b,
+            self.N,
+        ):
+            return self.A, self.b
         P = self._H @ self._load(ee_point, com, J)  # (m, n + 1): rows and gravity's share
         A_base = P[:, :n]
         norms = np.sqrt(np.einsum("ij,ij->i", A_base, A_base))
@@ -282,6 +304,25 @@ class TorqueRows:
             margin of tau in the unit-row model [N m] and whether g(q) itself is allowable.
         """
         n = self._n
+        if self._kernel is not None:
+            tau = np.empty(n)
+            out = self._kernel.task_limit(
+                self._H,
+                self._h,
+                self._sign,
+                J,
+                ee_point,
+                com,
+                self._ref,
+                self._mg,
+                g,
+                request,
+                self.b[self._m : self._m + n],
+                fraction,
+                tau,
+            )
+            if out is not None:
+                return tau, out[0], out[1], out[2]
         rhs = self._load(ee_point, com, J)
         SN = rhs[:, :n]
         d = request - g

@@ -1,0 +1,64 @@
+import numpy as np
+
+def tick_input_ok(
+    bounds: np.ndarray, q: np.ndarray, dq: np.ndarray, request: np.ndarray, measured: np.ndarray
+) -> bool: ...
+def momentum_reset(
+    M: np.ndarray,
+    C: np.ndarray,
+    g: np.ndarray,
+    dq: np.ndarray,
+    lo: int,
+    p: np.ndarray,
+    beta: np.ndarray,
+) -> None: ...
+def momentum_step(
+    M: np.ndarray,
+    C: np.ndarray,
+    g: np.ndarray,
+    dq: np.ndarray,
+    lo: int,
+    tau: np.ndarray,
+    dt: float,
+    gain: np.ndarray,
+    p: np.ndarray,
+    beta: np.ndarray,
+    r: np.ndarray,
+) -> None: ...
+def latch_update(
+    tau_fil: np.ndarray,
+    contact_on: np.ndarray,
+    contact_off: np.ndarray,
+    collision: np.ndarray | None,
+    latched: np.ndarray,
+) -> int: ...
+def task_limit(
+    H: np.ndarray,
+    h: np.ndarray,
+    sign: np.ndarray,
+    J: np.ndarray,
+    ee_point: np.ndarray,
+    com: np.ndarray,
+    reference: np.ndarray,
+    mg: np.ndarray,
+    g: np.ndarray,
+    request: np.ndarray,
+    limits: np.ndarray,
+    fraction: float,
+    tau: np.ndarray,
+) -> tuple[float, float, bool] | None: ...
+def torque_rows(
+    H: np.ndarray,
+    h: np.ndarray,
+    sign: np.ndarray,
+    J: np.ndarray,
+    ee_point: np.ndarray,
+    com: np.ndarray,
+    reference: np.ndarray,
+    mg: np.ndarray,
+    g: np.ndarray,
+    fraction: float,
+    A: np.ndarray,
+    b: np.ndarray,
+    N: np.ndarray,
+) -> bool: ...

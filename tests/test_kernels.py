@@ -1,0 +1,192 @@
+"""The compiled kernels against their NumPy references, on the same inputs."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from steadyarm import kernels, load_robot
+from steadyarm.controller import ArmController
+from steadyarm.limiter import MomentumObserver
+from steadyarm.limiter.contact_detector import ContactDetector, ContactThresholds
+from steadyarm.robot import Robot
+from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet
+from steadyarm.stabilizer.torque_modeler import TorqueRows
+
+K = kernels.compiled
+needs_kernels = pytest.mark.skipif(K is None, reason="kernels disabled or not built")
+
+
+def test_kernels_are_built_unless_disabled() -> None:
+    # make test builds them (gcc is part of the machine): a silent build failure would leave
+    # the 1 kHz path on the slow NumPy code
+    if os.environ.get("STEADYARM_NO_KERNELS", "") in ("", "0"):
+        assert K is not None, "steadyarm._kernels was not built: check the C compiler"
+
+
+@pytest.fixture(scope="module", params=["spot-arm", "b1-z1", "anymal-kinova"])
+def robot(request: pytest.FixtureRequest) -> Robot:
+    return load_robot(request.param)
+
+
+@pytest.fixture(scope="module")
+def base_set(robot: Robot) -> AllowableBaseWrenchSet:
+    ctrl = ArmController(robot, friction=0.6, min_normal_force=15.0)
+    ctrl.base_tick(robot.pose(), None, t=0.0)
+    entry = ctrl.storage.latest()
+    assert entry is not None
+    return entry.base_set
+
+
+def numpy_twin(rows: TorqueRows) -> TorqueRows:
+    twin = TorqueRows(rows.base, rows.b[rows._m : rows._m + rows._n].copy())
+    twin._kernel = None
+    return twin
+
+
+@needs_kernels
+def test_torque_rows_and_task_limit_match_numpy(
+    robot: Robot, base_set: AllowableBaseWrenchSet
+) -> None:
+    rng = np.random.default_rng(0)
+    fast = TorqueRows(base_set, robot.torque_limits)
+    ref = numpy_twin(fast)
+    assert fast._kernel is not None and ref._kernel is None
+    q0 = robot.pose()
+    n_limited = 0
+    for _ in range(300):
+        q = q0.copy()
+        q[robot.arm_q_idx] += rng.normal(size=robot.n_arm) * 0.3
+        t = robot.arm_terms(q)
+        g = t.gravity_torques
+        request = g + rng.normal(size=robot.n_arm) * rng.choice([1.0, 30.0, 300.0])
+        frac = float(rng.uniform(0.3, 1.0))
+        tau, s, margin, inside = fast.task_limit(t.ee_point, t.com, t.ee_jacobian, g, request, frac)
+        tau_r, s_r, margin_r, inside_r = ref.task_limit(
+            t.ee_point, t.com, t.ee_jacobian, g, request, frac
+        )
+        scale = 1.0 + np.abs(tau_r).max()
+        assert np.abs(tau - tau_r).max() <= 1e-11 * scale
+        assert s == pytest.approx(s_r, abs=1e-12)
+        assert margin == pytest.approx(margin_r, abs=1e-9 * scale)
+        assert inside == inside_r
+        n_limited += s < 1.0
+        A, b = (x.copy() for x in fast.update(t.ee_point, t.com, t.ee_jacobian, g, frac))
+        A_r, b_r = ref.update(t.ee_point, t.com, t.ee_jacobian, g, frac)
+        assert np.abs(A - A_r).max() <= 1e-12
+        assert np.abs(b - b_r).max() <= 1e-10 * (1.0 + np.abs(b_r).max())
+        assert np.abs(fast.N - ref.N).max() <= 1e-9 * (1.0 + np.abs(ref.N).max())
+    assert 30 <= n_limited <= 270  # both the limited and the unlimited branch were compared
+
+
+@needs_kernels
+def test_singular_jacobian_falls_back_to_the_pseudo_inverse(
+    robot: Robot, base_set: AllowableBaseWrenchSet
+) -> None:
+    fast = TorqueRows(base_set, robot.torque_limits)
+    ref = numpy_twin(fast)
+    t = robot.arm_terms(robot.pose())
+    J = t.ee_jacobian.copy()
+    J[:, 2] = 0.0  # a joint with no effect on the end effector: J^T has a zero row
+    assert K is not None
+    out = K.task_limit(
+        fast._H, fast._h, fast._sign, J, t.ee_point, t.com, fast._ref, fast._mg,
+        t.gravity_torques, t.gravity_torques + 1.0, robot.torque_limits, 0.8, np.empty(6),
+    )  # fmt: skip
+    assert out is None
+    request = t.gravity_torques + 5.0
+    a = fast.task_limit(t.ee_point, t.com, J, t.gravity_torques, request, 0.8)
+    b = ref.task_limit(t.ee_point, t.com, J, t.gravity_torques, request, 0.8)
+    assert np.allclose(a[0], b[0], atol=1e-12) and a[1:] == pytest.approx(b[1:])
+    A, _ = fast.update(t.ee_point, t.com, J, t.gravity_torques, 0.8)
+    A_r, _ = ref.update(t.ee_point, t.com, J, t.gravity_torques, 0.8)
+    assert np.abs(A - A_r).max() <= 1e-12
+
+
+@needs_kernels
+def test_momentum_step_matches_numpy_on_a_moving_base() -> None:
+    robot = load_robot("spot-arm")
+    fast, ref = MomentumObserver(robot, gain=40.0), MomentumObserver(robot, gain=40.0)
+    ref._kernel = None
+    rng = np.random.default_rng(1)
+    q = robot.pose()
+    dq = rng.normal(size=robot.model.nv) * 0.5
+    fast.reset(q, dq)
+    ref.reset(q, dq)
+    for _ in range(200):
+        dq = dq + rng.normal(size=robot.model.nv) * 0.05
+        q = pin.integrate(robot.model, q, dq * 1e-3)
+        tau = rng.normal(size=robot.n_arm) * 10.0
+        r = fast.update(q, dq, tau, 1e-3)
+        r_ref = ref.update(q, dq, tau, 1e-3)
+        assert np.abs(r - r_ref).max() <= 1e-9 * (1.0 + np.abs(r_ref).max())
+        assert fast.last_gravity is not None and ref.last_gravity is not None
+        assert np.array_equal(fast.last_gravity, ref.last_gravity)
+
+
+@needs_kernels
+def test_latches_match_numpy_with_nan_and_collision() -> None:
+    th = ContactThresholds(
+        contact_on=np.array([2.0, 3.0, 1.0]),
+        contact_off=np.array([1.0, 1.5, 0.5]),
+        collision=np.array([8.0, 9.0, 4.0]),
+        on_ticks=2,
+        off_ticks=4,
+    )
+    fast, ref = ContactDetector(th), ContactDetector(th)
+    ref._kernel = None
+    rng = np.random.default_rng(2)
+    for k in range(3000):
+        r = rng.normal(size=3) * rng.choice([0.5, 2.0, 6.0])
+        if k % 97 == 0:
+            r[rng.integers(3)] = rng.choice([np.nan, np.inf, -np.inf])
+        assert fast.update(r) == ref.update(r)
+        assert np.array_equal(fast.exceeded, ref.exceeded)
+        assert fast.in_collision == ref.in_collision
+        assert fast.last_input_ok == ref.last_input_ok
+        if k % 500 == 499:
+            fast.reset()
+            ref.reset()
+
+
+@needs_kernels
+def test_tick_input_check_matches_numpy() -> None:
+    assert K is not None
+    rng = np.random.default_rng(3)
+    nq, nv, n = 26, 25, 6
+    bounds = np.concatenate([np.full(nq, 1e4), np.full(nv, 1e3), np.full(2 * n, 1e6)])
+    for _ in range(2000):
+        q = rng.normal(size=nq)
+        quat = rng.normal(size=4)
+        q[3:7] = quat / np.linalg.norm(quat) * rng.choice([1.0, 1.0, 1.0004, 1.01])
+        dq, req, meas = rng.normal(size=nv), rng.normal(size=n), rng.normal(size=n)
+        arrays = [q, dq, req, meas]
+        if rng.uniform() < 0.5:
+            a = arrays[rng.integers(4)]
+            a[rng.integers(a.size)] = rng.choice([np.nan, np.inf, -np.inf, 2e3, -2e6])
+        x = np.abs(np.concatenate(arrays))
+        expected = bool((x <= bounds).all()) and abs(float(q[3:7] @ q[3:7]) - 1.0) < 1e-3
+        assert K.tick_input_ok(bounds, q, dq, req, meas) == expected
+
+
+@needs_kernels
+def test_bad_arguments_raise_clear_errors() -> None:
+    assert K is not None
+    x = np.zeros(6)
+    with pytest.raises(TypeError, match="tau_fil: expected float64"):
+        K.latch_update(np.zeros(6, dtype=np.float32), x, x, None, np.zeros(6, dtype=bool))
+    with pytest.raises(ValueError, match="contact_on: wrong shape"):
+        K.latch_update(x, np.zeros(5), x, None, np.zeros(6, dtype=bool))
+    with pytest.raises(TypeError, match="latched: expected a writable array"):
+        ro = np.zeros(6, dtype=bool)
+        ro.setflags(write=False)
+        K.latch_update(x, x, x, None, ro)
+    with pytest.raises(TypeError, match="takes 5 arguments"):
+        K.latch_update(x, x, x)
+    with pytest.raises(ValueError, match="H: expected a C-contiguous"):
+        H = np.zeros((10, 6), order="F")
+        v3 = np.zeros(3)
+        K.task_limit(H, np.zeros(10), np.zeros(10), np.eye(6), v3, v3, v3, v3, x, x, x, 1.0, x)
