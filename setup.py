@@ -4,6 +4,7 @@ The extension is optional: without a C compiler the package installs and runs on
 reference code, slower (see steadyarm.kernels).
 """
 
+import numpy
 from setuptools import Extension, setup
 
 setup(
@@ -11,6 +12,7 @@ setup(
         Extension(
             "steadyarm._kernels",
             ["steadyarm/_kernels.c"],
+            include_dirs=[numpy.get_include()],
             extra_compile_args=["-O3", "-std=c99"],
             optional=True,
         )

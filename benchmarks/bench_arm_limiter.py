@@ -110,51 +110,96 @@ def main() -> None:
     baseline = float(np.median(base))
     print(f"baseline 6x6 np.linalg.solve: median {baseline * 1e6:.1f} us (ratios below are to it)")
 
+    # The stream: arm pose drifting, requests around and beyond the boundary. Built first, so
+    # the timed loops below hold nothing but the controller's own work.
+    planner = ArmController(robot, friction=0.6, min_normal_force=15.0)
+    planner.base_tick(q0, None, t=0.0)  # the stance's contact set is built once, here
+    entry0 = planner.storage.latest()
+    assert entry0 is not None
+    direction = rng.normal(size=6)
+    stream: list[tuple[np.ndarray, np.ndarray]] = []
+    for k in range(TICKS):
+        q = q0.copy()
+        q[robot.arm_q_idx] += 0.05 * np.sin(2 * np.pi * 0.5 * k * 1e-3 + np.arange(6))
+        terms = robot.arm_terms(q)
+        g = terms.gravity_torques
+        direction += 0.05 * rng.normal(size=6)
+        d = direction / np.linalg.norm(direction)
+        A, b, _ = joint_torque_rows(
+            entry0.base_set,
+            terms.ee_point,
+            terms.com,
+            terms.ee_jacobian,
+            g,
+            robot.torque_limits,
+            planner.limit_fraction,
+        )
+        s_max = Polytope(A, b).ray_limit(g, d)
+        stream.append((q, g + rng.uniform(0.5, 2.0) * s_max * d))
+
     results = {}
+    split_times = {}
     for projection in ("task", "euclidean"):
+        # as deployed (steadyarm.realtime): base ticks run elsewhere and hand their results
+        # over; here they are computed ahead, one per 5 arm ticks
+        base_side = ArmController(robot, friction=0.6, min_normal_force=15.0, projection=projection)
+        handed = []
+        for k in tqdm(range(0, TICKS, 5), desc=f"base ticks ({projection})", unit="tick"):
+            base_side.base_tick(stream[k][0], stream[k][1], t=k * 1e-3)
+            handed.append(base_side.storage.latest())
+        arm_side = ArmController(robot, friction=0.6, min_normal_force=15.0, projection=projection)
+        times = np.empty(TICKS)
+        for k, (q, request) in enumerate(stream):
+            if k % 5 == 0:
+                arm_side.receive_base_update(handed[k // 5])
+            t0 = time.perf_counter()
+            arm_side.arm_tick(q, dq, request, request, contact=True, t=k * 1e-3)
+            times[k] = time.perf_counter() - t0
+        split_times[projection] = times
+
+        # both loops interleaved in one thread: every 5th tick also runs base_tick
         ctrl = ArmController(robot, friction=0.6, min_normal_force=15.0, projection=projection)
-        ctrl.base_tick(q0, None, t=0.0)  # the stance's contact set is built once, here
-        direction = rng.normal(size=6)
+        ctrl.base_tick(q0, None, t=0.0)
         records, arm_times, base_times = [], [], []
-        for k in tqdm(range(TICKS), desc=f"stream ({projection})", unit="tick"):
-            q = q0.copy()
-            q[robot.arm_q_idx] += 0.05 * np.sin(2 * np.pi * 0.5 * k * 1e-3 + np.arange(6))
-            terms = robot.arm_terms(q)
-            g = terms.gravity_torques
-            direction += 0.05 * rng.normal(size=6)
-            d = direction / np.linalg.norm(direction)
-            entry = ctrl.storage.latest()
-            assert entry is not None
-            A, b, _ = joint_torque_rows(
-                entry.base_set,
-                terms.ee_point,
-                terms.com,
-                terms.ee_jacobian,
-                g,
-                robot.torque_limits,
-                ctrl.limit_fraction,
-            )
-            s_max = Polytope(A, b).ray_limit(g, d)
-            request = g + rng.uniform(0.5, 2.0) * s_max * d
+        for k, (q, request) in enumerate(tqdm(stream, desc=f"stream ({projection})", unit="tick")):
             if k % 5 == 0:
                 t0 = time.perf_counter()
                 ctrl.base_tick(q, request, t=k * 1e-3)
                 base_times.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            cmd = ctrl.arm_tick(q, dq, request, g, contact=True, t=k * 1e-3)
+            cmd = ctrl.arm_tick(q, dq, request, request, contact=True, t=k * 1e-3)
             arm_times.append(time.perf_counter() - t0)
-            records.append((A, b, g, request, cmd.tau, ctrl.storage.nearest_optimum(request)))
+            records.append((q, request, cmd.tau, ctrl.storage.nearest_optimum(request)))
         results[projection] = (ctrl, records, np.array(arm_times), np.array(base_times))
+    # the model rows each tick was limited on, for the comparisons below
+    rows = []
+    for q, request, tau, stored in records:
+        terms = robot.arm_terms(q)
+        A, b, _ = joint_torque_rows(
+            entry0.base_set,
+            terms.ee_point,
+            terms.com,
+            terms.ee_jacobian,
+            terms.gravity_torques,
+            robot.torque_limits,
+            planner.limit_fraction,
+        )
+        rows.append((A, b, terms.gravity_torques, request, tau, stored))
 
     print()
-    print(f"{'':34s}{'median us':>10s}{'p99 us':>10s}{'median/baseline':>17s}")
+    print(f"{'':44s}{'median us':>10s}{'p99 us':>10s}{'median/baseline':>17s}")
     for projection, (_ctrl, _rec, at, bt) in results.items():
-        for name, t in ((f"arm_tick ({projection})", at), (f"base_tick ({projection})", bt)):
+        for name, t in (
+            (f"arm_tick ({projection}), base ticks elsewhere", split_times[projection]),
+            (f"arm_tick ({projection}), base ticks interleaved", at),
+            (f"base_tick ({projection})", bt),
+        ):
             med, p99 = stats(t)
-            print(f"{name:34s}{med:10.1f}{p99:10.1f}{np.median(t) / baseline:17.1f}")
+            print(f"{name:44s}{med:10.1f}{p99:10.1f}{np.median(t) / baseline:17.1f}")
 
     # the adjuster alone against exact solvers on the same rows and requests
-    ctrl, records, _at, _bt = results["euclidean"]
+    ctrl, _records, _at, _bt = results["euclidean"]
+    records = rows
     adjuster = ctrl.adjuster
     P_cache = [Polytope(A, b) for A, b, *_ in records]
     t_adj, t_daqp, errs, exact_flags, outside = [], [], [], [], 0

@@ -4,13 +4,15 @@
  * Each kernel is the exact arithmetic of a NumPy reference in the package (named in its
  * docstring); tests run both on the same inputs and compare. They exist because the 1 kHz tick
  * is made of many tiny array operations, each of which costs NumPy a microsecond or more of call
- * overhead: here one call does the whole step. Arrays are read through the buffer protocol
- * (float64, any strides), so NumPy views and Pinocchio's arrays go in without copies.
+ * overhead: here one call does the whole step. Arrays are read in place (float64, any strides),
+ * so NumPy views and Pinocchio's arrays go in without copies.
  *
  * No kernel allocates on the heap or keeps state: buffers passed as "out" are written in place.
  */
 #define PY_SSIZE_T_CLEAN
+#define NPY_NO_DEPRECATED_API NPY_2_0_API_VERSION
 #include <Python.h>
+#include <numpy/arrayobject.h>
 #include <math.h>
 #include <string.h>
 
@@ -18,59 +20,48 @@
 #define MAXROWS 4096 /* rows of a stance's base set the kernels take; more: the NumPy code */
 
 typedef struct {
-    Py_buffer view;
     const char *buf;
     Py_ssize_t n0, n1, s0, s1;
-    int held;
 } Arr;
 
-/* Bind `obj` as a float64 (or bool, fmt '?') array of `ndim` dims; n0/n1 < 0: any size. */
+/* Bind `obj` as a float64 (or bool, fmt '?') array of `ndim` dims; n0/n1 < 0: any size. The
+ * array is borrowed: the caller's arguments keep it alive for the call. NumPy's own accessors
+ * instead of the buffer protocol: a buffer export costs about 500 instructions an array. */
 static int bind(PyObject *obj, Arr *a, const char *name, int ndim, Py_ssize_t n0, Py_ssize_t n1,
                 int writable, char fmt)
 {
-    a->held = 0;
-    int flags = writable ? PyBUF_RECORDS : PyBUF_RECORDS_RO;
-    if (PyObject_GetBuffer(obj, &a->view, flags) < 0) {
+    if (!PyArray_Check(obj)) {
         PyErr_Format(PyExc_TypeError, "%s: expected a%s array", name,
                      writable ? " writable" : "n");
         return -1;
     }
-    a->held = 1;
-    Py_ssize_t want_size = fmt == '?' ? 1 : 8;
-    const char *f = a->view.format;
-    if (f && (f[0] == '<' || f[0] == '=' || f[0] == '@')) {
-        f++;
-    }
-    if (a->view.itemsize != want_size || !f || f[0] != fmt || f[1] != '\0') {
+    PyArrayObject *arr = (PyArrayObject *)obj;
+    if (PyArray_TYPE(arr) != (fmt == '?' ? NPY_BOOL : NPY_DOUBLE) || !PyArray_ISNOTSWAPPED(arr) ||
+        !PyArray_ISALIGNED(arr)) {
         PyErr_Format(PyExc_TypeError, "%s: expected %s items", name,
                      fmt == '?' ? "bool" : "float64");
         return -1;
     }
-    if (a->view.ndim != ndim) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %d dimensions, got %d", name, ndim,
-                     a->view.ndim);
+    if (writable && !PyArray_ISWRITEABLE(arr)) {
+        PyErr_Format(PyExc_TypeError, "%s: expected a writable array", name);
         return -1;
     }
-    a->buf = (const char *)a->view.buf;
-    a->n0 = a->view.shape[0];
-    a->s0 = a->view.strides[0];
-    a->n1 = ndim == 2 ? a->view.shape[1] : 1;
-    a->s1 = ndim == 2 ? a->view.strides[1] : 0;
+    if (PyArray_NDIM(arr) != ndim) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %d dimensions, got %d", name, ndim,
+                     PyArray_NDIM(arr));
+        return -1;
+    }
+    const npy_intp *shape = PyArray_DIMS(arr), *strides = PyArray_STRIDES(arr);
+    a->buf = PyArray_BYTES(arr);
+    a->n0 = shape[0];
+    a->s0 = strides[0];
+    a->n1 = ndim == 2 ? shape[1] : 1;
+    a->s1 = ndim == 2 ? strides[1] : 0;
     if ((n0 >= 0 && a->n0 != n0) || (ndim == 2 && n1 >= 0 && a->n1 != n1)) {
         PyErr_Format(PyExc_ValueError, "%s: wrong shape", name);
         return -1;
     }
     return 0;
-}
-
-static void release(Arr *arrs, int k)
-{
-    for (int i = 0; i < k; i++) {
-        if (arrs[i].held) {
-            PyBuffer_Release(&arrs[i].view);
-            arrs[i].held = 0;
-        }
-    }
 }
 
 #define A1(a, i) (*(double *)((a).buf + (i) * (a).s0))
@@ -119,7 +110,6 @@ static PyObject *tick_input_ok(PyObject *self, PyObject *const *args, Py_ssize_t
     Py_ssize_t total = 0;
     for (int i = 1; i < 5; i++) {
         if (bind(args[i], &a[i], names[i], 1, -1, -1, 0, 'd') < 0) {
-            release(a + 1, i);
             return NULL;
         }
         total += a[i].n0;
@@ -128,7 +118,6 @@ static PyObject *tick_input_ok(PyObject *self, PyObject *const *args, Py_ssize_t
         if (!PyErr_Occurred()) {
             PyErr_SetString(PyExc_ValueError, "q: expected at least 7 entries");
         }
-        release(a, 5);
         return NULL;
     }
     int ok = 1;
@@ -150,123 +139,105 @@ static PyObject *tick_input_ok(PyObject *self, PyObject *const *args, Py_ssize_t
         }
         ok = fabs(n2 - 1.0) < 1e-3;
     }
-    release(a, 5);
     return PyBool_FromLong(ok);
 }
 
 /* ---------------------------------------------------------------------------------------- */
 
-/* p = M[lo:lo+n] dq and beta = g[lo:lo+n] - C[:, lo:lo+n]^T dq; M is read from its upper
- * triangle, so a crba that fills only that triangle is fine. */
-static void momentum_terms(const Arr *M, const Arr *C, const Arr *g, const Arr *dq,
-                           Py_ssize_t lo, Py_ssize_t n, double *p, double *beta)
+/* Arm row i of M (read from the upper triangle, so a crba that fills only that one is fine). */
+static inline double m_at(const Arr *M, Py_ssize_t r, Py_ssize_t j)
 {
-    Py_ssize_t nv = dq->n0;
-    for (Py_ssize_t i = 0; i < n; i++) {
-        Py_ssize_t r = lo + i;
-        double sp = 0.0, sc = 0.0;
-        for (Py_ssize_t j = 0; j < nv; j++) {
-            double v = A1(*dq, j);
-            sp += (j < r ? A2(*M, j, r) : A2(*M, r, j)) * v;
-            sc += A2(*C, j, r) * v;
-        }
-        p[i] = sp;
-        beta[i] = A1(*g, r) - sc;
-    }
+    return j < r ? A2(*M, j, r) : A2(*M, r, j);
 }
 
-static int bind_dynamics(PyObject *const *args, Arr *a, Py_ssize_t *lo, Py_ssize_t n)
+/* args: M, n, dq, lo, then the state M_prev (n_arm, nv), n_prev (n_arm,), dq_prev (nv,) at
+ * state_at..state_at+2. Binds a[0..2] and a[3..5]; returns n_arm, or -1. */
+static Py_ssize_t bind_momentum(PyObject *const *args, Arr *a, Py_ssize_t *lo, int state_at)
 {
-    /* args: M, C, g, dq, lo */
-    if (bind(args[3], &a[3], "dq", 1, -1, -1, 0, 'd') < 0) {
+    if (bind(args[2], &a[2], "dq", 1, -1, -1, 0, 'd') < 0 ||
+        bind(args[state_at + 1], &a[4], "n_prev", 1, -1, -1, 1, 'd') < 0) {
         return -1;
     }
-    Py_ssize_t nv = a[3].n0;
+    Py_ssize_t nv = a[2].n0, n = a[4].n0;
     if (bind(args[0], &a[0], "M", 2, nv, nv, 0, 'd') < 0 ||
-        bind(args[1], &a[1], "C", 2, nv, nv, 0, 'd') < 0 ||
-        bind(args[2], &a[2], "g", 1, nv, -1, 0, 'd') < 0 || get_index(args[4], lo, "lo") < 0) {
+        bind(args[1], &a[1], "n", 1, nv, -1, 0, 'd') < 0 || get_index(args[3], lo, "lo") < 0 ||
+        bind(args[state_at], &a[3], "M_prev", 2, n, nv, 1, 'd') < 0 ||
+        bind(args[state_at + 2], &a[5], "dq_prev", 1, nv, -1, 1, 'd') < 0) {
         return -1;
     }
     if (*lo < 0 || *lo + n > nv) {
         PyErr_SetString(PyExc_ValueError, "lo: the arm rows lo..lo+n must lie inside nv");
         return -1;
     }
-    return 0;
+    return n;
+}
+
+/* Keep this sample's arm rows of M and n, and dq, as the previous sample. */
+static void momentum_store(Arr *a, Py_ssize_t lo, Py_ssize_t n)
+{
+    Py_ssize_t nv = a[2].n0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        for (Py_ssize_t j = 0; j < nv; j++) {
+            A2(a[3], i, j) = m_at(&a[0], lo + i, j);
+        }
+        A1(a[4], i) = A1(a[1], lo + i);
+    }
+    for (Py_ssize_t j = 0; j < nv; j++) {
+        A1(a[5], j) = A1(a[2], j);
+    }
 }
 
 PyDoc_STRVAR(momentum_reset_doc,
-"momentum_reset(M, C, g, dq, lo, p, beta) -> None\n\n"
-"Writes the arm rows lo..lo+n of p = M dq [N m s] and beta = g - C^T dq [N m] into p and beta\n"
-"(n = len(p)). Reference: MomentumObserver._momentum_and_beta.");
+"momentum_reset(M, n, dq, lo, M_prev, n_prev, dq_prev) -> None\n\n"
+"Stores the arm rows lo..lo+n_arm of M [kg m^2] and of n = C dq + g [N m], and dq, as the\n"
+"previous sample. Reference: MomentumObserver._reset.");
 
 static PyObject *momentum_reset(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     CHECK_NARGS("momentum_reset", 7);
-    Arr a[7] = {0};
+    Arr a[6] = {0};
     Py_ssize_t lo;
-    if (bind(args[5], &a[5], "p", 1, -1, -1, 1, 'd') < 0) {
-        release(a, 7);
+    Py_ssize_t n = bind_momentum(args, a, &lo, 4);
+    if (n >= 0) {
+        momentum_store(a, lo, n);
+    }
+    if (n < 0) {
         return NULL;
     }
-    Py_ssize_t n = a[5].n0;
-    if (bind(args[6], &a[6], "beta", 1, n, -1, 1, 'd') < 0 || bind_dynamics(args, a, &lo, n) < 0) {
-        release(a, 7);
-        return NULL;
-    }
-    double p[64], beta[64];
-    if (n > 64) {
-        release(a, 7);
-        PyErr_SetString(PyExc_ValueError, "p: at most 64 arm joints");
-        return NULL;
-    }
-    momentum_terms(&a[0], &a[1], &a[2], &a[3], lo, n, p, beta);
-    for (Py_ssize_t i = 0; i < n; i++) {
-        A1(a[5], i) = p[i];
-        A1(a[6], i) = beta[i];
-    }
-    release(a, 7);
     Py_RETURN_NONE;
 }
 
 PyDoc_STRVAR(momentum_step_doc,
-"momentum_step(M, C, g, dq, lo, tau, dt, gain, p, beta, r) -> None\n\n"
-"One step of the generalized momentum observer on the arm rows lo..lo+n, in place:\n"
-"tau_ext = (p_k - p_{k-1})/dt - tau + (beta_{k-1} + beta_k)/2 and\n"
-"r += (1 - exp(-gain dt)) (tau_ext - r); p and beta become this step's values.\n"
+"momentum_step(M, n, dq, lo, tau, dt, gain, M_prev, n_prev, dq_prev, r) -> None\n\n"
+"One step of the momentum observer on the arm rows lo..lo+n_arm, in place:\n"
+"tau_ext = (M + M_prev)/2 (dq - dq_prev)/dt + (n + n_prev)/2 - tau and\n"
+"r += (1 - exp(-gain dt)) (tau_ext - r); then this sample becomes the previous one.\n"
 "Reference: MomentumObserver._update.");
 
 static PyObject *momentum_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     CHECK_NARGS("momentum_step", 11);
-    Arr a[11] = {0};
+    Arr a[9] = {0}; /* M, n, dq, M_prev, n_prev, dq_prev, tau, gain, r */
     Py_ssize_t lo;
     double dt;
-    if (bind(args[8], &a[8], "p", 1, -1, -1, 1, 'd') < 0) {
-        release(a, 11);
+    Py_ssize_t n = bind_momentum(args, a, &lo, 7);
+    if (n < 0 || bind(args[4], &a[6], "tau", 1, n, -1, 0, 'd') < 0 ||
+        get_double(args[5], &dt, "dt") < 0 || bind(args[6], &a[7], "gain", 1, n, -1, 0, 'd') < 0 ||
+        bind(args[10], &a[8], "r", 1, n, -1, 1, 'd') < 0) {
         return NULL;
     }
-    Py_ssize_t n = a[8].n0;
-    if (n > 64 || bind(args[9], &a[9], "beta", 1, n, -1, 1, 'd') < 0 ||
-        bind(args[10], &a[10], "r", 1, n, -1, 1, 'd') < 0 ||
-        bind(args[5], &a[5], "tau", 1, n, -1, 0, 'd') < 0 ||
-        bind(args[7], &a[7], "gain", 1, n, -1, 0, 'd') < 0 || get_double(args[6], &dt, "dt") < 0 ||
-        bind_dynamics(args, a, &lo, n) < 0) {
-        if (!PyErr_Occurred()) {
-            PyErr_SetString(PyExc_ValueError, "p: at most 64 arm joints");
-        }
-        release(a, 11);
-        return NULL;
-    }
-    double p[64], beta[64];
-    momentum_terms(&a[0], &a[1], &a[2], &a[3], lo, n, p, beta);
+    Py_ssize_t nv = a[2].n0;
     for (Py_ssize_t i = 0; i < n; i++) {
-        double tau_ext = (p[i] - A1(a[8], i)) / dt - A1(a[5], i) + 0.5 * (A1(a[9], i) + beta[i]);
+        double acc = 0.0;
+        for (Py_ssize_t j = 0; j < nv; j++) {
+            acc += (m_at(&a[0], lo + i, j) + A2(a[3], i, j)) * (A1(a[2], j) - A1(a[5], j));
+        }
+        double tau_ext =
+            0.5 * acc / dt + 0.5 * (A1(a[1], lo + i) + A1(a[4], i)) - A1(a[6], i);
         double alpha = 1.0 - exp(-A1(a[7], i) * dt);
-        A1(a[10], i) += alpha * (tau_ext - A1(a[10], i));
-        A1(a[8], i) = p[i];
-        A1(a[9], i) = beta[i];
+        A1(a[8], i) += alpha * (tau_ext - A1(a[8], i));
     }
-    release(a, 11);
+    momentum_store(a, lo, n);
     Py_RETURN_NONE;
 }
 
@@ -284,7 +255,6 @@ static PyObject *latch_update(PyObject *self, PyObject *const *args, Py_ssize_t 
     CHECK_NARGS("latch_update", 5);
     Arr a[5] = {0};
     if (bind(args[0], &a[0], "tau_fil", 1, -1, -1, 0, 'd') < 0) {
-        release(a, 5);
         return NULL;
     }
     Py_ssize_t n = a[0].n0;
@@ -293,7 +263,6 @@ static PyObject *latch_update(PyObject *self, PyObject *const *args, Py_ssize_t 
         bind(args[2], &a[2], "contact_off", 1, n, -1, 0, 'd') < 0 ||
         (has_collision && bind(args[3], &a[3], "collision", 1, n, -1, 0, 'd') < 0) ||
         bind(args[4], &a[4], "latched", 1, n, -1, 1, '?') < 0) {
-        release(a, 5);
         return NULL;
     }
     long flags = 4;
@@ -313,7 +282,6 @@ static PyObject *latch_update(PyObject *self, PyObject *const *args, Py_ssize_t 
             flags |= 2;
         }
     }
-    release(a, 5);
     return PyLong_FromLong(flags);
 }
 
@@ -390,15 +358,23 @@ typedef struct {
 
 /* args: H, h, sign, J, ee_point, com, reference, mg, g. Returns 1 ok, 0 when J^T is
  * singular or its inverse exceeds 1e6 (the NumPy path's pseudo-inverse takes over), -1 error. */
-static int pose_bind(PyObject *const *args, Pose *P)
+static int pose_bind(PyObject *const *args, Pose *P, int transposed)
 {
-    if (bind(args[0], &P->H, "H", 2, -1, 6, 0, 'd') < 0) {
-        return -1;
-    }
-    P->m = P->H.n0;
-    if (P->H.s1 != 8 || P->H.s0 != 48 || P->m > MAXROWS) {
-        PyErr_SetString(PyExc_ValueError, "H: expected a C-contiguous (m, 6) array, m <= 4096");
-        return -1;
+    if (transposed) { /* H^T, (6, m): rows in the inner loops vectorise */
+        if (bind(args[0], &P->H, "Ht", 2, 6, -1, 0, 'd') < 0) {
+            return -1;
+        }
+        P->m = P->H.n1;
+        if (P->H.s1 != 8 || P->H.s0 != 8 * P->m || P->m > MAXROWS) {
+            PyErr_SetString(PyExc_ValueError,
+                            "Ht: expected a C-contiguous (6, m) array, m <= 4096");
+            return -1;
+        }
+    } else {
+        if (bind(args[0], &P->H, "H", 2, -1, 6, 0, 'd') < 0) {
+            return -1;
+        }
+        P->m = P->H.n0;
     }
     if (bind(args[8], &P->g, "g", 1, -1, -1, 0, 'd') < 0) {
         return -1;
@@ -459,18 +435,11 @@ static int pose_bind(PyObject *const *args, Pose *P)
     return 1;
 }
 
-static void pose_release(Pose *P)
-{
-    Arr *all[9] = {&P->H, &P->h, &P->sign, &P->J, &P->ee, &P->com, &P->ref, &P->mg, &P->g};
-    for (int i = 0; i < 9; i++) {
-        release(all[i], 1);
-    }
-}
-
 PyDoc_STRVAR(task_limit_doc,
-"task_limit(H, h, sign, J, ee_point, com, reference, mg, g, request, limits, fraction, tau)\n"
+"task_limit(Ht, h, sign, J, ee_point, com, reference, mg, g, request, limits, fraction, tau)\n"
 "    -> (s, margin, g_inside) or None\n\n"
-"The task-preserving limit tau = g + s (request - g) on the rows H S(p_e - o) N of the model,\n"
+"The task-preserving limit tau = g + s (request - g) on the rows H S(p_e - o) N of the model\n"
+"(Ht = H^T, C-contiguous (6, m)),\n"
 "N = (J^T)^-1 with J the (6, 6) end-effector point Jacobian (arm columns, world axes), and on\n"
 "the actuator limits; writes tau. margin is the largest violation in unit-row form [N m].\n"
 "None when J^T is singular or ill-conditioned. Reference: TorqueRows.task_limit.");
@@ -482,18 +451,14 @@ static PyObject *task_limit(PyObject *self, PyObject *const *args, Py_ssize_t na
     memset(&P, 0, sizeof P);
     Arr x[3] = {0}; /* request, limits, tau */
     double fraction;
-    int st = pose_bind(args, &P);
+    int st = pose_bind(args, &P, 1);
     if (st < 0 || bind(args[9], &x[0], "request", 1, 6, -1, 0, 'd') < 0 ||
         bind(args[10], &x[1], "limits", 1, 6, -1, 0, 'd') < 0 ||
         get_double(args[11], &fraction, "fraction") < 0 ||
         bind(args[12], &x[2], "tau", 1, 6, -1, 1, 'd') < 0) {
-        pose_release(&P);
-        release(x, 3);
         return NULL;
     }
     if (st == 0) {
-        pose_release(&P);
-        release(x, 3);
         Py_RETURN_NONE;
     }
     const int n = 6;
@@ -518,29 +483,39 @@ static PyObject *task_limit(PyObject *self, PyObject *const *args, Py_ssize_t na
             G[k * 6 + i] = s;
         }
     }
-    /* one pass over the rows: their value along d, slack at g and norm; then the scale */
+    /* the rows' value along d, slack at g and norm, row index innermost (vectorised) */
     static double ad[MAXROWS], slack[MAXROWS], norm[MAXROWS];
-    double s = 1.0, min_slack = INFINITY;
-    const double *H = (const double *)P.H.buf;
-    for (Py_ssize_t i = 0; i < P.m; i++) {
-        const double *hr = H + 6 * i;
-        double a = 0.0, pg = 0.0, q = 0.0;
-        for (int k = 0; k < 6; k++) {
-            a += hr[k] * u[k];
-            pg += hr[k] * P.wg[k];
-            double gk = 0.0;
-            for (int l = 0; l < 6; l++) {
-                gk += G[k * 6 + l] * hr[l];
-            }
-            q += hr[k] * gk;
+    const Py_ssize_t m = P.m;
+    const double *Ht = (const double *)P.H.buf;
+    for (Py_ssize_t i = 0; i < m; i++) {
+        ad[i] = 0.0;
+        slack[i] = 0.0; /* gravity's share first */
+        norm[i] = 0.0;  /* squared norm first */
+    }
+    for (int k = 0; k < 6; k++) {
+        const double *restrict hk = Ht + k * m;
+        const double uk = u[k], wk = P.wg[k];
+        for (Py_ssize_t i = 0; i < m; i++) {
+            ad[i] += hk[i] * uk;
+            slack[i] += hk[i] * wk;
         }
-        double sl = fraction * (A1(P.h, i) + A1(P.sign, i) * pg);
-        ad[i] = a;
+        for (int l = k; l < 6; l++) {
+            const double *restrict hl = Ht + l * m;
+            const double c = (l == k ? 1.0 : 2.0) * G[k * 6 + l];
+            for (Py_ssize_t i = 0; i < m; i++) {
+                norm[i] += c * hk[i] * hl[i];
+            }
+        }
+    }
+    double s = 1.0, min_slack = INFINITY;
+    for (Py_ssize_t i = 0; i < m; i++) {
+        double sl = fraction * (A1(P.h, i) + A1(P.sign, i) * slack[i]);
+        double q = norm[i];
         slack[i] = sl;
         norm[i] = q > 1e-24 ? sqrt(q) : 1e-12;
         min_slack = sl < min_slack ? sl : min_slack;
-        if (a > 1e-15 && sl < s * a) {
-            s = sl / a;
+        if (ad[i] > 1e-15 && sl < s * ad[i]) {
+            s = sl / ad[i];
         }
     }
     int g_inside = min_slack >= 0.0;
@@ -566,8 +541,6 @@ static PyObject *task_limit(PyObject *self, PyObject *const *args, Py_ssize_t na
         double v = (s * ad[i] - slack[i]) / norm[i];
         margin = v > margin ? v : margin;
     }
-    pose_release(&P);
-    release(x, 3);
     return Py_BuildValue("(ddO)", s, margin, g_inside ? Py_True : Py_False);
 }
 
@@ -584,24 +557,18 @@ static PyObject *torque_rows(PyObject *self, PyObject *const *args, Py_ssize_t n
     memset(&P, 0, sizeof P);
     Arr x[3] = {0}; /* A, b, N */
     double fraction;
-    int st = pose_bind(args, &P);
+    int st = pose_bind(args, &P, 0);
     if (st < 0 || get_double(args[9], &fraction, "fraction") < 0 ||
         bind(args[10], &x[0], "A", 2, -1, 6, 1, 'd') < 0 ||
         bind(args[11], &x[1], "b", 1, x[0].n0, -1, 1, 'd') < 0 ||
         bind(args[12], &x[2], "N", 2, 6, 6, 1, 'd') < 0) {
-        pose_release(&P);
-        release(x, 3);
         return NULL;
     }
     if (x[0].n0 < P.m) {
-        pose_release(&P);
-        release(x, 3);
         PyErr_SetString(PyExc_ValueError, "A: fewer rows than H");
         return NULL;
     }
     if (st == 0) {
-        pose_release(&P);
-        release(x, 3);
         Py_RETURN_FALSE;
     }
     for (Py_ssize_t i = 0; i < P.m; i++) {
@@ -639,9 +606,46 @@ static PyObject *torque_rows(PyObject *self, PyObject *const *args, Py_ssize_t n
         A2(x[2], 4, j) = P.SN[4 * 6 + j] - (r[2] * f0 - r[0] * f2);
         A2(x[2], 5, j) = P.SN[5 * 6 + j] - (r[0] * f1 - r[1] * f0);
     }
-    pose_release(&P);
-    release(x, 3);
     Py_RETURN_TRUE;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+
+PyDoc_STRVAR(segment_point_doc,
+"segment_point(normal, offset, start, end, out) -> bool\n\n"
+"Writes start + s (end - start), s = (offset - normal.start) / normal.(end - start) clamped to\n"
+"[0, 1], into out; False (out untouched) when normal.(end - start) <= 1e-15.\n"
+"Reference: HalfSpace.segment_point.");
+
+static PyObject *segment_point(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    CHECK_NARGS("segment_point", 5);
+    Arr a[4] = {0}; /* normal, start, end, out */
+    double offset;
+    if (bind(args[0], &a[0], "normal", 1, -1, -1, 0, 'd') < 0 ||
+        get_double(args[1], &offset, "offset") < 0 ||
+        bind(args[2], &a[1], "start", 1, a[0].n0, -1, 0, 'd') < 0 ||
+        bind(args[3], &a[2], "end", 1, a[0].n0, -1, 0, 'd') < 0 ||
+        bind(args[4], &a[3], "out", 1, a[0].n0, -1, 1, 'd') < 0) {
+        return NULL;
+    }
+    Py_ssize_t n = a[0].n0;
+    double nd = 0.0, ns = 0.0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double ni = A1(a[0], i), si = A1(a[1], i);
+        nd += ni * (A1(a[2], i) - si);
+        ns += ni * si;
+    }
+    int ok = nd > 1e-15;
+    if (ok) {
+        double s = (offset - ns) / nd;
+        s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+        for (Py_ssize_t i = 0; i < n; i++) {
+            double si = A1(a[1], i);
+            A1(a[3], i) = si + s * (A1(a[2], i) - si);
+        }
+    }
+    return PyBool_FromLong(ok);
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -656,15 +660,21 @@ static PyMethodDef methods[] = {
     {"latch_update", (PyCFunction)(void (*)(void))latch_update, METH_FASTCALL, latch_update_doc},
     {"task_limit", (PyCFunction)(void (*)(void))task_limit, METH_FASTCALL, task_limit_doc},
     {"torque_rows", (PyCFunction)(void (*)(void))torque_rows, METH_FASTCALL, torque_rows_doc},
+    {"segment_point", (PyCFunction)(void (*)(void))segment_point, METH_FASTCALL,
+     segment_point_doc},
     {NULL, NULL, 0, NULL},
 };
 
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "steadyarm._kernels",
-    "Compiled kernels of the 1 kHz arm limiter; see steadyarm.kernels.", -1, methods,
+    PyModuleDef_HEAD_INIT,
+    .m_name = "steadyarm._kernels",
+    .m_doc = "Compiled kernels of the 1 kHz arm limiter; see steadyarm.kernels.",
+    .m_size = -1,
+    .m_methods = methods,
 };
 
 PyMODINIT_FUNC PyInit__kernels(void)
 {
+    import_array();
     return PyModule_Create(&module);
 }

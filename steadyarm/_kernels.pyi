@@ -5,24 +5,24 @@ def tick_input_ok(
 ) -> bool: ...
 def momentum_reset(
     M: np.ndarray,
-    C: np.ndarray,
-    g: np.ndarray,
+    n: np.ndarray,
     dq: np.ndarray,
     lo: int,
-    p: np.ndarray,
-    beta: np.ndarray,
+    M_prev: np.ndarray,
+    n_prev: np.ndarray,
+    dq_prev: np.ndarray,
 ) -> None: ...
 def momentum_step(
     M: np.ndarray,
-    C: np.ndarray,
-    g: np.ndarray,
+    n: np.ndarray,
     dq: np.ndarray,
     lo: int,
     tau: np.ndarray,
     dt: float,
     gain: np.ndarray,
-    p: np.ndarray,
-    beta: np.ndarray,
+    M_prev: np.ndarray,
+    n_prev: np.ndarray,
+    dq_prev: np.ndarray,
     r: np.ndarray,
 ) -> None: ...
 def latch_update(
@@ -61,4 +61,7 @@ def torque_rows(
     A: np.ndarray,
     b: np.ndarray,
     N: np.ndarray,
+) -> bool: ...
+def segment_point(
+    normal: np.ndarray, offset: float, start: np.ndarray, end: np.ndarray, out: np.ndarray
 ) -> bool: ...

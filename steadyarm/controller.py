@@ -438,11 +438,12 @@ class ArmController:
                 "free",
             )
         fraction = self.limit_fraction * (self.stale_fraction if stale else 1.0)
-        # g(q) is a by-product of the momentum observer at this q: not computed twice
-        terms = self.robot.arm_terms(q, self.observer.last_gravity)
+        terms = self.robot.arm_terms(q)
         g = terms.gravity_torques
-        if self._rows is None or self._rows.base is not entry.base_set:
+        if self._rows is None:
             self._rows = TorqueRows(entry.base_set, self._limits)
+        elif self._rows.base is not entry.base_set:
+            self._rows = self._rows.rebase(entry.base_set)
         if self._task_polytope:
             fast = self._task_fast(terms, g, request, fraction, entry)
             if fast is not None:
@@ -477,16 +478,12 @@ class ArmController:
             return None
         if s >= 1.0:
             return Adjustment(request, request, False, True, 0, margin)
-        coarse = tau
+        coarse = None
         opt = entry.optimized
         if opt is not None and opt.tangent is not None:
             # coarse step [0056]: where the ray meets the stored tangent hyperplane
-            d = request - g
-            nd = float(opt.tangent.normal @ d)
-            if nd > 1e-15:
-                sc = (opt.tangent.offset - float(opt.tangent.normal @ g)) / nd
-                coarse = g + min(1.0, max(0.0, sc)) * d
-        return Adjustment(tau, coarse, True, True, 0, margin)
+            coarse = opt.tangent.segment_point(g, request)
+        return Adjustment(tau, tau if coarse is None else coarse, True, True, 0, margin)
 
     def _contact_command(
         self,

@@ -93,7 +93,7 @@ def test_singular_jacobian_falls_back_to_the_pseudo_inverse(
     J[:, 2] = 0.0  # a joint with no effect on the end effector: J^T has a zero row
     assert K is not None
     out = K.task_limit(
-        fast._H, fast._h, fast._sign, J, t.ee_point, t.com, fast._ref, fast._mg,
+        fast._Ht, fast._h, fast._sign, J, t.ee_point, t.com, fast._ref, fast._mg,
         t.gravity_torques, t.gravity_torques + 1.0, robot.torque_limits, 0.8, np.empty(6),
     )  # fmt: skip
     assert out is None
@@ -123,8 +123,6 @@ def test_momentum_step_matches_numpy_on_a_moving_base() -> None:
         r = fast.update(q, dq, tau, 1e-3)
         r_ref = ref.update(q, dq, tau, 1e-3)
         assert np.abs(r - r_ref).max() <= 1e-9 * (1.0 + np.abs(r_ref).max())
-        assert fast.last_gravity is not None and ref.last_gravity is not None
-        assert np.array_equal(fast.last_gravity, ref.last_gravity)
 
 
 @needs_kernels
@@ -186,7 +184,7 @@ def test_bad_arguments_raise_clear_errors() -> None:
         K.latch_update(x, x, x, None, ro)
     with pytest.raises(TypeError, match="takes 5 arguments"):
         K.latch_update(x, x, x)
-    with pytest.raises(ValueError, match="H: expected a C-contiguous"):
-        H = np.zeros((10, 6), order="F")
+    with pytest.raises(ValueError, match="Ht: expected a C-contiguous"):
+        H = np.zeros((6, 10), order="F")
         v3 = np.zeros(3)
         K.task_limit(H, np.zeros(10), np.zeros(10), np.eye(6), v3, v3, v3, v3, x, x, x, 1.0, x)

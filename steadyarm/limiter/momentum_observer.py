@@ -36,16 +36,27 @@ from steadyarm.robot import Robot
 class MomentumObserver(TorqueObserver):
     r"""Momentum-based residual :math:`r \approx \tau_{ext}` for the arm joints.
 
-    Discretisation: one step of length ``dt`` is
+    Discretisation. The De Luca recursion over one step of length ``dt``, with the trapezoid
+    rule for :math:`\beta = g - C^T\dot q`, is
 
     .. math::
 
         \hat\tau_{ext} = \frac{p_k - p_{k-1}}{dt} - \tau_k + \tfrac12(\beta_{k-1} + \beta_k),
-        \quad \beta = g - C^T\dot q,
-        \qquad r_k = r_{k-1} + (1 - e^{-K_O dt})\,(\hat\tau_{ext} - r_{k-1}),
+        \qquad r_k = r_{k-1} + (1 - e^{-K_O dt})\,(\hat\tau_{ext} - r_{k-1}).
 
-    the De Luca recursion with the trapezoid rule for :math:`\beta`, the torque held over the
-    step, and the exact (zero-order-hold) gain :math:`1 - e^{-K_O dt}` in place of :math:`K_O dt`,
+    From :math:`\dot M = C + C^T`, :math:`\beta = n - \dot M\dot q` with
+    :math:`n = C\dot q + g` (Pinocchio's ``nonLinearEffects``). Integrating :math:`\dot M \dot q`
+    over the step with M's change taken exactly and :math:`\dot q` by the trapezoid rule,
+    :math:`(M_k - M_{k-1})\tfrac12(\dot q_{k-1} + \dot q_k)`, the step becomes
+
+    .. math::
+
+        \hat\tau_{ext} = \bar M\,\frac{\dot q_k - \dot q_{k-1}}{dt}
+            + \tfrac12(n_{k-1} + n_k) - \tau_k, \qquad \bar M = \tfrac12(M_{k-1} + M_k),
+
+    the same to second order in ``dt``, for a mass matrix and one RNEA pass per tick instead of
+    a mass matrix, a Coriolis matrix and g(q) (a third of the time). The torque is held over the
+    step, and the exact (zero-order-hold) gain :math:`1 - e^{-K_O dt}` replaces :math:`K_O dt`,
     so a step of external torque is followed with time constant :math:`1/K_O` whatever the rate.
     Detection delay for a step of size ``A`` and threshold ``theta``:
     :math:`t = -\ln(1 - \theta/A)/K_O`.
@@ -68,8 +79,11 @@ class MomentumObserver(TorqueObserver):
         self.gain = per_joint_values("gain", gain, self.n_arm)
         self._model = robot.model
         self._data = robot.model.createData()  # own workspace: robot.data is shared
-        self._p = np.zeros(self.n_arm)
-        self._beta = np.zeros(self.n_arm)
+        nv = robot.model.nv
+        # the previous sample: arm rows of M, of n = C dq + g, and dq
+        self._M = np.zeros((self.n_arm, nv))
+        self._n = np.zeros(self.n_arm)
+        self._dq = np.zeros(nv)
         # Pinocchio 4 fills both triangles of data.M in crba; older versions only the upper one.
         q0 = pin.neutral(self._model)
         M0 = pin.crba(self._model, self._data, q0)
@@ -78,42 +92,38 @@ class MomentumObserver(TorqueObserver):
         self._kernel = kernels.compiled if isinstance(self._arm_v, slice) else None
         self._lo = self._arm_v.start if isinstance(self._arm_v, slice) else 0
 
-    def _momentum_and_beta(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Arm rows of ``p = M dq`` [N m s] and of ``beta = g - C^T dq`` [N m]."""
-        arm = self._arm_v
-        M, C, g = self._dynamics(q, dq)  # (nv, nv), (nv, nv), (nv,)
+    def _dynamics(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Whole-model ``M`` (upper triangle at least) and ``n = C dq + g`` at ``(q, dq)``."""
+        model, data = self._model, self._data
+        return pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)
+
+    def _arm_rows(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Arm rows of ``M`` (n_arm, nv) [kg m^2, ...] and of ``n`` (n_arm,) [N m]."""
+        M, n = self._dynamics(q, dq)
         if not self._symmetric_crba:
             M = np.triu(M) + np.triu(M, 1).T
-        p = M[arm] @ dq
-        beta = g[arm] - C[:, arm].T @ dq
-        return p, beta
-
-    def _dynamics(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Whole-model ``M`` (upper triangle at least), ``C`` and ``g`` at ``(q, dq)``."""
-        model, data = self._model, self._data
-        g = pin.computeGeneralizedGravity(model, data, q)
-        self.last_gravity = g
-        return pin.crba(model, data, q), pin.computeCoriolisMatrix(model, data, q, dq), g
+        return M[self._arm_v], n[self._arm_v]
 
     def _reset(self, q: np.ndarray, dq: np.ndarray) -> None:
         if self._kernel is not None:
-            self._p, self._beta = np.zeros(self.n_arm), np.zeros(self.n_arm)
-            self._kernel.momentum_reset(*self._dynamics(q, dq), dq, self._lo, self._p, self._beta)
+            M, n = self._dynamics(q, dq)
+            self._kernel.momentum_reset(M, n, dq, self._lo, self._M, self._n, self._dq)
             return
-        self._p, self._beta = self._momentum_and_beta(q, dq)
+        self._M, self._n = self._arm_rows(q, dq)
+        self._dq = dq.copy()
 
     def _update(
         self, q: np.ndarray, dq: np.ndarray, tau_commanded: np.ndarray, dt: float
     ) -> np.ndarray:
         if self._kernel is not None:
             r = self._residual.copy()
-            M, C, g = self._dynamics(q, dq)
+            M, n = self._dynamics(q, dq)
             self._kernel.momentum_step(
-                M, C, g, dq, self._lo, tau_commanded, dt, self.gain, self._p, self._beta, r
+                M, n, dq, self._lo, tau_commanded, dt, self.gain, self._M, self._n, self._dq, r
             )
             return r
-        p, beta = self._momentum_and_beta(q, dq)
-        tau_ext = (p - self._p) / dt - tau_commanded + 0.5 * (self._beta + beta)
+        M, n = self._arm_rows(q, dq)
+        tau_ext = 0.5 * (M + self._M) @ (dq - self._dq) / dt + 0.5 * (n + self._n) - tau_commanded
         alpha = 1.0 - np.exp(-self.gain * dt)
-        self._p, self._beta = p, beta
+        self._M, self._n, self._dq = M, n, dq.copy()
         return self._residual + alpha * (tau_ext - self._residual)

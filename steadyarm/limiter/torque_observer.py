@@ -119,9 +119,6 @@ class TorqueObserver(abc.ABC):
         self._skipped_dt = 0.0
         self._is_reset = False
         self.last_input_ok = True
-        self.last_gravity: np.ndarray | None = None
-        """The whole model's g(q), shape (nv,) [N m], at the last :meth:`update_checked`'s q,
-        where the observer computed it (a by-product others may reuse); otherwise None."""
 
     @property
     def residual(self) -> np.ndarray:
@@ -200,7 +197,6 @@ class TorqueObserver(abc.ABC):
             self.last_input_ok = False
             return self._residual.copy()
         self.last_input_ok = True
-        self.last_gravity = None
         dt_total = dt + self._skipped_dt
         self._skipped_dt = 0.0
         self._residual = self._update(q, dq, tau_commanded, dt_total)

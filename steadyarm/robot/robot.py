@@ -229,21 +229,18 @@ class Robot:
             raise ConfigError(field, q[3:7], "a unit quaternion (x, y, z, w) in q[3:7]")
         return q
 
-    def arm_terms(self, q: np.ndarray, gravity: np.ndarray | None = None) -> ArmTerms:
+    def arm_terms(self, q: np.ndarray) -> ArmTerms:
         """End-effector point and Jacobian, centre of gravity and g(q): the lean 1 kHz pass.
 
         Args:
             q: Configuration, shape (nq,), assumed valid.
-            gravity: The whole model's g(q), shape (nv,) [N m], when the caller has it already
-                (it is then not computed again).
         """
         model, data = self.model, self.data
         J = pin.computeFrameJacobian(model, data, q, self.ee_point_frame_id, LWA)[:, self.arm_v]
         ee_point = data.oMf[self.ee_point_frame_id].translation
         com = pin.centerOfMass(model, data, q, False)
-        if gravity is None:
-            gravity = pin.computeGeneralizedGravity(model, data, q)
-        return ArmTerms(ee_point, com, J, gravity[self.arm_v])
+        g = pin.computeGeneralizedGravity(model, data, q)[self.arm_v]
+        return ArmTerms(ee_point, com, J, g)
 
     def evaluate(self, q: np.ndarray) -> RobotState:
         """Kinematics, centre of gravity and gravity torques at ``q`` in one pass.

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from steadyarm import kernels
+
 
 @dataclass(frozen=True)
 class HalfSpace:
@@ -31,3 +33,25 @@ class HalfSpace:
     def project_to_plane(self, x: np.ndarray) -> np.ndarray:
         """Nearest point of the boundary plane to ``x``."""
         return x - self.margin(x) * self.normal
+
+    def segment_point(self, start: np.ndarray, end: np.ndarray) -> np.ndarray | None:
+        r"""Where the segment from ``start`` to ``end`` meets the plane, clamped to the segment.
+
+        ``start + s (end - start)`` with :math:`s = (c - n^\top start) / n^\top (end - start)`
+        clamped to [0, 1]; None when the segment does not head outward (:math:`n^\top (end -
+        start) \le 10^{-15}`). This is the task projection's coarse step [0056]: the ray from
+        g(q) through the request, cut at the stored tangent hyperplane.
+        """
+        if kernels.compiled is not None:
+            out = np.empty(self.normal.shape[0])
+            return (
+                out
+                if kernels.compiled.segment_point(self.normal, self.offset, start, end, out)
+                else None
+            )
+        d = end - start
+        nd = float(self.normal @ d)
+        if nd <= 1e-15:
+            return None
+        s = (self.offset - float(self.normal @ start)) / nd
+        return start + min(1.0, max(0.0, s)) * d

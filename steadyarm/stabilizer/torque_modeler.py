@@ -231,7 +231,7 @@ class TorqueRows:
         # the compiled rows handle the square (6-joint) case; the NumPy code everything else
         self._kernel = kernels.compiled if n == 6 and m <= 4096 else None
         if self._kernel is not None:
-            self._H = np.ascontiguousarray(H)
+            self._Ht = np.ascontiguousarray(H.T)  # the task limit's layout: rows innermost
         self.A = np.empty((m + 2 * n, n))
         self.A[m : m + n] = np.eye(n)
         self.A[m + n :] = -np.eye(n)
@@ -241,6 +241,23 @@ class TorqueRows:
         self._rhs = np.empty((6, n + 1))
         self.N = np.zeros((6, n))
         """The wrench map of the last update, pinv(J^T)."""
+
+    def rebase(self, base: AllowableBaseWrenchSet) -> TorqueRows:
+        """Rows for ``base``: these, re-pointed, or new ones for a new stance.
+
+        A base tick on an unchanged stance hands over the very same row arrays: then only the
+        reference point and mass are taken over and the buffers are kept.
+        """
+        if base is self.base:
+            return self
+        if base.rows is not self.base.rows or base.row_offsets is not self._h:
+            return TorqueRows(base, self.b[self._m : self._m + self._n].copy())
+        self.base = base
+        self._sign = base.gravity_weight
+        self._mass = base.mass
+        self._ref = base.reference
+        self._mg = base.mass * GRAVITY
+        return self
 
     def _load(self, ee_point: np.ndarray, com: np.ndarray, J: np.ndarray) -> np.ndarray:
         """Fill ``[S N | w_grav]`` for this pose; returns the (6, n + 1) buffer."""
@@ -307,7 +324,7 @@ class TorqueRows:
         if self._kernel is not None:
             tau = np.empty(n)
             out = self._kernel.task_limit(
-                self._H,
+                self._Ht,
                 self._h,
                 self._sign,
                 J,
