@@ -172,9 +172,9 @@ def main() -> None:
             records.append((q, request, cmd.tau, ctrl.storage.nearest_optimum(request)))
         results[projection] = (ctrl, records, np.array(arm_times), np.array(base_times))
     # the model rows each tick was limited on, for the comparisons below
-    rows = []
-    for q, request, tau, stored in records:
-        terms = robot.arm_terms(q)
+    cases = []
+    for q_k, request_k, tau_k, stored_k in records:
+        terms = robot.arm_terms(q_k)
         A, b, _ = joint_torque_rows(
             entry0.base_set,
             terms.ee_point,
@@ -184,7 +184,7 @@ def main() -> None:
             robot.torque_limits,
             planner.limit_fraction,
         )
-        rows.append((A, b, terms.gravity_torques, request, tau, stored))
+        cases.append((A, b, terms.gravity_torques, request_k, tau_k, stored_k))
 
     print()
     print(f"{'':44s}{'median us':>10s}{'p99 us':>10s}{'median/baseline':>17s}")
@@ -199,11 +199,10 @@ def main() -> None:
 
     # the adjuster alone against exact solvers on the same rows and requests
     ctrl, _records, _at, _bt = results["euclidean"]
-    records = rows
     adjuster = ctrl.adjuster
-    P_cache = [Polytope(A, b) for A, b, *_ in records]
+    P_cache = [Polytope(A, b) for A, b, *_ in cases]
     t_adj, t_daqp, errs, exact_flags, outside = [], [], [], [], 0
-    for (A, b, g, request, _tau, stored), P in zip(records, P_cache, strict=True):
+    for (A, b, g, request, _tau, stored), P in zip(cases, P_cache, strict=True):
         t0 = time.perf_counter()
         adj = adjuster.adjust(A, b, g, request, stored)
         t_adj.append(time.perf_counter() - t0)
@@ -216,14 +215,14 @@ def main() -> None:
         exact_flags.append(adj.exact)
     errs_a, flags = np.array(errs), np.array(exact_flags)
     print()
-    print(f"Euclidean projection onto the model ({len(records)} requests, {A.shape[0]} rows):")
+    print(f"Euclidean projection onto the model ({len(cases)} requests, {A.shape[0]} rows):")
     print(f"{'':26s}{'median us':>10s}{'p99 us':>10s}{'vs adjuster':>13s}{'outside':>9s}")
     adj_med = float(np.median(t_adj))
     med, p99 = stats(np.array(t_adj))
     print(f"{'high-speed adjuster':26s}{med:10.1f}{p99:10.1f}{1.0:13.2f}{outside:9d}")
     med, p99 = stats(np.array(t_daqp))
     row("daqp (checked, polished)", med, p99, float(np.median(t_daqp)) / adj_med, 0)
-    subset = records[:: max(1, len(records) // 300)]
+    subset = cases[:: max(1, len(cases) // 300)]
     for name, solve in other_solvers().items():
         ts, out = [], 0
         for A, b, _g, request, *_ in subset:
@@ -235,8 +234,8 @@ def main() -> None:
         row(name + " (default tol)", med, p99, float(np.median(ts)) / adj_med, out)
     opt = LowSpeedTorqueOptimizer("euclidean", "sqp")
     ts = []
-    for (_A, _b, g, request, *_), P in list(zip(records, P_cache, strict=True))[
-        :: max(1, len(records) // 100)
+    for (_A, _b, g, request, *_), P in list(zip(cases, P_cache, strict=True))[
+        :: max(1, len(cases) // 100)
     ]:
         t0 = time.perf_counter()
         opt.optimize(P, request, g)
