@@ -13,7 +13,7 @@ setup(
             "steadyarm._kernels",
             ["steadyarm/_kernels.c"],
             include_dirs=[numpy.get_include()],
-            extra_compile_args=["-O3", "-std=c99"],
+            extra_compile_args=["-O3", "-std=c99", "-fno-math-errno"],
             optional=True,
         )
     ]

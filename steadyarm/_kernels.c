@@ -386,6 +386,8 @@ static int pose_bind(PyObject *const *args, Pose *P, int transposed)
     }
     if (bind(args[1], &P->h, "h", 1, P->m, -1, 0, 'd') < 0 ||
         bind(args[2], &P->sign, "sign", 1, P->m, -1, 0, 'd') < 0 ||
+        (transposed && (P->h.s0 != 8 || P->sign.s0 != 8) &&
+         (PyErr_SetString(PyExc_ValueError, "h, sign: expected contiguous arrays"), 1)) ||
         bind(args[3], &P->J, "J", 2, 6, 6, 0, 'd') < 0 ||
         bind(args[4], &P->ee, "ee_point", 1, 3, -1, 0, 'd') < 0 ||
         bind(args[5], &P->com, "com", 1, 3, -1, 0, 'd') < 0 ||
@@ -462,7 +464,7 @@ static PyObject *task_limit(PyObject *self, PyObject *const *args, Py_ssize_t na
         Py_RETURN_NONE;
     }
     const int n = 6;
-    double d[6], u[6], G[36];
+    double d[6], u[6];
     for (int j = 0; j < n; j++) {
         d[j] = A1(x[0], j) - A1(P.g, j);
     }
@@ -473,49 +475,37 @@ static PyObject *task_limit(PyObject *self, PyObject *const *args, Py_ssize_t na
         }
         u[i] = s;
     }
-    for (int i = 0; i < 6; i++) { /* G = SN SN^T: row norms of H S N are sqrt(H_i G H_i^T) */
-        for (int k = i; k < 6; k++) {
-            double s = 0.0;
-            for (int j = 0; j < n; j++) {
-                s += P.SN[i * 6 + j] * P.SN[k * 6 + j];
-            }
-            G[i * 6 + k] = s;
-            G[k * 6 + i] = s;
-        }
-    }
-    /* the rows' value along d, slack at g and norm, row index innermost (vectorised) */
+    /* per row: its value along d, its slack at g and its norm |H_i S N|; the loop runs over
+     * the rows of H^T's six columns, independent iterations that the compiler vectorises */
     static double ad[MAXROWS], slack[MAXROWS], norm[MAXROWS];
     const Py_ssize_t m = P.m;
     const double *Ht = (const double *)P.H.buf;
+    const double *restrict H0 = Ht, *restrict H1 = Ht + m, *restrict H2 = Ht + 2 * m,
+                           *restrict H3 = Ht + 3 * m, *restrict H4 = Ht + 4 * m,
+                           *restrict H5 = Ht + 5 * m;
+    const double *restrict hoff = (const double *)P.h.buf;
+    const double *restrict sign = (const double *)P.sign.buf;
+    const double *SN = P.SN, *wg = P.wg;
     for (Py_ssize_t i = 0; i < m; i++) {
-        ad[i] = 0.0;
-        slack[i] = 0.0; /* gravity's share first */
-        norm[i] = 0.0;  /* squared norm first */
-    }
-    for (int k = 0; k < 6; k++) {
-        const double *restrict hk = Ht + k * m;
-        const double uk = u[k], wk = P.wg[k];
-        for (Py_ssize_t i = 0; i < m; i++) {
-            ad[i] += hk[i] * uk;
-            slack[i] += hk[i] * wk;
+        const double x0 = H0[i], x1 = H1[i], x2 = H2[i], x3 = H3[i], x4 = H4[i], x5 = H5[i];
+        double nn = 0.0;
+        for (int j = 0; j < 6; j++) {
+            const double c = x0 * SN[j] + x1 * SN[6 + j] + x2 * SN[12 + j] + x3 * SN[18 + j] +
+                             x4 * SN[24 + j] + x5 * SN[30 + j];
+            nn += c * c;
         }
-        for (int l = k; l < 6; l++) {
-            const double *restrict hl = Ht + l * m;
-            const double c = (l == k ? 1.0 : 2.0) * G[k * 6 + l];
-            for (Py_ssize_t i = 0; i < m; i++) {
-                norm[i] += c * hk[i] * hl[i];
-            }
-        }
+        ad[i] = x0 * u[0] + x1 * u[1] + x2 * u[2] + x3 * u[3] + x4 * u[4] + x5 * u[5];
+        const double pg =
+            x0 * wg[0] + x1 * wg[1] + x2 * wg[2] + x3 * wg[3] + x4 * wg[4] + x5 * wg[5];
+        slack[i] = fraction * (hoff[i] + sign[i] * pg);
+        norm[i] = nn;
     }
     double s = 1.0, min_slack = INFINITY;
     for (Py_ssize_t i = 0; i < m; i++) {
-        double sl = fraction * (A1(P.h, i) + A1(P.sign, i) * slack[i]);
-        double q = norm[i];
-        slack[i] = sl;
-        norm[i] = q > 1e-24 ? sqrt(q) : 1e-12;
+        const double sl = slack[i], a = ad[i];
         min_slack = sl < min_slack ? sl : min_slack;
-        if (ad[i] > 1e-15 && sl < s * ad[i]) {
-            s = sl / ad[i];
+        if (a > 1e-15 && sl < s * a) {
+            s = sl / a;
         }
     }
     int g_inside = min_slack >= 0.0;
@@ -537,8 +527,9 @@ static PyObject *task_limit(PyObject *self, PyObject *const *args, Py_ssize_t na
         A1(x[2], j) = t;
         margin = fmax(margin, fabs(t) - A1(x[1], j));
     }
-    for (Py_ssize_t i = 0; i < P.m; i++) {
-        double v = (s * ad[i] - slack[i]) / norm[i];
+    for (Py_ssize_t i = 0; i < m; i++) {
+        const double q = norm[i];
+        const double v = (s * ad[i] - slack[i]) / (q > 1e-24 ? sqrt(q) : 1e-12);
         margin = v > margin ? v : margin;
     }
     return Py_BuildValue("(ddO)", s, margin, g_inside ? Py_True : Py_False);
@@ -611,6 +602,126 @@ static PyObject *torque_rows(PyObject *self, PyObject *const *args, Py_ssize_t n
 
 /* ---------------------------------------------------------------------------------------- */
 
+PyDoc_STRVAR(free_motion_limit_doc,
+"free_motion_limit(M, n, Ag, dAg, dq, lo, com, reference, mg, Hc, hc, request, fraction, tau)\n"
+"    -> (scale, feasible) or None\n\n"
+"The free-motion limit [0054] on the arm rows lo..lo+n_arm: with base and legs held still the\n"
+"arm accelerates by M_aa^-1 (request - b_a), b_a = n[arm] (n = C dq + g), and the contact wrench\n"
+"about the centre of gravity is dAg dq - [mg; 0] plus Ag_a M_aa^-1 (request - b_a). Moved to the\n"
+"reference point, it must satisfy the contact rows Hc w <= hc; the request is scaled about b_a\n"
+"until it does, using `fraction` of the slack. Writes tau; feasible is False (tau = b_a) when\n"
+"even b_a leaves the set. None when M_aa is singular. M is read from its upper triangle.\n"
+"Reference: FreeMotionLimiter.limit.");
+
+static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    CHECK_NARGS("free_motion_limit", 14);
+    Arr a[13] = {0};
+    Py_ssize_t lo;
+    double fraction;
+    /* M, n, Ag, dAg, dq, com, reference, mg, Hc, hc, request, tau */
+    if (bind(args[4], &a[4], "dq", 1, -1, -1, 0, 'd') < 0 ||
+        bind(args[11], &a[10], "request", 1, -1, -1, 0, 'd') < 0) {
+        return NULL;
+    }
+    Py_ssize_t nv = a[4].n0, n = a[10].n0;
+    if (n < 1 || n > MAXN) {
+        PyErr_SetString(PyExc_ValueError, "request: 1 to 6 arm joints");
+        return NULL;
+    }
+    if (bind(args[0], &a[0], "M", 2, nv, nv, 0, 'd') < 0 ||
+        bind(args[1], &a[1], "n", 1, nv, -1, 0, 'd') < 0 ||
+        bind(args[2], &a[2], "Ag", 2, 6, nv, 0, 'd') < 0 ||
+        bind(args[3], &a[3], "dAg", 2, 6, nv, 0, 'd') < 0 || get_index(args[5], &lo, "lo") < 0 ||
+        bind(args[6], &a[5], "com", 1, 3, -1, 0, 'd') < 0 ||
+        bind(args[7], &a[6], "reference", 1, 3, -1, 0, 'd') < 0 ||
+        bind(args[8], &a[7], "mg", 1, 3, -1, 0, 'd') < 0 ||
+        bind(args[9], &a[8], "Hc", 2, -1, 6, 0, 'd') < 0 ||
+        bind(args[10], &a[9], "hc", 1, a[8].n0, -1, 0, 'd') < 0 ||
+        get_double(args[12], &fraction, "fraction") < 0 ||
+        bind(args[13], &a[11], "tau", 1, n, -1, 1, 'd') < 0) {
+        return NULL;
+    }
+    if (lo < 0 || lo + n > nv) {
+        PyErr_SetString(PyExc_ValueError, "lo: the arm rows lo..lo+n must lie inside nv");
+        return NULL;
+    }
+    int nn = (int)n;
+    double T[MAXN * MAXN], Tinv[MAXN * MAXN], b[MAXN], d[MAXN], x[MAXN];
+    for (int i = 0; i < nn; i++) {
+        for (int j = 0; j < nn; j++) {
+            T[i * nn + j] = m_at(&a[0], lo + i, lo + j);
+        }
+        b[i] = A1(a[1], lo + i);
+        d[i] = A1(a[10], i) - b[i];
+    }
+    if (invert(T, nn, Tinv) < 0) {
+        Py_RETURN_NONE;
+    }
+    for (int i = 0; i < nn; i++) { /* the arm's accelerations */
+        double acc = 0.0;
+        for (int j = 0; j < nn; j++) {
+            acc += Tinv[i * nn + j] * d[j];
+        }
+        x[i] = acc;
+    }
+    double w0[6], w1[6]; /* contact wrench about the CoM at b_a, and its change along d */
+    for (int r = 0; r < 6; r++) {
+        double s0 = 0.0, s1 = 0.0;
+        for (Py_ssize_t j = 0; j < nv; j++) {
+            s0 += A2(a[3], r, j) * A1(a[4], j);
+        }
+        for (int j = 0; j < nn; j++) {
+            s1 += A2(a[2], r, lo + j) * x[j];
+        }
+        w0[r] = s0 - (r < 3 ? A1(a[7], r) : 0.0);
+        w1[r] = s1;
+    }
+    double c[3], u0[6], u1[6];
+    for (int k = 0; k < 3; k++) {
+        c[k] = A1(a[5], k) - A1(a[6], k);
+    }
+    double *ws[2] = {w0, w1}, *us[2] = {u0, u1};
+    for (int t = 0; t < 2; t++) { /* S(c - o) w = [f; n + (c - o) x f] */
+        double *w = ws[t], *u = us[t];
+        u[0] = w[0];
+        u[1] = w[1];
+        u[2] = w[2];
+        u[3] = w[3] + c[1] * w[2] - c[2] * w[1];
+        u[4] = w[4] + c[2] * w[0] - c[0] * w[2];
+        u[5] = w[5] + c[0] * w[1] - c[1] * w[0];
+    }
+    double s = 1.0;
+    int feasible = 1;
+    for (Py_ssize_t i = 0; i < a[8].n0; i++) {
+        double r0 = 0.0, r1 = 0.0;
+        for (int k = 0; k < 6; k++) {
+            double h = A2(a[8], i, k);
+            r0 += h * u0[k];
+            r1 += h * u1[k];
+        }
+        double slack = A1(a[9], i) - r0;
+        if (slack < 0.0) {
+            feasible = 0;
+        }
+        if (r1 > 1e-12 && fraction * slack < s * r1) {
+            s = fraction * slack / r1;
+        }
+    }
+    if (!feasible) {
+        for (int j = 0; j < nn; j++) {
+            A1(a[11], j) = b[j];
+        }
+        return Py_BuildValue("(dO)", 0.0, Py_False);
+    }
+    for (int j = 0; j < nn; j++) {
+        A1(a[11], j) = s >= 1.0 ? A1(a[10], j) : b[j] + s * d[j];
+    }
+    return Py_BuildValue("(dO)", s < 1.0 ? s : 1.0, Py_True);
+}
+
+/* ---------------------------------------------------------------------------------------- */
+
 PyDoc_STRVAR(segment_point_doc,
 "segment_point(normal, offset, start, end, out) -> bool\n\n"
 "Writes start + s (end - start), s = (offset - normal.start) / normal.(end - start) clamped to\n"
@@ -662,6 +773,8 @@ static PyMethodDef methods[] = {
     {"torque_rows", (PyCFunction)(void (*)(void))torque_rows, METH_FASTCALL, torque_rows_doc},
     {"segment_point", (PyCFunction)(void (*)(void))segment_point, METH_FASTCALL,
      segment_point_doc},
+    {"free_motion_limit", (PyCFunction)(void (*)(void))free_motion_limit, METH_FASTCALL,
+     free_motion_limit_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -65,3 +65,19 @@ def torque_rows(
 def segment_point(
     normal: np.ndarray, offset: float, start: np.ndarray, end: np.ndarray, out: np.ndarray
 ) -> bool: ...
+def free_motion_limit(
+    M: np.ndarray,
+    n: np.ndarray,
+    Ag: np.ndarray,
+    dAg: np.ndarray,
+    dq: np.ndarray,
+    lo: int,
+    com: np.ndarray,
+    reference: np.ndarray,
+    mg: np.ndarray,
+    Hc: np.ndarray,
+    hc: np.ndarray,
+    request: np.ndarray,
+    fraction: float,
+    tau: np.ndarray,
+) -> tuple[float, bool] | None: ...

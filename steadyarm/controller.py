@@ -266,6 +266,7 @@ class ArmController:
         self.diagnostics = Diagnostics()
         self._limits = robot.torque_limits
         self._nq, self._nv, self._n = robot.model.nq, robot.model.nv, robot.n_arm
+        self._shapes = ((self._nq,), (self._nv,), (self._n,))
         self._input_bounds = np.concatenate(
             [
                 np.full(self._nq, MAX_POSITION),
@@ -368,11 +369,12 @@ class ArmController:
         dq = np.asarray(dq, dtype=float)
         request = np.asarray(tau_request, dtype=float)
         measured = np.asarray(tau_measured, dtype=float)
+        shape_q, shape_v, shape_arm = self._shapes
         ok_shapes = (
-            q.shape == (self._nq,)
-            and dq.shape == (self._nv,)
-            and request.shape == (self._n,)
-            and measured.shape == (self._n,)
+            q.shape == shape_q
+            and dq.shape == shape_v
+            and request.shape == shape_arm
+            and measured.shape == shape_arm
         )
         sane = False
         if ok_shapes and self._kernel is not None:
@@ -421,7 +423,9 @@ class ArmController:
             if self.free_motion is not None:
                 # clip first, then scale towards b_a (the torques that keep the arm from
                 # accelerating)
-                tau = self.free_motion.limit(q, dq, tau, entry.base_set, self.limit_fraction).tau
+                tau = self.free_motion.limit(
+                    q, dq, tau, entry.base_set, self.limit_fraction, self.observer.last_dynamics
+                ).tau
                 # at high arm speed b_a itself can exceed the motors: they cannot give more
                 tau = self.selector.free_motion(tau)
             self._safe_tau = tau

@@ -12,6 +12,7 @@ from steadyarm import kernels, load_robot
 from steadyarm.controller import ArmController
 from steadyarm.limiter import MomentumObserver
 from steadyarm.limiter.contact_detector import ContactDetector, ContactThresholds
+from steadyarm.limiter.free_motion_limiter import FreeMotionLimiter
 from steadyarm.robot import Robot
 from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet
 from steadyarm.stabilizer.torque_modeler import TorqueRows
@@ -188,3 +189,31 @@ def test_bad_arguments_raise_clear_errors() -> None:
         H = np.zeros((6, 10), order="F")
         v3 = np.zeros(3)
         K.task_limit(H, np.zeros(10), np.zeros(10), np.eye(6), v3, v3, v3, v3, x, x, x, 1.0, x)
+
+
+@needs_kernels
+def test_free_motion_limit_matches_numpy(robot: Robot, base_set: AllowableBaseWrenchSet) -> None:
+    fast, ref = FreeMotionLimiter(robot), FreeMotionLimiter(robot)
+    ref._kernel = None
+    assert fast._kernel is not None
+    rng = np.random.default_rng(4)
+    q0 = robot.pose()
+    observer = MomentumObserver(robot)
+    scaled = 0
+    for k in range(200):
+        q = q0.copy()
+        q[robot.arm_q_idx] += rng.normal(size=robot.n_arm) * 0.2
+        dq = np.zeros(robot.model.nv)
+        dq[robot.arm_v] = rng.normal(size=robot.n_arm) * 2.0
+        g = robot.arm_terms(q).gravity_torques
+        request = g + rng.normal(size=robot.n_arm) * rng.choice([1.0, 30.0, 300.0])
+        frac = float(rng.uniform(0.5, 1.0))
+        observer.reset(q, dq)  # its (M, n) at this sample, as the controller hands them over
+        dynamics = observer.last_dynamics if k % 2 else None
+        a = fast.limit(q, dq, request, base_set, frac, dynamics)
+        b = ref.limit(q, dq, request, base_set, frac)
+        assert np.abs(a.tau - b.tau).max() <= 1e-9 * (1.0 + np.abs(b.tau).max())
+        assert a.scale == pytest.approx(b.scale, abs=1e-9)
+        assert (a.adjusted, a.feasible) == (b.adjusted, b.feasible)
+        scaled += a.adjusted
+    assert 20 <= scaled <= 180

@@ -14,18 +14,18 @@ the arm's inertial reaction instead of a contact force.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
-from steadyarm.robot.robot import GRAVITY, Robot
+from steadyarm import kernels
+from steadyarm.robot.robot import GRAVITY, POSITION, Robot
 from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet, shift_matrix
 
 
-@dataclass(frozen=True)
-class FreeMotionLimit:
-    """One tick of the free-motion limiter.
+class FreeMotionLimit(NamedTuple):
+    """One tick of the free-motion limiter (a NamedTuple: it is built every free tick).
 
     Attributes:
         tau: Torques to send (n_arm,) [N m].
@@ -47,7 +47,26 @@ class FreeMotionLimiter:
         """Keep its own Pinocchio data so it does not disturb the caller's."""
         self.robot = robot
         self.data = robot.model.createData()
-        self._v = robot.arm_v_idx
+        self._v = robot.arm_v
+        # the compiled limit reads the arm rows as one block of up to six joints
+        self._kernel = kernels.compiled if isinstance(self._v, slice) and robot.n_arm <= 6 else None
+        self._lo = self._v.start if isinstance(self._v, slice) else 0
+        self._contact_of: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def _contact_rows(self, base: AllowableBaseWrenchSet) -> tuple[np.ndarray, np.ndarray]:
+        """The contact rows and their stance offsets, kept while the stance's arrays are."""
+        cached = self._contact_of
+        if cached is None or cached[0] is not base.rows or cached[1] is not base.row_offsets:
+            contact = base.gravity_weight > 0  # contact rows only: displacement is static
+            rows = np.ascontiguousarray(base.rows[contact])
+            cached = (
+                base.rows,
+                base.row_offsets,
+                rows,
+                np.ascontiguousarray(base.row_offsets[contact]),
+            )
+            self._contact_of = cached
+        return cached[2], cached[3]
 
     def limit(
         self,
@@ -56,6 +75,7 @@ class FreeMotionLimiter:
         request: np.ndarray,
         base: AllowableBaseWrenchSet,
         fraction: float = 1.0,
+        dynamics: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> FreeMotionLimit:
         """Scale ``request`` so the arm's reaction keeps the base in its allowable set.
 
@@ -65,23 +85,36 @@ class FreeMotionLimiter:
             request: Requested arm torques (n_arm,) [N m].
             base: The stance's allowable base wrench set (its contact rows are used).
             fraction: Share of the set's slack the reaction may use, in (0, 1].
+            dynamics: The whole model's ``(M, C dq + g)`` at ``(q, dq)`` when the caller has
+                them already (the momentum observer computes both every tick); M may hold only
+                its upper triangle.
         """
         model, data, v = self.robot.model, self.data, self._v
-        M = pin.crba(model, data, q)
-        M_aa = np.triu(M)[np.ix_(v, v)]
-        M_aa = M_aa + np.triu(M_aa, 1).T
-        b_a = pin.nonLinearEffects(model, data, q, dq)[v]
+        if dynamics is None:
+            dynamics = pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)
+        M, n = dynamics
         dAg = pin.computeCentroidalMapTimeVariation(model, data, q, dq)  # also fills data.Ag
         Ag = data.Ag
-        com = pin.centerOfMass(model, data, q, False)
-        W = np.linalg.solve(M_aa.T, Ag[:, v].T).T  # A_G,a M_aa^-1, (6, n_arm)
+        com = pin.centerOfMass(model, data, POSITION, False)  # on the kinematics just computed
+        rows, offsets = self._contact_rows(base)
         mg = base.mass * GRAVITY
+        if self._kernel is not None:
+            tau = np.empty(self.robot.n_arm)
+            out = self._kernel.free_motion_limit(
+                M, n, Ag, dAg, dq, self._lo, com, base.reference, mg, rows, offsets,
+                request, fraction, tau,
+            )  # fmt: skip
+            if out is not None:
+                scale, feasible = out
+                return FreeMotionLimit(tau, scale < 1.0 or not feasible, scale, feasible)
+        M_aa = np.triu(M)[np.ix_(self.robot.arm_v_idx, self.robot.arm_v_idx)]
+        M_aa = M_aa + np.triu(M_aa, 1).T
+        b_a = n[v]
+        W = np.linalg.solve(M_aa.T, Ag[:, v].T).T  # A_G,a M_aa^-1, (6, n_arm)
         # contact wrench about the CoM at tau = b_a, then about the stance reference
         w0 = dAg @ dq - np.concatenate([mg, np.zeros(3)])
-        S = shift_matrix(com - base.reference)
-        contact = base.gravity_weight > 0  # contact rows only: displacement is a static metric
-        R = base.rows[contact] @ S
-        slack = base.row_offsets[contact] - R @ w0
+        R = rows @ shift_matrix(com - base.reference)
+        slack = offsets - R @ w0
         if np.min(slack) < 0.0:
             return FreeMotionLimit(np.array(b_a), True, 0.0, False)
         ad = R @ (W @ (request - b_a))

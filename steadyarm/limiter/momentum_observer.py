@@ -95,7 +95,8 @@ class MomentumObserver(TorqueObserver):
     def _dynamics(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Whole-model ``M`` (upper triangle at least) and ``n = C dq + g`` at ``(q, dq)``."""
         model, data = self._model, self._data
-        return pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)
+        self.last_dynamics = pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)
+        return self.last_dynamics
 
     def _arm_rows(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Arm rows of ``M`` (n_arm, nv) [kg m^2, ...] and of ``n`` (n_arm,) [N m]."""
@@ -116,7 +117,7 @@ class MomentumObserver(TorqueObserver):
         self, q: np.ndarray, dq: np.ndarray, tau_commanded: np.ndarray, dt: float
     ) -> np.ndarray:
         if self._kernel is not None:
-            r = self._residual.copy()
+            r = self._residual  # advanced in place: the base class hands out copies only
             M, n = self._dynamics(q, dq)
             self._kernel.momentum_step(
                 M, n, dq, self._lo, tau_commanded, dt, self.gain, self._M, self._n, self._dq, r

@@ -119,6 +119,9 @@ class TorqueObserver(abc.ABC):
         self._skipped_dt = 0.0
         self._is_reset = False
         self.last_input_ok = True
+        self.last_dynamics: tuple[np.ndarray, np.ndarray] | None = None
+        """The whole model's ``(M, C dq + g)`` at the last sample, where the observer computed
+        them (for reuse on the same tick: the free-motion limiter needs both); else None."""
 
     @property
     def residual(self) -> np.ndarray:
@@ -197,6 +200,7 @@ class TorqueObserver(abc.ABC):
             self.last_input_ok = False
             return self._residual.copy()
         self.last_input_ok = True
+        self.last_dynamics = None  # set again by an observer that computes them at this sample
         dt_total = dt + self._skipped_dt
         self._skipped_dt = 0.0
         self._residual = self._update(q, dq, tau_commanded, dt_total)

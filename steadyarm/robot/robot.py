@@ -17,6 +17,7 @@ from steadyarm.errors import ConfigError, InvalidFrame, InvalidJoint, RobotDescr
 from steadyarm.robot.config import RobotConfig
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+POSITION = pin.KinematicLevel.POSITION
 GRAVITY = np.array([0.0, 0.0, -9.81])
 """Gravity in the world frame [m/s^2]; the model's own gravity is set to this."""
 
@@ -238,7 +239,7 @@ class Robot:
         model, data = self.model, self.data
         J = pin.computeFrameJacobian(model, data, q, self.ee_point_frame_id, LWA)[:, self.arm_v]
         ee_point = data.oMf[self.ee_point_frame_id].translation
-        com = pin.centerOfMass(model, data, q, False)
+        com = pin.centerOfMass(model, data, POSITION, False)  # on the kinematics just computed
         g = pin.computeGeneralizedGravity(model, data, q)[self.arm_v]
         return ArmTerms(ee_point, com, J, g)
 

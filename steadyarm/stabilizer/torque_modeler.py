@@ -223,8 +223,10 @@ class TorqueRows:
         self.base = base
         H = base.rows
         m, n = H.shape[0], torque_limits.shape[0]
-        self._H, self._h, self._m, self._n = H, base.row_offsets, m, n
-        self._sign = base.gravity_weight
+        # contiguous: the compiled task limit reads them as plain arrays (usually no copy)
+        self._H, self._m, self._n = H, m, n
+        self._h = np.ascontiguousarray(base.row_offsets)
+        self._sign = np.ascontiguousarray(base.gravity_weight)
         self._mass = base.mass
         self._ref = base.reference
         self._mg = base.mass * GRAVITY
@@ -238,6 +240,7 @@ class TorqueRows:
         self.b = np.empty(m + 2 * n)
         self.b[m : m + n] = torque_limits
         self.b[m + n :] = torque_limits
+        self._limits = self.b[m : m + n]
         self._rhs = np.empty((6, n + 1))
         self.N = np.zeros((6, n))
         """The wrench map of the last update, pinv(J^T)."""
@@ -250,10 +253,10 @@ class TorqueRows:
         """
         if base is self.base:
             return self
-        if base.rows is not self.base.rows or base.row_offsets is not self._h:
-            return TorqueRows(base, self.b[self._m : self._m + self._n].copy())
+        if base.rows is not self.base.rows or base.row_offsets is not self.base.row_offsets:
+            return TorqueRows(base, self._limits.copy())
         self.base = base
-        self._sign = base.gravity_weight
+        self._sign = np.ascontiguousarray(base.gravity_weight)
         self._mass = base.mass
         self._ref = base.reference
         self._mg = base.mass * GRAVITY
@@ -334,7 +337,7 @@ class TorqueRows:
                 self._mg,
                 g,
                 request,
-                self.b[self._m : self._m + n],
+                self._limits,
                 fraction,
                 tau,
             )
@@ -346,7 +349,7 @@ class TorqueRows:
         P = self._H @ np.stack([SN @ d, rhs[:, n]], axis=1)  # (m, 2): along d, gravity's share
         slack = fraction * (self._h + self._sign * P[:, 1])  # base slack at g
         ad = P[:, 0]
-        lim = self.b[self._m : self._m + n]
+        lim = self._limits
         g_inside = bool(slack.min() >= 0.0) and bool(np.all(np.abs(g) <= lim))
         s = 1.0
         pos = ad > 1e-15
