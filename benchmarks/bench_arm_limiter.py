@@ -171,6 +171,22 @@ def main() -> None:
             arm_times.append(time.perf_counter() - t0)
             records.append((q, request, cmd.tau, ctrl.storage.nearest_optimum(request)))
         results[projection] = (ctrl, records, np.array(arm_times), np.array(base_times))
+    # free motion: the same poses with the arm moving, no contact, free-motion limiter on
+    free_ctrl = ArmController(robot, friction=0.6, min_normal_force=15.0)
+    free_ctrl.base_tick(q0, None, t=0.0)
+    free_times = np.empty(TICKS)
+    for k, (q, request) in enumerate(stream):
+        vel = np.zeros(robot.model.nv)
+        vel[robot.arm_v] = 0.3 * np.cos(2 * np.pi * 0.5 * k * 1e-3 + np.arange(6))
+        t0 = time.perf_counter()
+        free_ctrl.arm_tick(q, vel, request, request, contact=False, t=0.0)
+        free_times[k] = time.perf_counter() - t0
+
+    # The machine's own tail: a fixed NumPy job as long as the median arm tick, timed the same
+    # way. On a shared VM its p99 is 2-4x its median; arm_tick's tail is to be read against it.
+    reps = max(1, round(float(np.median(split_times["task"])) / baseline))
+    fixed = timed(lambda: [np.linalg.solve(M, v) for _ in range(reps)], TICKS)
+
     # the model rows each tick was limited on, for the comparisons below
     cases = []
     for q_k, request_k, tau_k, stored_k in records:
@@ -196,6 +212,17 @@ def main() -> None:
         ):
             med, p99 = stats(t)
             print(f"{name:44s}{med:10.1f}{p99:10.1f}{np.median(t) / baseline:17.1f}")
+    med, p99 = stats(free_times)
+    name = "arm_tick (free motion, limiter on)"
+    print(f"{name:44s}{med:10.1f}{p99:10.1f}{np.median(free_times) / baseline:17.1f}")
+    med, p99 = stats(fixed)
+    name = f"fixed job: {reps} x 6x6 solve (machine tail)"
+    print(f"{name:44s}{med:10.1f}{p99:10.1f}{np.median(fixed) / baseline:17.1f}")
+    task_p99 = float(np.percentile(split_times["task"], 99))
+    print(
+        f"arm_tick (task) p99 / fixed job p99: {task_p99 / np.percentile(fixed, 99):.2f} "
+        "(1.0: arm_tick's tail is the machine's)"
+    )
 
     # the adjuster alone against exact solvers on the same rows and requests
     ctrl, _records, _at, _bt = results["euclidean"]
