@@ -7,6 +7,8 @@ Runs (``--runs``, comma-separated):
 
 * ``process``: the base stabilizer in its own process (the runner's default), default scheduler;
 * ``process-fifo``: the same with the fast loop at SCHED_FIFO priority 50 (needs the right);
+* ``process-spin``: the process mode with the fast loop busy-waiting instead of sleeping (it
+  keeps its core, and its caches, to itself);
 * ``thread``: the base stabilizer in a thread of the same interpreter (GIL shared);
 * ``thread-si``: the same with the interpreter's switch interval at 0.1 ms instead of 5 ms;
 * ``log``: the process mode against a recorded log instead of MuJoCo.
@@ -45,6 +47,7 @@ from steadyarm.realtime.mujoco_backend import MujocoBackend
 RUNS = {
     "process": {"base_mode": "process"},
     "process-fifo": {"base_mode": "process", "priority": 50},
+    "process-spin": {"base_mode": "process", "spin": 9.9e-4},
     "thread": {"base_mode": "thread"},
     "thread-si": {"base_mode": "thread", "switch_interval": 1e-4},
     "log": {"base_mode": "process"},

@@ -722,6 +722,288 @@ static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssi
 
 /* ---------------------------------------------------------------------------------------- */
 
+#define ADJ_TOL 1e-9 /* the adjuster's feasibility and multiplier tolerance */
+
+typedef struct {
+    const char *A, *b; /* (m, n) rows and (m,) offsets, C-contiguous */
+    Py_ssize_t m;
+    int n;
+} Rows;
+
+#define ROW(R, i) ((const double *)((R)->A) + (i) * (R)->n)
+#define OFF(R, i) (((const double *)((R)->b))[i])
+
+/* max_i (A x - b)_i and its row */
+static double worst_row(const Rows *R, const double *x, Py_ssize_t *arg)
+{
+    double best = -INFINITY;
+    *arg = 0;
+    for (Py_ssize_t i = 0; i < R->m; i++) {
+        const double *a = ROW(R, i);
+        double v = -OFF(R, i);
+        for (int j = 0; j < R->n; j++) {
+            v += a[j] * x[j];
+        }
+        if (v > best) {
+            best = v;
+            *arg = i;
+        }
+    }
+    return best;
+}
+
+/* Projection of r onto {x : A_S x = b_S}: x = r - A_S^T lam, (A_S A_S^T) lam = A_S r - b_S.
+ * Returns 0, or -1 when the Gram matrix is (near) singular: the NumPy code takes over. */
+static int face_projection(const Rows *R, const double *r, const Py_ssize_t *S, int k, double *x,
+                           double *lam)
+{
+    int n = R->n;
+    double G[MAXN * MAXN], Ginv[MAXN * MAXN], rhs[MAXN];
+    for (int p = 0; p < k; p++) {
+        const double *ap = ROW(R, S[p]);
+        double y = -OFF(R, S[p]);
+        for (int j = 0; j < n; j++) {
+            y += ap[j] * r[j];
+        }
+        rhs[p] = y;
+        for (int q = p; q < k; q++) {
+            const double *aq = ROW(R, S[q]);
+            double g = 0.0;
+            for (int j = 0; j < n; j++) {
+                g += ap[j] * aq[j];
+            }
+            G[p * k + q] = g;
+            G[q * k + p] = g;
+        }
+    }
+    if (k == 1) { /* unit rows: the hyperplane projection in closed form */
+        lam[0] = rhs[0];
+    } else {
+        if (invert(G, k, Ginv) < 0) {
+            return -1;
+        }
+        for (int p = 0; p < k; p++) { /* unit rows: a pivot this small means dependent rows */
+            if (!(fabs(G[p * k + p]) > 1e-12)) {
+                return -1;
+            }
+        }
+        for (int p = 0; p < k; p++) {
+            double l = 0.0;
+            for (int q = 0; q < k; q++) {
+                l += Ginv[p * k + q] * rhs[q];
+            }
+            lam[p] = l;
+        }
+    }
+    for (int j = 0; j < n; j++) {
+        double v = r[j];
+        for (int p = 0; p < k; p++) {
+            v -= ROW(R, S[p])[j] * lam[p];
+        }
+        x[j] = v;
+    }
+    return 0;
+}
+
+/* Largest s in [0, 1] with A (g + s d) <= b (g inside). Reference: task_scale. */
+static double ray_scale(const Rows *R, const double *g, const double *d)
+{
+    double best = INFINITY;
+    for (Py_ssize_t i = 0; i < R->m; i++) {
+        const double *a = ROW(R, i);
+        double ad = 0.0, ag = 0.0;
+        for (int j = 0; j < R->n; j++) {
+            ad += a[j] * d[j];
+            ag += a[j] * g[j];
+        }
+        if (ad > 1e-15) {
+            double ratio = (OFF(R, i) - ag) / ad;
+            best = ratio < best ? ratio : best;
+        }
+    }
+    if (best == INFINITY) {
+        return 1.0;
+    }
+    return best < 0.0 ? 0.0 : (best > 1.0 ? 1.0 : best);
+}
+
+PyDoc_STRVAR(euclidean_adjust_doc,
+"euclidean_adjust(A, b, g, request, active, max_iterations, tau, coarse)\n"
+"    -> (adjusted, exact, iterations, margin) or None\n\n"
+"The Euclidean fine step of the high-speed adjuster on unit rows A tau <= b (C-contiguous),\n"
+"g inside: a primal active-set method started from the stored optimum's active rows (a tuple\n"
+"of row indices), exact when it stops on the KKT conditions; otherwise its last iterate is\n"
+"pulled into the model along the ray from g and certified. Writes tau and coarse. None when a\n"
+"face's rows are linearly dependent (the NumPy code's least squares takes over).\n"
+"Reference: HighSpeedTorqueAdjuster.adjust with projection='euclidean'.");
+
+static PyObject *euclidean_adjust(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    CHECK_NARGS("euclidean_adjust", 8);
+    Arr a[6] = {0}; /* A, b, g, request, tau, coarse */
+    Py_ssize_t max_it;
+    if (bind(args[0], &a[0], "A", 2, -1, -1, 0, 'd') < 0) {
+        return NULL;
+    }
+    Py_ssize_t m = a[0].n0, n = a[0].n1;
+    if (n < 1 || n > MAXN || a[0].s1 != 8 || a[0].s0 != 8 * n) {
+        PyErr_SetString(PyExc_ValueError, "A: expected C-contiguous (m, n) rows, n <= 6");
+        return NULL;
+    }
+    if (bind(args[1], &a[1], "b", 1, m, -1, 0, 'd') < 0 ||
+        bind(args[2], &a[2], "g", 1, n, -1, 0, 'd') < 0 ||
+        bind(args[3], &a[3], "request", 1, n, -1, 0, 'd') < 0 ||
+        get_index(args[5], &max_it, "max_iterations") < 0 ||
+        bind(args[6], &a[4], "tau", 1, n, -1, 1, 'd') < 0 ||
+        bind(args[7], &a[5], "coarse", 1, n, -1, 1, 'd') < 0) {
+        return NULL;
+    }
+    if (a[1].s0 != 8) {
+        PyErr_SetString(PyExc_ValueError, "b: expected a contiguous array");
+        return NULL;
+    }
+    Rows R = {a[0].buf, a[1].buf, m, (int)n};
+    double r[MAXN], g[MAXN], x[MAXN], lam[MAXN], coarse[MAXN];
+    for (int j = 0; j < n; j++) {
+        r[j] = A1(a[3], j);
+        g[j] = A1(a[2], j);
+    }
+    Py_ssize_t worst;
+    double v0 = worst_row(&R, r, &worst);
+    if (v0 <= 0.0) {
+        for (int j = 0; j < n; j++) {
+            A1(a[4], j) = r[j];
+            A1(a[5], j) = r[j];
+        }
+        return Py_BuildValue("(OOnd)", Py_False, Py_True, (Py_ssize_t)0, v0);
+    }
+    Py_ssize_t S[MAXN + 1];
+    int k = 0;
+    PyObject *seq = PySequence_Fast(args[4], "active: expected a sequence of row indices");
+    if (seq == NULL) {
+        return NULL;
+    }
+    for (Py_ssize_t p = 0; p < PySequence_Fast_GET_SIZE(seq); p++) {
+        Py_ssize_t i = PyLong_AsSsize_t(PySequence_Fast_GET_ITEM(seq, p));
+        if (i == -1 && PyErr_Occurred()) {
+            Py_DECREF(seq);
+            return NULL;
+        }
+        if (i >= 0 && i < m) {
+            if (k == n) { /* a degenerate face, more rows than dimensions: least squares */
+                Py_DECREF(seq);
+                Py_RETURN_NONE;
+            }
+            S[k++] = i;
+        }
+    }
+    Py_DECREF(seq);
+    if (k == 0) {
+        S[k++] = worst;
+    }
+    double margin;
+    Py_ssize_t j;
+    if (k == 1) { /* the common case: one row's hyperplane */
+        const double *ai = ROW(&R, S[0]);
+        double l1 = -OFF(&R, S[0]);
+        for (int q = 0; q < n; q++) {
+            l1 += ai[q] * r[q];
+        }
+        if (l1 >= -ADJ_TOL) {
+            for (int q = 0; q < n; q++) {
+                x[q] = r[q] - l1 * ai[q];
+            }
+            margin = worst_row(&R, x, &j);
+            if (margin <= ADJ_TOL) {
+                for (int q = 0; q < n; q++) {
+                    A1(a[4], q) = x[q];
+                    A1(a[5], q) = x[q];
+                }
+                return Py_BuildValue("(OOnd)", Py_True, Py_True, (Py_ssize_t)0, margin);
+            }
+        }
+    }
+    if (face_projection(&R, r, S, k, x, lam) < 0) {
+        Py_RETURN_NONE;
+    }
+    memcpy(coarse, x, sizeof(double) * n);
+    int converged = 0;
+    Py_ssize_t iterations = max_it;
+    for (Py_ssize_t it = 1; it <= max_it; it++) {
+        int low = 0;
+        for (int p = 1; p < k; p++) {
+            if (lam[p] < lam[low]) {
+                low = p;
+            }
+        }
+        if (k > 0 && lam[low] < -ADJ_TOL) { /* drop the row with the most negative multiplier */
+            for (int p = low; p + 1 < k; p++) {
+                S[p] = S[p + 1];
+            }
+            k--;
+            if (k == 0) {
+                S[k++] = worst;
+            }
+            if (face_projection(&R, r, S, k, x, lam) < 0) {
+                Py_RETURN_NONE;
+            }
+            continue;
+        }
+        margin = worst_row(&R, x, &j);
+        if (margin <= ADJ_TOL) { /* KKT: feasible with multipliers >= 0, the exact projection */
+            converged = 1;
+            iterations = it - 1;
+            break;
+        }
+        int in_face = 0;
+        for (int p = 0; p < k; p++) {
+            in_face |= S[p] == j;
+        }
+        if (k >= n || in_face) {
+            break;
+        }
+        S[k++] = j;
+        if (face_projection(&R, r, S, k, x, lam) < 0) {
+            Py_RETURN_NONE;
+        }
+    }
+    int exact = converged;
+    if (!converged) { /* pull the last iterate into the model along the ray from g */
+        double d[MAXN];
+        for (int q = 0; q < n; q++) {
+            d[q] = x[q] - g[q];
+        }
+        double s = ray_scale(&R, g, d);
+        for (int q = 0; q < n; q++) {
+            x[q] = g[q] + s * d[q];
+        }
+        margin = worst_row(&R, x, &j);
+    }
+    if (margin > ADJ_TOL) { /* certify: back off along the ray from g, then g itself */
+        double d[MAXN];
+        for (int q = 0; q < n; q++) {
+            d[q] = x[q] - g[q];
+        }
+        double s = ray_scale(&R, g, d);
+        for (int q = 0; q < n; q++) {
+            x[q] = g[q] + s * d[q];
+        }
+        margin = worst_row(&R, x, &j);
+        exact = 0;
+        if (margin > ADJ_TOL) {
+            memcpy(x, g, sizeof(double) * n);
+            margin = worst_row(&R, x, &j);
+        }
+    }
+    for (int q = 0; q < n; q++) {
+        A1(a[4], q) = x[q];
+        A1(a[5], q) = coarse[q];
+    }
+    return Py_BuildValue("(OOnd)", Py_True, exact ? Py_True : Py_False, iterations, margin);
+}
+
+/* ---------------------------------------------------------------------------------------- */
+
 PyDoc_STRVAR(segment_point_doc,
 "segment_point(normal, offset, start, end, out) -> bool\n\n"
 "Writes start + s (end - start), s = (offset - normal.start) / normal.(end - start) clamped to\n"
@@ -775,6 +1057,8 @@ static PyMethodDef methods[] = {
      segment_point_doc},
     {"free_motion_limit", (PyCFunction)(void (*)(void))free_motion_limit, METH_FASTCALL,
      free_motion_limit_doc},
+    {"euclidean_adjust", (PyCFunction)(void (*)(void))euclidean_adjust, METH_FASTCALL,
+     euclidean_adjust_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -81,3 +81,13 @@ def free_motion_limit(
     fraction: float,
     tau: np.ndarray,
 ) -> tuple[float, bool] | None: ...
+def euclidean_adjust(
+    A: np.ndarray,
+    b: np.ndarray,
+    g: np.ndarray,
+    request: np.ndarray,
+    active: tuple[int, ...],
+    max_iterations: int,
+    tau: np.ndarray,
+    coarse: np.ndarray,
+) -> tuple[bool, bool, int, float] | None: ...

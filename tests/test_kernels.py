@@ -13,9 +13,12 @@ from steadyarm.controller import ArmController
 from steadyarm.limiter import MomentumObserver
 from steadyarm.limiter.contact_detector import ContactDetector, ContactThresholds
 from steadyarm.limiter.free_motion_limiter import FreeMotionLimiter
+from steadyarm.limiter.torque_adjuster import HighSpeedTorqueAdjuster
 from steadyarm.robot import Robot
+from steadyarm.sets import Polytope
 from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet
 from steadyarm.stabilizer.torque_modeler import TorqueRows
+from steadyarm.stabilizer.torque_optimizer import LowSpeedTorqueOptimizer
 
 K = kernels.compiled
 needs_kernels = pytest.mark.skipif(K is None, reason="kernels disabled or not built")
@@ -217,3 +220,34 @@ def test_free_motion_limit_matches_numpy(robot: Robot, base_set: AllowableBaseWr
         assert (a.adjusted, a.feasible) == (b.adjusted, b.feasible)
         scaled += a.adjusted
     assert 20 <= scaled <= 180
+
+
+@needs_kernels
+def test_euclidean_adjuster_matches_numpy(robot: Robot, base_set: AllowableBaseWrenchSet) -> None:
+    fast, ref = HighSpeedTorqueAdjuster("euclidean"), HighSpeedTorqueAdjuster("euclidean")
+    ref._kernel = None
+    optimizer = LowSpeedTorqueOptimizer("euclidean")
+    rows = TorqueRows(base_set, robot.torque_limits)
+    rng = np.random.default_rng(5)
+    q0 = robot.pose()
+    kinds = {"inside": 0, "exact": 0, "inexact": 0}
+    for _ in range(150):
+        q = q0.copy()
+        q[robot.arm_q_idx] += rng.normal(size=robot.n_arm) * 0.1
+        t = robot.arm_terms(q)
+        g = t.gravity_torques
+        A, b = (x.copy() for x in rows.update(t.ee_point, t.com, t.ee_jacobian, g, 0.85))
+        stored = None
+        if rng.uniform() < 0.7:  # an optimum from a nearby request, as the storage gives
+            near = g + rng.normal(size=robot.n_arm) * 50.0
+            stored = optimizer.optimize(Polytope(A, b), near, g)
+        request = g + rng.normal(size=robot.n_arm) * rng.choice([5.0, 50.0, 500.0])
+        a = fast.adjust(A, b, g, request, stored)
+        r = ref.adjust(A, b, g, request, stored)
+        scale = 1.0 + np.abs(r.tau).max()
+        assert np.abs(a.tau - r.tau).max() <= 1e-9 * scale
+        assert np.abs(a.coarse - r.coarse).max() <= 1e-9 * scale
+        assert (a.adjusted, a.exact, a.iterations) == (r.adjusted, r.exact, r.iterations)
+        assert a.margin <= 1e-9 and a.margin == pytest.approx(r.margin, abs=1e-9 * scale)
+        kinds["inside" if not a.adjusted else "exact" if a.exact else "inexact"] += 1
+    assert kinds["inside"] >= 10 and kinds["exact"] >= 50

@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from steadyarm import kernels
 from steadyarm.errors import ConfigError
 from steadyarm.sets import HalfSpace
 from steadyarm.stabilizer.torque_optimizer import PROJECTIONS, OptimizedTorque, task_scale
@@ -65,6 +66,9 @@ class HighSpeedTorqueAdjuster:
             raise ConfigError("max_iterations", max_iterations, "an int >= 1")
         self.projection = projection
         self.max_iterations = max_iterations
+        # the compiled active-set step; the NumPy code below is its reference and takes over
+        # for dependent faces and more than six joints
+        self._kernel = kernels.compiled
 
     def adjust(
         self,
@@ -83,6 +87,25 @@ class HighSpeedTorqueAdjuster:
             request: Requested torques (n,) [N m].
             stored: The stored optimum closest to the request, or None.
         """
+        if self._kernel is not None and self.projection == "euclidean" and A.shape[1] <= 6:
+            request = np.asarray(request, dtype=float)
+            n = request.shape[0]
+            tau, coarse = np.empty(n), np.empty(n)
+            out = self._kernel.euclidean_adjust(
+                np.ascontiguousarray(A),
+                np.ascontiguousarray(b),
+                g,
+                request,
+                stored.active if stored is not None else (),
+                self.max_iterations,
+                tau,
+                coarse,
+            )
+            if out is not None:
+                adjusted, exact, iterations, margin = out
+                if not adjusted:
+                    return Adjustment(request, request, False, True, 0, margin)
+                return Adjustment(tau, coarse, True, exact, iterations, margin)
         viol = A @ request
         viol -= b
         worst = int(viol.argmax())
