@@ -5,10 +5,10 @@ machine's load average and a Markdown table for the README.
 
 Runs (``--runs``, comma-separated):
 
-* ``process``: the base stabilizer in its own process (the runner's default), default scheduler;
+* ``process``: the base stabilizer in its own process, the fast loop busy-waiting between ticks
+  (the runner's defaults), default scheduler;
 * ``process-fifo``: the same with the fast loop at SCHED_FIFO priority 50 (needs the right);
-* ``process-spin``: the process mode with the fast loop busy-waiting instead of sleeping (it
-  keeps its core, and its caches, to itself);
+* ``process-sleep``: the process mode with the fast loop sleeping until 0.3 ms before each tick;
 * ``thread``: the base stabilizer in a thread of the same interpreter (GIL shared);
 * ``thread-si``: the same with the interpreter's switch interval at 0.1 ms instead of 5 ms;
 * ``log``: the process mode against a recorded log instead of MuJoCo.
@@ -47,7 +47,7 @@ from steadyarm.realtime.mujoco_backend import MujocoBackend
 RUNS = {
     "process": {"base_mode": "process"},
     "process-fifo": {"base_mode": "process", "priority": 50},
-    "process-spin": {"base_mode": "process", "spin": 9.9e-4},
+    "process-sleep": {"base_mode": "process", "spin": 3e-4},
     "thread": {"base_mode": "thread"},
     "thread-si": {"base_mode": "thread", "switch_interval": 1e-4},
     "log": {"base_mode": "process"},
@@ -124,7 +124,9 @@ def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; returns the exit code."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=60.0, help="seconds per run")
-    parser.add_argument("--runs", default="process,process-fifo,thread", help=",".join(RUNS))
+    parser.add_argument(
+        "--runs", default="process,process-fifo,process-sleep,thread", help=",".join(RUNS)
+    )
     parser.add_argument("--contact", choices=("always", "observer"), default="always")
     args = parser.parse_args(argv)
     names = [n.strip() for n in args.runs.split(",") if n.strip()]
