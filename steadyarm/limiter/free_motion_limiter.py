@@ -51,22 +51,17 @@ class FreeMotionLimiter:
         # the compiled limit reads the arm rows as one block of up to six joints
         self._kernel = kernels.compiled if isinstance(self._v, slice) and robot.n_arm <= 6 else None
         self._lo = self._v.start if isinstance(self._v, slice) else 0
-        self._contact_of: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._contact_of: tuple[AllowableBaseWrenchSet, np.ndarray, np.ndarray] | None = None
 
     def _contact_rows(self, base: AllowableBaseWrenchSet) -> tuple[np.ndarray, np.ndarray]:
         """The contact rows and their stance offsets, kept while the stance's arrays are."""
         cached = self._contact_of
-        if cached is None or cached[0] is not base.rows or cached[1] is not base.row_offsets:
+        if cached is None or not cached[0].same_stance_rows(base):
             contact = base.gravity_weight > 0  # contact rows only: displacement is static
             rows = np.ascontiguousarray(base.rows[contact])
-            cached = (
-                base.rows,
-                base.row_offsets,
-                rows,
-                np.ascontiguousarray(base.row_offsets[contact]),
-            )
+            cached = (base, rows, np.ascontiguousarray(base.row_offsets[contact]))
             self._contact_of = cached
-        return cached[2], cached[3]
+        return cached[1], cached[2]
 
     def limit(
         self,

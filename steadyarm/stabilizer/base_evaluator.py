@@ -133,6 +133,17 @@ class AllowableBaseWrenchSet:
         """True when the external wrench (about the CoM, world axes) is allowable."""
         return self.margin(wrench) <= tol
 
+    def same_stance_rows(self, other: AllowableBaseWrenchSet) -> bool:
+        """True when ``other`` has these stance rows and offsets.
+
+        The very same arrays (base ticks in one process) or equal copies (through shared
+        memory): a few microseconds, against rebuilding what depends on them.
+        """
+        return all(
+            a is b or (a.shape == b.shape and bool(np.array_equal(a, b)))
+            for a, b in ((self.rows, other.rows), (self.row_offsets, other.row_offsets))
+        )
+
     def displacement(self, wrench: np.ndarray) -> np.ndarray:
         """Base displacement [dx, dy, dz, rx, ry, rz] under an external wrench about the CoM.
 

@@ -248,12 +248,13 @@ class TorqueRows:
     def rebase(self, base: AllowableBaseWrenchSet) -> TorqueRows:
         """Rows for ``base``: these, re-pointed, or new ones for a new stance.
 
-        A base tick on an unchanged stance hands over the very same row arrays: then only the
-        reference point and mass are taken over and the buffers are kept.
+        A base tick on an unchanged stance hands over the same row arrays (the very same objects
+        in one process, equal copies through the real-time runner's shared memory): then only
+        the reference point and mass are taken over and the buffers are kept.
         """
         if base is self.base:
             return self
-        if base.rows is not self.base.rows or base.row_offsets is not self.base.row_offsets:
+        if not self.base.same_stance_rows(base):
             return TorqueRows(base, self._limits.copy())
         self.base = base
         self._sign = np.ascontiguousarray(base.gravity_weight)
