@@ -6,9 +6,9 @@ r"""ArmController: the spec's arm controller 100, both loops and nothing else (F
   torque selector, high-speed torque adjuster; it returns the torques to transmit.
 
 The 1 kHz path re-evaluates the model at the current arm pose every tick it limits: the stance
-(contact wrench set, mass) comes from the last base tick, while the end-effector point, Jacobian,
-centre of gravity and g(q) are those of this tick (about 15 us), so the output is inside the
-model of the pose the arm is actually in.
+(contact wrench set, mass) comes from the last base tick, while the end-effector point,
+Jacobian, centre of gravity and g(q) are those of this tick (a few microseconds), so the output
+is inside the model of the pose the arm is actually in.
 
 Margin: ``limit_fraction`` scales the base's rows of the model about g(q) (the actuator rows
 are hard limits and are not scaled): the arm may use that share of the quasi-static limit.
