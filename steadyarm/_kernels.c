@@ -536,10 +536,11 @@ static PyObject *task_limit(PyObject *self, PyObject *const *args, Py_ssize_t na
 }
 
 PyDoc_STRVAR(torque_rows_doc,
-"torque_rows(H, h, sign, J, ee_point, com, reference, mg, g, fraction, A, b, N) -> bool\n\n"
+"torque_rows(H, h, sign, J, ee_point, com, reference, mg, g, fraction, A, b, N) -> float | None\n\n"
 "Writes the base rows of the model at this pose into the first m rows of A (unit rows) and b,\n"
-"scaled by fraction about g, and the wrench map N = (J^T)^-1 into N. False (nothing written)\n"
-"when J^T is singular or ill-conditioned. Reference: TorqueRows.update.");
+"scaled by fraction about g, and the wrench map N = (J^T)^-1 into N; returns max(A g - b) over\n"
+"all rows of A (> 0: g(q) is outside). None (nothing written) when J^T is singular or\n"
+"ill-conditioned. Reference: TorqueRows.update.");
 
 static PyObject *torque_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -560,8 +561,9 @@ static PyObject *torque_rows(PyObject *self, PyObject *const *args, Py_ssize_t n
         return NULL;
     }
     if (st == 0) {
-        Py_RETURN_FALSE;
+        Py_RETURN_NONE;
     }
+    double g_margin = -INFINITY;
     for (Py_ssize_t i = 0; i < P.m; i++) {
         double row[6], pg = 0.0, ag = 0.0, nn = 0.0;
         for (int j = 0; j < 6; j++) {
@@ -581,7 +583,16 @@ static PyObject *torque_rows(PyObject *self, PyObject *const *args, Py_ssize_t n
         for (int j = 0; j < 6; j++) {
             A2(x[0], i, j) = row[j] * inv;
         }
-        A1(x[1], i) = (ag + fraction * (A1(P.h, i) + A1(P.sign, i) * pg)) * inv;
+        double slack = fraction * (A1(P.h, i) + A1(P.sign, i) * pg);
+        A1(x[1], i) = (ag + slack) * inv;
+        g_margin = fmax(g_margin, -slack * inv); /* (A g - b)_i */
+    }
+    for (Py_ssize_t i = P.m; i < x[0].n0; i++) { /* the actuator rows, as given */
+        double v = -A1(x[1], i);
+        for (int j = 0; j < 6; j++) {
+            v += A2(x[0], i, j) * A1(P.g, j);
+        }
+        g_margin = fmax(g_margin, v);
     }
     /* N itself: undo S on the moment rows */
     double r[3];
@@ -597,7 +608,7 @@ static PyObject *torque_rows(PyObject *self, PyObject *const *args, Py_ssize_t n
         A2(x[2], 4, j) = P.SN[4 * 6 + j] - (r[2] * f0 - r[0] * f2);
         A2(x[2], 5, j) = P.SN[5 * 6 + j] - (r[0] * f1 - r[1] * f0);
     }
-    Py_RETURN_TRUE;
+    return PyFloat_FromDouble(g_margin);
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -753,7 +764,7 @@ static double worst_row(const Rows *R, const double *x, Py_ssize_t *arg)
 }
 
 /* Projection of r onto {x : A_S x = b_S}: x = r - A_S^T lam, (A_S A_S^T) lam = A_S r - b_S.
- * Returns 0, or -1 when the Gram matrix is (near) singular: the NumPy code takes over. */
+ * Returns 0, or -1 when the Gram matrix is (nearly) singular: the NumPy code takes over. */
 static int face_projection(const Rows *R, const double *r, const Py_ssize_t *S, int k, double *x,
                            double *lam)
 {
@@ -782,7 +793,9 @@ static int face_projection(const Rows *R, const double *r, const Py_ssize_t *S, 
         if (invert(G, k, Ginv) < 0) {
             return -1;
         }
-        for (int p = 0; p < k; p++) { /* unit rows: a pivot this small means dependent rows */
+        /* unit rows: a pivot this small means nearly dependent rows, where the face's point
+         * depends on rounding; the NumPy code is the reference there */
+        for (int p = 0; p < k; p++) {
             if (!(fabs(G[p * k + p]) > 1e-12)) {
                 return -1;
             }

@@ -453,7 +453,7 @@ class ArmController:
             if fast is not None:
                 return self._contact_command(fast, selection.contact, request, residual, g, stale)
         A, b = self._rows.update(terms.ee_point, terms.com, terms.ee_jacobian, g, fraction)
-        if np.max(A @ g - b) > 0.0:
+        if self._rows.g_margin > 0.0:
             return self._safe(
                 request,
                 "no_allowable_set",

@@ -83,6 +83,8 @@ def test_torque_rows_and_task_limit_match_numpy(
         assert np.abs(A - A_r).max() <= 1e-12
         assert np.abs(b - b_r).max() <= 1e-10 * (1.0 + np.abs(b_r).max())
         assert np.abs(fast.N - ref.N).max() <= 1e-9 * (1.0 + np.abs(ref.N).max())
+        assert fast.g_margin == pytest.approx(ref.g_margin, abs=1e-9)
+        assert fast.g_margin == pytest.approx(float(np.max(A_r @ g - b_r)), abs=1e-9)
     assert 30 <= n_limited <= 270  # both the limited and the unlimited branch were compared
 
 

@@ -44,7 +44,7 @@ class TorqueStorage:
         self.capacity = max(1, int(capacity))
         self._entries: tuple[StoredModel, ...] = ()
         # stored requests stacked for a one-product nearest search, published with the entries
-        self._index: tuple[np.ndarray, tuple[OptimizedTorque, ...], tuple[int, ...]] | None = None
+        self._index: tuple[np.ndarray, tuple[OptimizedTorque, ...], np.ndarray] | None = None
 
     def put(self, entry: StoredModel) -> None:
         """Publish a new entry (one atomic reference swap each for entries and index)."""
@@ -52,7 +52,7 @@ class TorqueStorage:
         kept = [e for e in entries if e.optimized is not None and not e.optimized.inside]
         optima = tuple(e.optimized for e in kept if e.optimized is not None)
         # a stance is its contact set (cached per stance, alive while stored): same rows
-        stances = tuple(id(e.base_set.contact_set) for e in kept)
+        stances = np.array([id(e.base_set.contact_set) for e in kept], dtype=np.uint64)
         index = (np.array([o.request for o in optima]), optima, stances) if optima else None
         self._entries = entries
         self._index = index
@@ -93,8 +93,8 @@ class TorqueStorage:
         diff = requests - request
         dist = np.einsum("ij,ij->i", diff, diff)
         if base_set is not None:
-            same = np.array([s == id(base_set.contact_set) for s in stances])
+            same = stances == id(base_set.contact_set)
             if not same.any():
                 return None
-            dist = np.where(same, dist, np.inf)
-        return optima[int(np.argmin(dist))]
+            dist[~same] = np.inf
+        return optima[int(dist.argmin())]

@@ -244,6 +244,8 @@ class TorqueRows:
         self._rhs = np.empty((6, n + 1))
         self.N = np.zeros((6, n))
         """The wrench map of the last update, pinv(J^T)."""
+        self.g_margin = np.nan
+        """max(A g - b) at the last update [N m]: > 0 when g(q) itself is outside the model."""
 
     def rebase(self, base: AllowableBaseWrenchSet) -> TorqueRows:
         """Rows for ``base``: these, re-pointed, or new ones for a new stance.
@@ -279,22 +281,25 @@ class TorqueRows:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Rows ``(A, b)`` at this pose, base rows scaled by ``fraction`` about g."""
         n, m = self._n, self._m
-        if self._kernel is not None and self._kernel.torque_rows(
-            self._H,
-            self._h,
-            self._sign,
-            J,
-            ee_point,
-            com,
-            self._ref,
-            self._mg,
-            g,
-            fraction,
-            self.A,
-            self.b,
-            self.N,
-        ):
-            return self.A, self.b
+        if self._kernel is not None:
+            g_margin = self._kernel.torque_rows(
+                self._H,
+                self._h,
+                self._sign,
+                J,
+                ee_point,
+                com,
+                self._ref,
+                self._mg,
+                g,
+                fraction,
+                self.A,
+                self.b,
+                self.N,
+            )
+            if g_margin is not None:
+                self.g_margin = g_margin
+                return self.A, self.b
         P = self._H @ self._load(ee_point, com, J)  # (m, n + 1): rows and gravity's share
         A_base = P[:, :n]
         norms = np.sqrt(np.einsum("ij,ij->i", A_base, A_base))
@@ -302,6 +307,7 @@ class TorqueRows:
         inv = 1.0 / norms
         np.multiply(A_base, inv[:, None], out=self.A[:m])
         self.b[:m] = (A_base @ g + fraction * (self._h + self._sign * P[:, n])) * inv
+        self.g_margin = float(np.max(self.A @ g - self.b))
         return self.A, self.b
 
     def task_limit(
