@@ -184,7 +184,8 @@ def main() -> None:
 
     # The machine's own tail: a fixed NumPy job as long as the median arm tick, timed the same
     # way. On a shared VM its p99 is 2-4x its median; arm_tick's tail is to be read against it.
-    reps = max(1, round(float(np.median(split_times["task"])) / baseline))
+    one = float(np.median(timed(lambda: np.linalg.solve(M, v), 2000)))  # the machine now
+    reps = max(1, round(float(np.median(split_times["task"])) / one))
     fixed = timed(lambda: [np.linalg.solve(M, v) for _ in range(reps)], TICKS)
 
     # the model rows each tick was limited on, for the comparisons below
