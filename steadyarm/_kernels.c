@@ -437,6 +437,36 @@ static int pose_bind(PyObject *const *args, Pose *P, int transposed)
     return 1;
 }
 
+/* Per row of the model: its value along d (ad), its slack at g and its squared norm
+ * |H_i S N|^2. The loop runs over the rows of H^T's six columns, independent iterations that
+ * the compiler vectorises; built twice, for AVX2 with FMA and for any x86-64, the loader picks
+ * the one this CPU runs (GCC function multiversioning). */
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("arch=haswell", "default")))
+#endif
+static void task_rows(const double *Ht, const double *hoff, const double *sign, Py_ssize_t m,
+                      const double *SN, const double *u, const double *wg, double fraction,
+                      double *restrict ad, double *restrict slack, double *restrict norm)
+{
+    const double *restrict H0 = Ht, *restrict H1 = Ht + m, *restrict H2 = Ht + 2 * m,
+                           *restrict H3 = Ht + 3 * m, *restrict H4 = Ht + 4 * m,
+                           *restrict H5 = Ht + 5 * m;
+    for (Py_ssize_t i = 0; i < m; i++) {
+        const double x0 = H0[i], x1 = H1[i], x2 = H2[i], x3 = H3[i], x4 = H4[i], x5 = H5[i];
+        double nn = 0.0;
+        for (int j = 0; j < 6; j++) {
+            const double c = x0 * SN[j] + x1 * SN[6 + j] + x2 * SN[12 + j] + x3 * SN[18 + j] +
+                             x4 * SN[24 + j] + x5 * SN[30 + j];
+            nn += c * c;
+        }
+        ad[i] = x0 * u[0] + x1 * u[1] + x2 * u[2] + x3 * u[3] + x4 * u[4] + x5 * u[5];
+        const double pg =
+            x0 * wg[0] + x1 * wg[1] + x2 * wg[2] + x3 * wg[3] + x4 * wg[4] + x5 * wg[5];
+        slack[i] = fraction * (hoff[i] + sign[i] * pg);
+        norm[i] = nn;
+    }
+}
+
 PyDoc_STRVAR(task_limit_doc,
 "task_limit(Ht, h, sign, J, ee_point, com, reference, mg, g, request, limits, fraction, tau)\n"
 "    -> (s, margin, g_inside) or None\n\n"
@@ -475,31 +505,10 @@ static PyObject *task_limit(PyObject *self, PyObject *const *args, Py_ssize_t na
         }
         u[i] = s;
     }
-    /* per row: its value along d, its slack at g and its norm |H_i S N|; the loop runs over
-     * the rows of H^T's six columns, independent iterations that the compiler vectorises */
     static double ad[MAXROWS], slack[MAXROWS], norm[MAXROWS];
     const Py_ssize_t m = P.m;
-    const double *Ht = (const double *)P.H.buf;
-    const double *restrict H0 = Ht, *restrict H1 = Ht + m, *restrict H2 = Ht + 2 * m,
-                           *restrict H3 = Ht + 3 * m, *restrict H4 = Ht + 4 * m,
-                           *restrict H5 = Ht + 5 * m;
-    const double *restrict hoff = (const double *)P.h.buf;
-    const double *restrict sign = (const double *)P.sign.buf;
-    const double *SN = P.SN, *wg = P.wg;
-    for (Py_ssize_t i = 0; i < m; i++) {
-        const double x0 = H0[i], x1 = H1[i], x2 = H2[i], x3 = H3[i], x4 = H4[i], x5 = H5[i];
-        double nn = 0.0;
-        for (int j = 0; j < 6; j++) {
-            const double c = x0 * SN[j] + x1 * SN[6 + j] + x2 * SN[12 + j] + x3 * SN[18 + j] +
-                             x4 * SN[24 + j] + x5 * SN[30 + j];
-            nn += c * c;
-        }
-        ad[i] = x0 * u[0] + x1 * u[1] + x2 * u[2] + x3 * u[3] + x4 * u[4] + x5 * u[5];
-        const double pg =
-            x0 * wg[0] + x1 * wg[1] + x2 * wg[2] + x3 * wg[3] + x4 * wg[4] + x5 * wg[5];
-        slack[i] = fraction * (hoff[i] + sign[i] * pg);
-        norm[i] = nn;
-    }
+    task_rows((const double *)P.H.buf, (const double *)P.h.buf, (const double *)P.sign.buf, m,
+              P.SN, u, P.wg, fraction, ad, slack, norm);
     double s = 1.0, min_slack = INFINITY;
     for (Py_ssize_t i = 0; i < m; i++) {
         const double sl = slack[i], a = ad[i];
