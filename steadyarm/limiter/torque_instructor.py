@@ -89,16 +89,20 @@ class ImpedanceInstructor:
             dq: Velocity (Pinocchio order), shape (nv,).
             target: The movement request.
         """
-        state = self.robot.evaluate(q)
-        J = state.ee_jacobian  # (6, n_arm), arm columns only
-        dq_arm = dq[self.robot.arm_v_idx]
+        robot = self.robot
+        terms = robot.arm_terms(q)  # the lean 1 kHz pass: point Jacobian, point, g(q)
+        J = terms.ee_jacobian  # (6, n_arm), arm columns only
+        dq_arm = dq[robot.arm_v]
         # the end-effector velocity from the arm joints; the base's own motion is left out on
         # purpose: the impedance holds the hand relative to where the base carries it
         v = J @ dq_arm
-        F = self.Kp * (target.position - state.ee_point) + self.Kd * (target.velocity - v[:3])
-        F = F + target.force
+        F = self.Kp * (target.position - terms.ee_point) + self.Kd * (target.velocity - v[:3])
+        F += target.force
         N = -self.Kw * v[3:]
         if target.rotation is not None:
-            N = N + self.Kr * pin.log3(target.rotation @ state.ee_rotation.T)
-        tau = state.gravity_torques + J.T @ np.concatenate([F, N])
-        return np.asarray(tau - self.joint_damping * dq_arm)
+            # the point frame turns with the end-effector frame; arm_terms has just placed it
+            R = robot.data.oMf[robot.ee_point_frame_id].rotation
+            N += self.Kr * pin.log3(target.rotation @ R.T)
+        tau = terms.gravity_torques + J.T @ np.concatenate((F, N))
+        tau -= self.joint_damping * dq_arm
+        return tau
