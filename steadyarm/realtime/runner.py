@@ -126,8 +126,10 @@ class RealtimeConfig:
         duration: Length of the run [s].
         base_mode: ``"process"`` or ``"thread"`` (see the module docstring).
         spin: Busy-wait before each arm slot after the sleep [s], 0 <= spin < one arm
-            period; None (the default): the fast loop never sleeps (with ``base_mode="thread"``
-            it sleeps as with 0.3 ms, or the base thread would starve). Measured on a 2-core VM,
+            period; None (the default): the fast loop never sleeps, except with
+            ``base_mode="thread"`` (the base thread would starve) or a ``priority`` (Linux
+            throttles a SCHED_FIFO task that never sleeps: 50 ms of every second), where it
+            sleeps as with 0.3 ms. Measured on a 2-core VM,
             sleeping between ticks let the core go cold: ``arm_tick`` took 70 us median
             instead of 41 us and 12% of the deadlines were missed instead of 0.3%. The
             base stabilizer always sleeps until 0.3 ms before its slot.
@@ -683,12 +685,14 @@ class RealtimeRunner:
     def _run(self, base: _BaseSide, load: tuple[float, float, float]) -> RealtimeReport:
         cfg, ctrl, backend = self.config, self.controller, self.backend
         period = 1.0 / cfg.arm_hz
-        # a thread-mode base stabilizer needs the interpreter lock: there the fast loop sleeps
+        # the fast loop sleeps between ticks where spinning would starve something: a
+        # thread-mode base stabilizer (it needs the interpreter lock), or Linux's real-time
+        # throttling under SCHED_FIFO (a task that never sleeps is stopped 50 ms a second)
         arm_spin = (
             cfg.spin
             if cfg.spin is not None
             else BASE_SPIN
-            if cfg.base_mode == "thread"
+            if cfg.base_mode == "thread" or cfg.priority is not None
             else math.inf
         )
         n_max = math.ceil(cfg.duration * cfg.arm_hz) + 1
