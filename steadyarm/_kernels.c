@@ -80,7 +80,7 @@ static int get_double(PyObject *o, double *x, const char *name)
 
 static int get_index(PyObject *o, Py_ssize_t *x, const char *name)
 {
-    *x = PyLong_AsSsize_t(o);
+    *x = PyNumber_AsSsize_t(o, PyExc_OverflowError); /* any integer, numpy ones included */
     if (*x == -1 && PyErr_Occurred()) {
         PyErr_Format(PyExc_TypeError, "%s: expected an int", name);
         return -1;
@@ -906,7 +906,8 @@ static PyObject *euclidean_adjust(PyObject *self, PyObject *const *args, Py_ssiz
         return NULL;
     }
     for (Py_ssize_t p = 0; p < PySequence_Fast_GET_SIZE(seq); p++) {
-        Py_ssize_t i = PyLong_AsSsize_t(PySequence_Fast_GET_ITEM(seq, p));
+        PyObject *item = PySequence_Fast_GET_ITEM(seq, p);
+        Py_ssize_t i = PyNumber_AsSsize_t(item, PyExc_OverflowError);
         if (i == -1 && PyErr_Occurred()) {
             Py_DECREF(seq);
             return NULL;

@@ -21,6 +21,8 @@ Faults never raise in either tick. ``ArmCommand.fault`` carries a reason code:
 - ``"no_model"``: no base tick yet: safe torque g(q) clipped.
 - ``"no_allowable_set"``: the last base tick found no allowable set (the base cannot even hold
   the unloaded arm), or g(q) is outside the refreshed model: safe torque g(q) clipped.
+- ``"internal_error"``: anything else went wrong in the tick (a bug, or an input that is not
+  numbers at all): safe torque as for ``input_invalid``; the exception is logged.
 - ``"stale_model"``: no base tick for longer than ``stale_after``: every request is limited (even
   in free motion) with the base rows scaled by ``limit_fraction * stale_fraction``; it clears
   itself when base ticks resume.
@@ -363,6 +365,26 @@ class ArmController:
             t: Time [s]; default: a monotonic clock.
             dt: Time since the previous arm tick [s].
         """
+        try:
+            return self._arm_tick(q, dq, tau_request, tau_measured, contact, t, dt)
+        except Exception as e:  # a bug or an odd input must not stop the 1 kHz loop
+            try:
+                request = np.asarray(tau_request, dtype=float)
+            except Exception:  # the safe path must not raise
+                request = np.full(self._n, np.nan)
+            return self._safe(request, "internal_error", f"{type(e).__name__}: {e}")
+
+    def _arm_tick(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        tau_request: np.ndarray,
+        tau_measured: np.ndarray,
+        contact: bool | None,
+        t: float | None,
+        dt: float,
+    ) -> ArmCommand:
+        """The body of :meth:`arm_tick`; it may raise only on a bug or an unusable input."""
         self.diagnostics.arm_ticks += 1
         now = time.monotonic() - self._clock0 if t is None else float(t)
         q = np.asarray(q, dtype=float)

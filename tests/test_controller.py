@@ -141,6 +141,28 @@ def test_bad_tick_input_gives_safe_torque_and_fault(bad: dict[str, object]) -> N
     assert ctrl.diagnostics.faults["input_invalid"] == 1
 
 
+@pytest.mark.parametrize("case", ["not numbers", "a bug inside"])
+def test_anything_raised_in_a_tick_gives_safe_torque_and_fault(case: str) -> None:
+    """An input that is not numbers, or an exception deep in the tick, never escapes it."""
+    ctrl = controller()
+    g = ROBOT.evaluate(Q0).gravity_torques
+    ctrl.base_tick(Q0, None, t=0.0)
+    good = ctrl.arm_tick(Q0, DQ0, g, g, contact=True, t=0.001)
+    assert good.fault is None
+    if case == "not numbers":
+        cmd = ctrl.arm_tick("q", DQ0, g, g, contact=True, t=0.002)  # type: ignore[arg-type]
+    else:
+
+        def broken(residual: np.ndarray) -> bool:
+            raise RuntimeError("detector failure")
+
+        ctrl.detector.update = broken  # type: ignore[method-assign, assignment]
+        cmd = ctrl.arm_tick(Q0, DQ0, g + 5.0, g, contact=True, t=0.002)
+    assert cmd.fault == "internal_error" and cmd.mode == "safe"
+    np.testing.assert_allclose(cmd.tau, np.clip(g, -ROBOT.torque_limits, ROBOT.torque_limits))
+    assert ctrl.diagnostics.faults["internal_error"] == 1
+
+
 def test_no_base_tick_gives_gravity_hold() -> None:
     """Before any base tick the arm is held against gravity, flagged no_model."""
     ctrl = controller()
