@@ -254,6 +254,7 @@ class BaseEvaluator:
             self.max_base_displacement = (d, r)
         self._cache: list[ContactWrenchSet] = []
         self._cache_size = cache_size
+        self._unit_weights: tuple[ContactWrenchSet, np.ndarray] | None = None
         self.contact_set_builds = 0
 
     def contact_set_for(self, relative_points: np.ndarray) -> ContactWrenchSet:
@@ -284,7 +285,10 @@ class BaseEvaluator:
         """
         H, h = contact.H, contact.h
         if self.leg_stiffness is None:
-            return H, h, np.ones(len(h)), None
+            # the same weights object for the same stance: the 1 kHz side keeps it warm
+            if self._unit_weights is None or self._unit_weights[0] is not contact:
+                self._unit_weights = (contact, _ro(np.ones(len(h))))
+            return H, h, self._unit_weights[1], None
         K = np.zeros((6, 6))
         k = np.diag(self.leg_stiffness)
         for r in rel:
