@@ -23,7 +23,6 @@ import numpy as np
 
 from steadyarm import kernels
 from steadyarm.errors import ConfigError
-from steadyarm.sets import HalfSpace
 from steadyarm.stabilizer.torque_optimizer import PROJECTIONS, OptimizedTorque, task_scale
 
 TOL = 1e-9
@@ -126,7 +125,9 @@ class HighSpeedTorqueAdjuster:
         d = request - g
         coarse = request
         if stored is not None and stored.tangent is not None:
-            coarse = g + _ray_to_plane(stored.tangent, g, d) * d
+            # where the ray meets the stored tangent plane; the request itself when it does not
+            met = stored.tangent.segment_point(g, request)
+            coarse = request if met is None else met
         # fine: the ratio test over every row, from one product with [request, g]
         both = A @ np.stack([request, g], axis=1)
         ad = both[:, 0] - both[:, 1]
@@ -189,14 +190,6 @@ class HighSpeedTorqueAdjuster:
         return _certified(
             A, b, g, g + s * (x - g), coarse, exact=False, iterations=self.max_iterations
         )
-
-
-def _ray_to_plane(plane: HalfSpace, g: np.ndarray, d: np.ndarray) -> float:
-    """Scale in [0, 1] where g + s d meets the plane (1 when it does not, going outward)."""
-    nd = float(plane.normal @ d)
-    if nd <= 1e-15:
-        return 1.0
-    return float(min(1.0, max(0.0, (plane.offset - plane.normal @ g) / nd)))
 
 
 def _face_projection(

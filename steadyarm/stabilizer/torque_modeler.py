@@ -265,6 +265,12 @@ class TorqueRows:
         self._mg = base.mass * GRAVITY
         return self
 
+    def _pose(
+        self, H: np.ndarray, J: np.ndarray, ee_point: np.ndarray, com: np.ndarray, g: np.ndarray
+    ) -> tuple[object, ...]:
+        """The stance and pose arguments both compiled kernels take, in their order."""
+        return (H, self._h, self._sign, J, ee_point, com, self._ref, self._mg, g)
+
     def _load(self, ee_point: np.ndarray, com: np.ndarray, J: np.ndarray) -> np.ndarray:
         """Fill ``[S N | w_grav]`` for this pose; returns the (6, n + 1) buffer."""
         n = self._n
@@ -283,19 +289,7 @@ class TorqueRows:
         n, m = self._n, self._m
         if self._kernel is not None:
             g_margin = self._kernel.torque_rows(
-                self._H,
-                self._h,
-                self._sign,
-                J,
-                ee_point,
-                com,
-                self._ref,
-                self._mg,
-                g,
-                fraction,
-                self.A,
-                self.b,
-                self.N,
+                *self._pose(self._H, J, ee_point, com, g), fraction, self.A, self.b, self.N
             )
             if g_margin is not None:
                 self.g_margin = g_margin
@@ -334,19 +328,7 @@ class TorqueRows:
         if self._kernel is not None:
             tau = np.empty(n)
             out = self._kernel.task_limit(
-                self._Ht,
-                self._h,
-                self._sign,
-                J,
-                ee_point,
-                com,
-                self._ref,
-                self._mg,
-                g,
-                request,
-                self._limits,
-                fraction,
-                tau,
+                *self._pose(self._Ht, J, ee_point, com, g), request, self._limits, fraction, tau
             )
             if out is not None:
                 return tau, out[0], out[1], out[2]
