@@ -1,18 +1,20 @@
-"""The compiled kernels of the 1 kHz path, or ``None`` where they were not built.
+"""The 1 kHz path's arithmetic backends, chosen by name: ``"compiled"``, ``"numpy"`` or ``"auto"``.
 
 ``steadyarm._kernels`` is a small C extension, built at install time when a C compiler is
-present (see ``setup.py``). Each kernel does in one call the same arithmetic as a NumPy
-reference in the package: the input check of :meth:`~steadyarm.controller.ArmController.arm_tick`,
-the momentum observer's step, the contact detector's latches, the model rows and task limit of
-:class:`~steadyarm.stabilizer.torque_modeler.TorqueRows`, the coarse step
-(:meth:`~steadyarm.sets.HalfSpace.segment_point`), the free-motion limit and the Euclidean
-active-set step of the high-speed adjuster. The tick is made of many tiny array operations,
-each costing NumPy about a microsecond of call overhead; the kernels remove that overhead, not
-any approximation. Where a kernel does not apply (more than six joints, a singular case) or
-they are not built, the NumPy code runs, about 5x slower.
+present (see ``setup.py``; the maths is in ``steadyarm/csrc``, bound by a thin layer). Each
+kernel does in one call the same arithmetic as a NumPy reference in the package: the arm
+limiter's input check, the momentum observer's step, the contact detector's latches, the model
+rows and task limit of :class:`~steadyarm.limiter.torque_rows.TorqueRows`, the coarse step, the
+free-motion limit and the Euclidean active-set step of the high-speed adjuster. The tick is made
+of many tiny array operations, each costing NumPy about a microsecond of call overhead; the
+kernels remove that overhead, not any approximation. Where a kernel does not apply (more than
+six joints, a singular case) the NumPy code runs, about 5x slower.
 
-Set the environment variable ``STEADYARM_NO_KERNELS=1`` before import to use the NumPy code
-even where the kernels are built (the tests run both).
+Every class with a kernel takes ``backend`` (the ``backend`` field of
+:class:`~steadyarm.params.LimiterParams`) and calls :func:`resolve` once, when it is built:
+``"numpy"`` uses the reference code, ``"compiled"`` the kernels (an error where they are not
+built), ``"auto"`` the kernels where built unless the environment variable
+``STEADYARM_NO_KERNELS`` is set to anything but ``0``.
 """
 
 from __future__ import annotations
@@ -20,10 +22,12 @@ from __future__ import annotations
 import os
 from types import ModuleType
 
+from steadyarm.errors import ConfigError, SolverNotFound
+
+BACKENDS = ("auto", "numpy", "compiled")
+
 
 def _load() -> ModuleType | None:
-    if os.environ.get("STEADYARM_NO_KERNELS", "") not in ("", "0"):
-        return None
     try:
         from steadyarm import _kernels
     except ImportError:
@@ -31,5 +35,33 @@ def _load() -> ModuleType | None:
     return _kernels
 
 
-compiled: ModuleType | None = _load()
-"""The kernel module, or ``None`` (not built, or disabled by ``STEADYARM_NO_KERNELS``)."""
+built: ModuleType | None = _load()
+"""The kernel module where it was built, whatever the environment says."""
+
+
+def available() -> tuple[str, ...]:
+    """The backends that can be had here (``"numpy"`` always)."""
+    return ("numpy", "compiled") if built is not None else ("numpy",)
+
+
+def resolve(backend: str) -> ModuleType | None:
+    """The kernel module for ``backend``, or None for the NumPy code.
+
+    Raises:
+        ConfigError: Unknown name.
+        SolverNotFound: ``"compiled"`` where the extension was not built.
+    """
+    if backend == "numpy":
+        return None
+    if backend == "compiled":
+        if built is None:
+            raise SolverNotFound(
+                "backend 'compiled': steadyarm._kernels was not built (install with a C "
+                "compiler, e.g. gcc, then reinstall steadyarm); backends here: numpy"
+            )
+        return built
+    if backend == "auto":
+        if os.environ.get("STEADYARM_NO_KERNELS", "") not in ("", "0"):
+            return None
+        return built
+    raise ConfigError("backend", backend, f"one of {', '.join(BACKENDS)}")

@@ -135,11 +135,12 @@ class ContactDetector:
         last_input_ok: ``False`` if the last residual had a non-finite entry.
     """
 
-    def __init__(self, thresholds: ContactThresholds) -> None:
+    def __init__(self, thresholds: ContactThresholds, backend: str = "auto") -> None:
         """Build a detector in the free (no contact) state.
 
         Args:
             thresholds: Levels and debounce counts.
+            backend: ``"auto"``, ``"numpy"`` or ``"compiled"`` (:mod:`steadyarm.kernels`).
 
         Raises:
             ConfigError: ``thresholds`` is not a :class:`ContactThresholds`.
@@ -148,7 +149,7 @@ class ContactDetector:
             raise ConfigError("thresholds", thresholds, "a ContactThresholds")
         self.thresholds = thresholds
         self._latched = np.zeros(thresholds.n_arm, dtype=bool)
-        self._kernel = kernels.compiled
+        self._kernel = kernels.resolve(backend)
         self.in_contact = False
         self.in_collision = False
         self.last_input_ok = True

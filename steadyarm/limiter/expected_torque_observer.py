@@ -163,6 +163,8 @@ class ExpectedTorqueObserver(TorqueObserver):
         cutoff: float | np.ndarray = 10.0,
         accel_cutoff: float = 50.0,
         history: TorqueHistory | None = None,
+        *,
+        backend: str = "auto",
     ) -> None:
         """Build the observer.
 
@@ -170,6 +172,7 @@ class ExpectedTorqueObserver(TorqueObserver):
             robot: The robot (floating-base Pinocchio model).
             cutoff: Residual low-pass cutoff [Hz], a scalar or one value per arm joint.
             accel_cutoff: Low-pass cutoff for the finite-differenced acceleration [Hz].
+            backend: Accepted for a common signature; this observer has no compiled step.
             history: Optional table of corrections ([0048]); fill it with :meth:`remember`.
 
         Raises:

@@ -21,7 +21,9 @@ import pinocchio as pin
 
 from steadyarm import kernels
 from steadyarm.robot.robot import GRAVITY, POSITION, Robot
-from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet, shift_matrix
+from steadyarm.sets.ray import ratio_test
+from steadyarm.spatial import shift_matrix
+from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet
 
 
 class FreeMotionLimit(NamedTuple):
@@ -43,13 +45,19 @@ class FreeMotionLimit(NamedTuple):
 class FreeMotionLimiter:
     """Limits free-motion torques by the base's allowable wrench set [0054]."""
 
-    def __init__(self, robot: Robot) -> None:
-        """Keep its own Pinocchio data so it does not disturb the caller's."""
+    def __init__(self, robot: Robot, backend: str = "auto") -> None:
+        """Keep its own Pinocchio data so it does not disturb the caller's.
+
+        Args:
+            robot: The robot.
+            backend: ``"auto"``, ``"numpy"`` or ``"compiled"`` (:mod:`steadyarm.kernels`).
+        """
         self.robot = robot
         self.data = robot.model.createData()
         self._v = robot.arm_v
         # the compiled limit reads the arm rows as one block of up to six joints
-        self._kernel = kernels.compiled if isinstance(self._v, slice) and robot.n_arm <= 6 else None
+        kernel = kernels.resolve(backend)
+        self._kernel = kernel if isinstance(self._v, slice) and robot.n_arm <= 6 else None
         self._lo = self._v.start if isinstance(self._v, slice) else 0
         self._contact_of: tuple[AllowableBaseWrenchSet, np.ndarray, np.ndarray] | None = None
 
@@ -112,9 +120,7 @@ class FreeMotionLimiter:
         slack = offsets - R @ w0
         if np.min(slack) < 0.0:
             return FreeMotionLimit(np.array(b_a), True, 0.0, False)
-        ad = R @ (W @ (request - b_a))
-        pos = ad > 1e-12
-        s = float(min(1.0, np.min(fraction * slack[pos] / ad[pos]))) if np.any(pos) else 1.0
+        s, _ = ratio_test(R @ (W @ (request - b_a)), fraction * slack, 1.0)
         if s >= 1.0:
             return FreeMotionLimit(np.asarray(request), False, 1.0, True)
         return FreeMotionLimit(b_a + s * (request - b_a), True, s, True)

@@ -65,12 +65,15 @@ class MomentumObserver(TorqueObserver):
     residual (a joint at its stop looks like a contact).
     """
 
-    def __init__(self, robot: Robot, gain: float | np.ndarray = 50.0) -> None:
+    def __init__(
+        self, robot: Robot, gain: float | np.ndarray = 50.0, *, backend: str = "auto"
+    ) -> None:
         """Build the observer.
 
         Args:
             robot: The robot (floating-base Pinocchio model).
             gain: Observer bandwidth :math:`K_O` [rad/s], a scalar or one value per arm joint.
+            backend: ``"auto"``, ``"numpy"`` or ``"compiled"`` (:mod:`steadyarm.kernels`).
 
         Raises:
             ConfigError: ``gain`` is not positive and finite or has the wrong shape.
@@ -89,7 +92,8 @@ class MomentumObserver(TorqueObserver):
         M0 = pin.crba(self._model, self._data, q0)
         self._symmetric_crba = bool(np.allclose(M0, M0.T))
         # the compiled step reads the arm rows as one block (and M's upper triangle only)
-        self._kernel = kernels.compiled if isinstance(self._arm_v, slice) else None
+        kernel = kernels.resolve(backend)
+        self._kernel = kernel if isinstance(self._arm_v, slice) else None
         self._lo = self._arm_v.start if isinstance(self._arm_v, slice) else 0
 
     def _dynamics(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

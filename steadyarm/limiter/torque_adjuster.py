@@ -1,31 +1,42 @@
 r"""High-speed torque adjuster [0056]-[0057]: coarse then fine adjustment, no QP solver.
 
-The model's rows ``A tau <= b`` are given at the current pose (refreshed every tick), so the
-output is checked against the model the arm is actually in.
+All adjusters derive from :class:`TorqueAdjuster`; :func:`make_adjuster` picks one from the
+limiter parameters. Each limits a request onto the model's rows at the current pose (refreshed
+every tick by :class:`~steadyarm.limiter.torque_rows.TorqueRows`), so the output is checked
+against the model the arm is actually in.
 
-``projection="task"``: coarse = where the ray :math:`g + s(\tau_r - g)` meets the stored tangent
-hyperplane [0056]; fine = the level-set projection along that ray onto the model surface
-[0057]: the ratio test over all rows, one matrix-vector product. Exact by construction.
-
-``projection="euclidean"``: coarse = projection onto the stored optimum's active face (the
-hyperplane itself when one row is active), computed with the current rows; when its
-multipliers are >= 0 and it is inside, it *is* the exact projection (KKT). Otherwise the fine
-step runs a bounded primal active-set method from that face; if it has not converged within
-``max_iterations`` the last iterate is pulled into the model along the ray from g (certified
-inside, flagged as not exact).
+- :class:`TaskAdjuster` (``projection="task"``, polytope): coarse = where the ray
+  :math:`g + s(\tau_r - g)` meets the stored tangent hyperplane [0056]; fine = the level-set
+  projection along that ray onto the model surface [0057]: the ratio test over all rows. Exact by
+  construction. At 1 kHz it runs without building the rows (:meth:`TorqueRows.task_limit`).
+- :class:`EuclideanAdjuster` (``projection="euclidean"``, polytope): coarse = projection onto the
+  stored optimum's active face (the hyperplane itself when one row is active), computed with the
+  current rows; when its multipliers are >= 0 and it is inside, it *is* the exact projection
+  (KKT). Otherwise the fine step runs a bounded primal active-set method from that face; if it
+  has not converged within ``max_iterations`` the last iterate is pulled into the model along the
+  ray from g (certified inside, flagged as not exact).
+- :class:`EllipsoidAdjuster` (``kind="ellipsoid"``): the inscribed ellipsoid of the current
+  rows (rebuilt each tick: it depends on the pose), then the task ray or the exact projection.
 """
 
 from __future__ import annotations
 
+import abc
 from typing import NamedTuple
 
 import numpy as np
 
 from steadyarm import kernels
-from steadyarm.errors import ConfigError
-from steadyarm.stabilizer.torque_optimizer import PROJECTIONS, OptimizedTorque, task_scale
+from steadyarm.limiter.torque_rows import TorqueRows
+from steadyarm.params import LimiterParams
+from steadyarm.robot.robot import ArmTerms
+from steadyarm.sets import HalfSpace, Polytope, ratio_test, ray_scale
+from steadyarm.stabilizer.storage import StoredModel, TorqueStorage
+from steadyarm.stabilizer.torque_modeler import inscribed_ellipsoid
+from steadyarm.stabilizer.torque_optimizer import OptimizedTorque
 
 TOL = 1e-9
+"""Largest margin an adjusted torque may have and count as inside the model [N m]."""
 
 
 class Adjustment(NamedTuple):
@@ -33,7 +44,8 @@ class Adjustment(NamedTuple):
 
     Attributes:
         tau: Adjusted torques, inside the model [N m].
-        coarse: The coarse adjustment joint torque set [N m] (FIG. 3C point 334).
+        coarse: The coarse adjustment joint torque set [N m] (FIG. 3C point 334); ``tau`` where
+            there is no coarse step.
         adjusted: False when the request was inside and is returned unchanged.
         exact: True when ``tau`` is the exact answer of the chosen projection.
         iterations: Active-set iterations of the fine step (0 for the task projection).
@@ -48,28 +60,20 @@ class Adjustment(NamedTuple):
     margin: float
 
 
-class HighSpeedTorqueAdjuster:
+class TorqueAdjuster(abc.ABC):
     """Limits a request onto the model at 1 kHz using the stored optimum's local information."""
 
-    def __init__(self, projection: str = "task", max_iterations: int = 8) -> None:
-        """Check the choices.
+    def __init__(self, backend: str = "auto") -> None:
+        """Pick the arithmetic.
 
-        Raises:
-            ConfigError: Unknown projection or a non-positive iteration count.
+        Args:
+            backend: ``"auto"``, ``"numpy"`` or ``"compiled"`` (:mod:`steadyarm.kernels`).
         """
-        if projection not in PROJECTIONS:
-            raise ConfigError("projection", projection, f"one of {PROJECTIONS}")
-        if isinstance(max_iterations, bool) or not isinstance(max_iterations, int):
-            raise ConfigError("max_iterations", max_iterations, "an int >= 1")
-        if max_iterations < 1:
-            raise ConfigError("max_iterations", max_iterations, "an int >= 1")
-        self.projection = projection
-        self.max_iterations = max_iterations
-        # the compiled active-set step; the NumPy code below is its reference and takes over
-        # for dependent faces and more than six joints
-        self._kernel = kernels.compiled
+        self.backend = backend
+        self._kernel = kernels.resolve(backend)
 
-    def adjust(
+    @abc.abstractmethod
+    def project(
         self,
         A: np.ndarray,
         b: np.ndarray,
@@ -86,8 +90,127 @@ class HighSpeedTorqueAdjuster:
             request: Requested torques (n,) [N m].
             stored: The stored optimum closest to the request, or None.
         """
-        if self._kernel is not None and self.projection == "euclidean" and A.shape[1] <= 6:
-            request = np.asarray(request, dtype=float)
+
+    def adjust(
+        self,
+        rows: TorqueRows,
+        terms: ArmTerms,
+        request: np.ndarray,
+        fraction: float,
+        entry: StoredModel,
+        storage: TorqueStorage,
+    ) -> Adjustment | None:
+        """Adjust ``request`` onto the model at the pose of ``terms``.
+
+        Args:
+            rows: The stance's rows, refreshed here to this pose.
+            terms: End-effector point, Jacobian, centre of gravity and g(q) of this tick.
+            request: Requested torques (n,) [N m].
+            fraction: Share of the base's quasi-static limit allowed, in (0, 1].
+            entry: The newest stored model (its stance is the one ``rows`` holds).
+            storage: Where the stored optima are looked up [0056].
+
+        Returns:
+            The adjustment, or None when g(q) itself is outside the model at this pose.
+        """
+        g = terms.gravity_torques
+        A, b = rows.update(terms.ee_point, terms.com, terms.ee_jacobian, g, fraction)
+        if rows.g_margin > 0.0:
+            return None
+        # only optima of this stance: their active rows index these rows
+        stored = storage.nearest_optimum(request, base_set=entry.base_set)
+        return self.project(A, b, g, request, stored)
+
+    def _coarse_step(
+        self, tangent: HalfSpace | None, g: np.ndarray, request: np.ndarray
+    ) -> np.ndarray | None:
+        """Where the segment g -> request meets the stored tangent hyperplane [0056], or None."""
+        if tangent is None:
+            return None
+        if self._kernel is None:
+            return tangent.segment_point(g, request)
+        out = np.empty(g.shape[0])
+        met = self._kernel.segment_point(tangent.normal, tangent.offset, g, request, out)
+        return out if met else None
+
+
+class TaskAdjuster(TorqueAdjuster):
+    """The task projection: the interaction torque scaled until it meets the model."""
+
+    def adjust(
+        self,
+        rows: TorqueRows,
+        terms: ArmTerms,
+        request: np.ndarray,
+        fraction: float,
+        entry: StoredModel,
+        storage: TorqueStorage,
+    ) -> Adjustment | None:
+        """As :meth:`TorqueAdjuster.adjust`, without building the rows on the common path.
+
+        The rows are built when g(q) itself is not allowable (the safe fallback is decided
+        there) or when rounding leaves the answer a hair outside (the certified back-off).
+        """
+        g = terms.gravity_torques
+        tau, s, margin, g_inside = rows.task_limit(
+            terms.ee_point, terms.com, terms.ee_jacobian, g, request, fraction
+        )
+        if not g_inside or margin > TOL:
+            return super().adjust(rows, terms, request, fraction, entry, storage)
+        if s >= 1.0:
+            return Adjustment(request, request, False, True, 0, margin)
+        opt = entry.optimized
+        coarse = self._coarse_step(opt.tangent if opt is not None else None, g, request)
+        return Adjustment(tau, tau if coarse is None else coarse, True, True, 0, margin)
+
+    def project(
+        self,
+        A: np.ndarray,
+        b: np.ndarray,
+        g: np.ndarray,
+        request: np.ndarray,
+        stored: OptimizedTorque | None,
+    ) -> Adjustment:
+        """The ratio test over every row, from one product with ``[request, g]``."""
+        both = A @ np.stack([request, g], axis=1)
+        margin = float(np.max(both[:, 0] - b))
+        if margin <= 0.0:
+            return Adjustment(request, request, False, True, 0, margin)
+        ad = both[:, 0] - both[:, 1]
+        s, _ = ratio_test(ad, b - both[:, 1], 1.0)
+        tau = g + s * (request - g)
+        margin = float(np.max(both[:, 1] + s * ad - b))  # A tau - b without another product
+        coarse = self._coarse_step(stored.tangent if stored is not None else None, g, request)
+        coarse = tau if coarse is None else coarse
+        if margin > TOL:
+            return _certified(A, b, g, tau, coarse, exact=True, iterations=0)
+        return Adjustment(tau, coarse, True, True, 0, margin)
+
+
+class EuclideanAdjuster(TorqueAdjuster):
+    """The nearest allowable torque, from the stored optimum's active face."""
+
+    def __init__(self, max_iterations: int = 8, backend: str = "auto") -> None:
+        """Bound the fine step.
+
+        Args:
+            max_iterations: Active-set iterations of the fine step [-], >= 1.
+            backend: ``"auto"``, ``"numpy"`` or ``"compiled"`` (:mod:`steadyarm.kernels`).
+        """
+        super().__init__(backend)
+        self.max_iterations = max_iterations
+
+    def project(
+        self,
+        A: np.ndarray,
+        b: np.ndarray,
+        g: np.ndarray,
+        request: np.ndarray,
+        stored: OptimizedTorque | None,
+    ) -> Adjustment:
+        """The compiled active-set step where it applies, else the NumPy reference."""
+        request = np.asarray(request, dtype=float)
+        if self._kernel is not None and A.shape[1] <= 6:
             n = request.shape[0]
             tau, coarse = np.empty(n), np.empty(n)
             out = self._kernel.euclidean_adjust(
@@ -100,7 +223,7 @@ class HighSpeedTorqueAdjuster:
                 tau,
                 coarse,
             )
-            if out is not None:
+            if out is not None:  # None: a dependent face, left to the reference code
                 adjusted, exact, iterations, margin = out
                 if not adjusted:
                     return Adjustment(request, request, False, True, 0, margin)
@@ -110,38 +233,9 @@ class HighSpeedTorqueAdjuster:
         worst = int(viol.argmax())
         if viol[worst] <= 0.0:
             return Adjustment(request, request, False, True, 0, float(viol[worst]))
-        if self.projection == "task":
-            return self._task(A, b, g, request, stored)
-        return self._euclidean(A, b, g, request, viol, stored)
+        return self._active_set(A, b, g, request, viol, stored)
 
-    def _task(
-        self,
-        A: np.ndarray,
-        b: np.ndarray,
-        g: np.ndarray,
-        request: np.ndarray,
-        stored: OptimizedTorque | None,
-    ) -> Adjustment:
-        d = request - g
-        coarse = request
-        if stored is not None and stored.tangent is not None:
-            # where the ray meets the stored tangent plane; the request itself when it does not
-            met = stored.tangent.segment_point(g, request)
-            coarse = request if met is None else met
-        # fine: the ratio test over every row, from one product with [request, g]
-        both = A @ np.stack([request, g], axis=1)
-        ad = both[:, 0] - both[:, 1]
-        slack = b - both[:, 1]
-        pos = ad > 1e-15
-        s = float(min(1.0, np.min(slack[pos] / ad[pos]))) if np.any(pos) else 1.0
-        s = max(0.0, s)
-        tau = g + s * d
-        margin = float(np.max(both[:, 1] + s * ad - b))  # A tau - b without another product
-        if margin > TOL:
-            return _certified(A, b, g, tau, coarse, exact=True, iterations=0)
-        return Adjustment(tau, coarse, True, True, 0, margin)
-
-    def _euclidean(
+    def _active_set(
         self,
         A: np.ndarray,
         b: np.ndarray,
@@ -186,10 +280,57 @@ class HighSpeedTorqueAdjuster:
             active.append(j)
             x, lam = _face_projection(A, b, request, active)
         # not converged: pull the last iterate into the model along the ray from g
-        s, _row = task_scale(A, b, g, x - g)
+        s, _row = ray_scale(A, b, g, x - g, 1.0)
         return _certified(
             A, b, g, g + s * (x - g), coarse, exact=False, iterations=self.max_iterations
         )
+
+
+class EllipsoidAdjuster(TorqueAdjuster):
+    """The inscribed ellipsoid of the current rows, then the task ray or the nearest point."""
+
+    def __init__(self, projection: str = "task", backend: str = "auto") -> None:
+        """Pick the projection onto the ellipsoid.
+
+        Args:
+            projection: ``"task"`` or ``"euclidean"``.
+            backend: Accepted for a common signature; the ellipsoid has no compiled step.
+        """
+        super().__init__(backend)
+        self.projection = projection
+
+    def project(
+        self,
+        A: np.ndarray,
+        b: np.ndarray,
+        g: np.ndarray,
+        request: np.ndarray,
+        stored: OptimizedTorque | None,
+    ) -> Adjustment:
+        """Onto the Dikin ellipsoid of ``A tau <= b`` at ``g`` (``stored`` is not used)."""
+        ellipsoid = inscribed_ellipsoid(Polytope(A, b), g)
+        m = ellipsoid.margin(request)
+        if m <= 0.0:
+            return Adjustment(request, request, False, True, 0, m)
+        if self.projection == "task":
+            d = request - g
+            tau = g + min(1.0, ellipsoid.ray_limit(g, d)) * d
+        else:
+            tau = ellipsoid.project(request).point
+        margin = ellipsoid.margin(tau)
+        if margin > TOL:
+            tau = g.copy()
+            margin = ellipsoid.margin(tau)
+        return Adjustment(tau, tau, True, True, 0, margin)
+
+
+def make_adjuster(params: LimiterParams) -> TorqueAdjuster:
+    """The high-speed adjuster for the model kind and projection of ``params``."""
+    if params.kind == "ellipsoid":
+        return EllipsoidAdjuster(params.projection, params.backend)
+    if params.projection == "task":
+        return TaskAdjuster(params.backend)
+    return EuclideanAdjuster(params.max_iterations, params.backend)
 
 
 def _face_projection(
@@ -203,39 +344,11 @@ def _face_projection(
     AS = A[active]
     G = AS @ AS.T
     rhs = AS @ r - b[active]
-    k = len(active)
-    if k <= 3:
-        # Cramer's rule on Python floats: np.linalg.solve's call overhead is most of its time
-        lam_small = _small_solve(G.tolist(), rhs.tolist(), k)
-        if lam_small is not None:
-            lam = np.array(lam_small)
-            return r - AS.T @ lam, lam
     try:
         lam = np.linalg.solve(G, rhs)
     except np.linalg.LinAlgError:
         lam = np.linalg.lstsq(G, rhs, rcond=None)[0]
     return r - AS.T @ lam, lam
-
-
-def _small_solve(G: list[list[float]], y: list[float], k: int) -> list[float] | None:
-    """Solve a 2x2 or 3x3 system by Cramer's rule; None when it is near singular."""
-    if k == 2:
-        (a, b_), (c, d) = G
-        det = a * d - b_ * c
-        if abs(det) < 1e-12:
-            return None
-        return [(d * y[0] - b_ * y[1]) / det, (a * y[1] - c * y[0]) / det]
-    (a, b_, c), (d, e, f), (g, h, i) = G
-    co0, co1, co2 = e * i - f * h, f * g - d * i, d * h - e * g
-    det = a * co0 + b_ * co1 + c * co2
-    if abs(det) < 1e-12:
-        return None
-    y0, y1, y2 = y
-    return [
-        (y0 * co0 + b_ * (f * y2 - y1 * i) + c * (y1 * h - e * y2)) / det,
-        (a * (y1 * i - f * y2) + y0 * co1 + c * (d * y2 - y1 * g)) / det,
-        (a * (e * y2 - y1 * h) + b_ * (y1 * g - d * y2) + y0 * co2) / det,
-    ]
 
 
 def _certified(
@@ -251,7 +364,7 @@ def _certified(
     """Return tau if inside within TOL; otherwise back off along the ray from g until it is."""
     margin = float(np.max(A @ tau - b))
     if margin > TOL:
-        s, _row = task_scale(A, b, g, tau - g)
+        s, _row = ray_scale(A, b, g, tau - g, 1.0)
         tau = g + s * (tau - g)
         margin = float(np.max(A @ tau - b))
         exact = False

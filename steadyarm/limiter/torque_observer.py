@@ -66,12 +66,15 @@ def register_observer(name: str) -> Callable[[_T], _T]:
     return decorator
 
 
-def make_observer(name: str, robot: Robot, **kwargs: Any) -> TorqueObserver:
+def make_observer(
+    name: str, robot: Robot, *, backend: str = "auto", **kwargs: Any
+) -> TorqueObserver:
     """Build the observer registered as ``name``.
 
     Args:
         name: Registry name, one of ``sorted(OBSERVERS)`` (``"expected"``, ``"momentum"``).
         robot: The robot whose arm joints are observed.
+        backend: ``"auto"``, ``"numpy"`` or ``"compiled"`` (:mod:`steadyarm.kernels`).
         **kwargs: Passed to the observer's constructor (e.g. ``gain`` [rad/s] for ``"momentum"``,
             ``cutoff`` [Hz] for ``"expected"``).
 
@@ -85,7 +88,7 @@ def make_observer(name: str, robot: Robot, **kwargs: Any) -> TorqueObserver:
     """
     if name not in _OBSERVERS:
         raise SolverNotFound(f"unknown observer {name!r}; observers: {sorted(_OBSERVERS)}")
-    return _OBSERVERS[name](robot, **kwargs)
+    return _OBSERVERS[name](robot, backend=backend, **kwargs)
 
 
 class TorqueObserver(abc.ABC):

@@ -15,10 +15,10 @@ import pinocchio as pin
 
 from steadyarm.errors import ConfigError, InvalidFrame, InvalidJoint, RobotDescriptionError
 from steadyarm.robot.config import RobotConfig
+from steadyarm.spatial import GRAVITY
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 POSITION = pin.KinematicLevel.POSITION
-GRAVITY = np.array([0.0, 0.0, -9.81])
 """Gravity in the world frame [m/s^2]; the model's own gravity is set to this."""
 
 EE_POINT_FRAME = "steadyarm_ee_point"

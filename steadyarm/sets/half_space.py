@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from steadyarm import kernels
+from steadyarm.sets.ray import RAY_TOL
 
 
 @dataclass(frozen=True)
@@ -39,19 +39,13 @@ class HalfSpace:
 
         ``start + s (end - start)`` with :math:`s = (c - n^\top start) / n^\top (end - start)`
         clamped to [0, 1]; None when the segment does not head outward (:math:`n^\top (end -
-        start) \le 10^{-15}`). This is the task projection's coarse step [0056]: the ray from
-        g(q) through the request, cut at the stored tangent hyperplane.
+        start)` at most :data:`~steadyarm.sets.ray.RAY_TOL`). This is the task projection's
+        coarse step [0056]: the ray from g(q) through the request, cut at the stored tangent
+        hyperplane.
         """
-        if kernels.compiled is not None:
-            out = np.empty(self.normal.shape[0])
-            return (
-                out
-                if kernels.compiled.segment_point(self.normal, self.offset, start, end, out)
-                else None
-            )
         d = end - start
         nd = float(self.normal @ d)
-        if nd <= 1e-15:
+        if nd <= RAY_TOL:
             return None
         s = (self.offset - float(self.normal @ start)) / nd
         return start + min(1.0, max(0.0, s)) * d

@@ -10,6 +10,7 @@ import numpy as np
 from steadyarm.errors import NoSolutionFound
 from steadyarm.sets.convex_set import ConvexSet, Projection
 from steadyarm.sets.half_space import HalfSpace
+from steadyarm.sets.ray import ray_scale
 
 ACTIVE_TOL = 1e-7
 """A row is active at a point when it is within this distance of its plane [units of x]."""
@@ -64,12 +65,7 @@ class Polytope(ConvexSet):
 
     def ray_limit(self, origin: np.ndarray, direction: np.ndarray) -> float:
         """Ratio test: :math:`\\min_{a_i d > 0} (b_i - a_i^\\top o) / (a_i^\\top d)`."""
-        ad = self.A @ direction
-        slack = self.b - self.A @ origin
-        pos = ad > 1e-15
-        if not np.any(pos):
-            return float("inf")
-        return float(max(0.0, np.min(slack[pos] / ad[pos])))
+        return ray_scale(self.A, self.b, origin, direction)[0]
 
     def tangent_at(self, point: np.ndarray, toward: np.ndarray | None = None) -> HalfSpace:
         """Supporting half-space at ``point``.
@@ -147,11 +143,14 @@ class Polytope(ConvexSet):
             raise NoSolutionFound("polytope projection", f"daqp exit flag {exitflag}", info)
         return np.asarray(y, dtype=float)
 
-    def scaled(self, center: np.ndarray, fraction: float) -> Polytope:
+    def scaled(self, center: np.ndarray, fraction: float, rows: slice = slice(None)) -> Polytope:
         """The polytope scaled by ``fraction`` about ``center`` (which must be inside).
 
         :math:`\\{c + s (x - c) : x \\in P\\}` has rows :math:`a_i` and offsets
-        :math:`a_i^\\top c + s (b_i - a_i^\\top c)`.
+        :math:`a_i^\\top c + s (b_i - a_i^\\top c)`. Only ``rows`` are scaled; the others keep
+        their offsets (the torque model's actuator rows are hard limits).
         """
-        ac = self.A @ center
-        return Polytope(self.A, ac + fraction * (self.b - ac))
+        A, b = self.A, self.b.copy()
+        ac = A[rows] @ center
+        b[rows] = ac + fraction * (b[rows] - ac)
+        return Polytope(A, b)

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from steadyarm.robot.robot import RobotState
-from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet, shift_matrix
+from steadyarm.spatial import shift_matrix
+from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet
 
 
 @dataclass(frozen=True)

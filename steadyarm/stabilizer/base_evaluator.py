@@ -15,44 +15,19 @@ Frame: world axes. Ground: flat, normal +z. Wrenches are ``[force; moment]`` [N,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from steadyarm.errors import ConfigError, InfeasibleBaseError
-from steadyarm.robot.config import finite_float
-from steadyarm.robot.robot import GRAVITY, Robot, RobotState
+from steadyarm.params import StanceParams, stance_params
+from steadyarm.robot.robot import Robot, RobotState
+from steadyarm.spatial import GRAVITY, gravity_wrench, shift_matrix
 from steadyarm.stabilizer.contact_wrench_set import MAX_EXACT_FEET, ContactWrenchSet
 
 FEASIBILITY_TOL = 1e-9
 """The unloaded robot counts as balanced when every row's slack is above -this [N]."""
-
-
-def shift_matrix(r: np.ndarray) -> np.ndarray:
-    r"""6x6 map of a wrench at a point to the same wrench about a point :math:`r` behind it.
-
-    :math:`S(r) [f; n] = [f; n + r \times f]`: the moment about :math:`o` of a wrench
-    given about :math:`o + r`.
-    """
-    S = np.eye(6)
-    S[3:, :3] = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-    return S
-
-
-def gravity_wrench(mass: float, com: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    """The gravity wrench ``[m g; (c - o) x m g]`` about ``reference`` o, world axes [N, N m]."""
-    mg = mass * GRAVITY
-    a = com - reference
-    return np.array(
-        [
-            mg[0],
-            mg[1],
-            mg[2],
-            a[1] * mg[2] - a[2] * mg[1],
-            a[2] * mg[0] - a[0] * mg[2],
-            a[0] * mg[1] - a[1] * mg[0],
-        ]
-    )
 
 
 def support_polygon(points_xy: np.ndarray) -> np.ndarray:
@@ -173,85 +148,44 @@ class BaseEvaluator:
     def __init__(
         self,
         robot: Robot,
+        stance: StanceParams | None = None,
         *,
-        friction: float,
-        min_normal_force: float,
-        friction_sides: int = 8,
-        foot_tolerance: float = 1e-3,
         cache_size: int = 4,
-        min_force_model: str = "exact",
-        max_base_displacement: tuple[float, float] | None = None,
-        leg_stiffness: tuple[float, float, float] | None = None,
+        **fields: Any,
     ) -> None:
-        """Validate the parameters.
+        """Check the parameters against the robot.
 
         Args:
             robot: The robot.
-            friction: Coulomb coefficient of the feet on the ground [-], > 0.
-            min_normal_force: Normal force every foot must keep [N], >= 0.
-            friction_sides: Edges of the inscribed friction pyramid [-], >= 3.
-            foot_tolerance: Foot displacement relative to the other feet below which the cached
-                cone is reused [m], >= 0 (0: rebuild whenever a foot moves).
+            stance: What is assumed of the feet and the ground (:class:`StanceParams`).
             cache_size: Number of stances kept [-].
-            min_force_model: ``"exact"``: each foot force in its pyramid with normal component
-                >= min_normal_force; ``"reserved"``: min_normal_force is a preload on top of a
-                force in the pyramid (carries no friction; smaller set, cheaper to build, needed
-                above four feet).
-            max_base_displacement: Claim 2's metric: the largest translation [m] and rotation
-                [rad] of the base, per world axis, that an external wrench may cause; None for
-                no such bound.
-            leg_stiffness: Stiffness of each leg at its foot along world x, y, z [N/m]; needed
-                for ``max_base_displacement``. The base then sits on the feet like a rigid body on
-                springs: base stiffness ``K = sum_i Phi_i diag(k) Phi_i^T``.
+            **fields: :class:`StanceParams` fields given one by one (on top of ``stance``).
 
         Raises:
-            ConfigError: A parameter is out of range.
+            ConfigError: A parameter is out of range or does not fit the robot.
         """
         self.robot = robot
-        self.friction = finite_float("friction", friction, positive=True)
-        self.min_normal_force = finite_float("min_normal_force", min_normal_force, nonneg=True)
-        if isinstance(friction_sides, bool) or not isinstance(friction_sides, int):
-            raise ConfigError("friction_sides", friction_sides, "an integer >= 3")
-        if friction_sides < 3:
-            raise ConfigError("friction_sides", friction_sides, "an integer >= 3")
-        self.friction_sides = friction_sides
-        self.foot_tolerance = finite_float("foot_tolerance", foot_tolerance, nonneg=True)
+        self.stance = stance = stance_params(stance, fields)
+        self.friction = stance.friction
+        self.min_normal_force = stance.min_normal_force
+        self.friction_sides = stance.friction_sides
+        self.foot_tolerance = stance.foot_tolerance
+        self.min_force_model = stance.min_force_model
         if len(robot.feet) < 3:
             raise ConfigError("feet", len(robot.feet), "at least 3 feet for a static stance")
-        if min_force_model not in ("exact", "reserved"):
-            raise ConfigError("min_force_model", min_force_model, "'exact' or 'reserved'")
-        if min_force_model == "exact" and len(robot.feet) > MAX_EXACT_FEET:
+        if stance.min_force_model == "exact" and len(robot.feet) > MAX_EXACT_FEET:
             raise ConfigError(
                 "min_force_model",
-                min_force_model,
+                stance.min_force_model,
                 f"'reserved' for more than {MAX_EXACT_FEET} feet (got {len(robot.feet)})",
             )
-        self.min_force_model = min_force_model
-        self.max_base_displacement: tuple[float, float] | None = None
-        self.leg_stiffness: np.ndarray | None = None
-        if leg_stiffness is not None:
-            if len(leg_stiffness) != 3:
-                raise ConfigError("leg_stiffness", leg_stiffness, "3 numbers [N/m] (x, y, z)")
-            self.leg_stiffness = np.array(
-                [
-                    finite_float(f"leg_stiffness[{i}]", v, positive=True)
-                    for i, v in enumerate(leg_stiffness)
-                ]
+        stiffness = stance.leg_stiffness or robot.config.leg_stiffness
+        self.leg_stiffness = None if stiffness is None else np.array(stiffness, dtype=float)
+        self.max_base_displacement = stance.max_base_displacement
+        if self.max_base_displacement is not None and self.leg_stiffness is None:
+            raise ConfigError(
+                "leg_stiffness", None, "a leg stiffness [N/m] when max_base_displacement is set"
             )
-        if max_base_displacement is not None:
-            if len(max_base_displacement) != 2:
-                raise ConfigError(
-                    "max_base_displacement", max_base_displacement, "(translation m, rotation rad)"
-                )
-            d, r = (
-                finite_float(f"max_base_displacement[{i}]", v, positive=True)
-                for i, v in enumerate(max_base_displacement)
-            )
-            if self.leg_stiffness is None:
-                raise ConfigError(
-                    "leg_stiffness", None, "a leg stiffness [N/m] when max_base_displacement is set"
-                )
-            self.max_base_displacement = (d, r)
         self._cache: list[ContactWrenchSet] = []
         self._cache_size = cache_size
         self._unit_weights: tuple[ContactWrenchSet, np.ndarray] | None = None

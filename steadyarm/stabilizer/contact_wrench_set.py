@@ -27,6 +27,7 @@ from functools import lru_cache
 import numpy as np
 
 from steadyarm.errors import InfeasibleBaseError
+from steadyarm.spatial import point_force_wrench
 
 DIM = 6
 MAX_EXACT_FEET = 4
@@ -48,7 +49,7 @@ def foot_wrenches(points: np.ndarray, forces: np.ndarray) -> np.ndarray:
     """Wrenches ``[f; r x f]`` of forces ``(..., 3)`` at each of ``points (n, 3)``: (n, ..., 6)."""
     f = np.broadcast_to(forces, (points.shape[0], *forces.shape))
     r = points.reshape(points.shape[0], *([1] * (forces.ndim - 1)), 3)
-    return np.concatenate([f, np.cross(np.broadcast_to(r, f.shape), f)], axis=-1)
+    return point_force_wrench(r, f)
 
 
 # Exterior algebra in R^6: k-vectors are stored by sorted k-subsets of the axes.

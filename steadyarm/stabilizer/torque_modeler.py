@@ -16,23 +16,17 @@ feel in its joints are taken as zero.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from steadyarm import kernels
 from steadyarm.errors import ConfigError, InfeasibleBaseError
-from steadyarm.robot.robot import GRAVITY, Robot, RobotState
-from steadyarm.sets import ConvexSet, Ellipsoid, HalfSpace, Polytope, Projection
+from steadyarm.limiter.torque_rows import TorqueRows
+from steadyarm.params import KINDS, StanceParams, stance_params
+from steadyarm.robot.robot import Robot, RobotState
+from steadyarm.sets import ConvexSet, Ellipsoid, HalfSpace, Polytope, Projection, ratio_test
 from steadyarm.stabilizer.arm_evaluator import AllowableArmForceSet, evaluate_arm
-from steadyarm.stabilizer.base_evaluator import (
-    AllowableBaseWrenchSet,
-    BaseEvaluator,
-    gravity_wrench,
-)
-
-KINDS = ("polytope", "ellipsoid")
-PINV_RCOND = 1e-6
-"""Singular values of J below this fraction of the largest are treated as zero."""
+from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet, BaseEvaluator
 
 AXES = {
     "+x": np.array([1.0, 0.0, 0.0]),
@@ -108,11 +102,8 @@ class TorqueLimitModel:
         """
         if fraction == 1.0:
             return self.polytope
-        A, b = self.polytope.A, self.polytope.b.copy()
-        base = slice(0, A.shape[0] - 2 * self.n_arm)
-        ag = A[base] @ self.gravity_torques
-        b[base] = ag + fraction * (b[base] - ag)
-        return Polytope(A, b)
+        base_rows = slice(0, self.polytope.n_rows - 2 * self.n_arm)
+        return self.polytope.scaled(self.gravity_torques, fraction, base_rows)
 
     def ee_wrench(self, tau: np.ndarray) -> np.ndarray:
         """End-effector wrench on the world implied by ``tau``: N (tau - g) [N, N m]."""
@@ -150,31 +141,6 @@ class TorqueLimitModel:
         return out
 
 
-def _ratio(ad: np.ndarray, slack: np.ndarray) -> float:
-    pos = ad > 1e-12
-    if not np.any(pos):
-        return float("inf")
-    return float(max(0.0, np.min(slack[pos] / ad[pos])))
-
-
-def skew(r: np.ndarray) -> np.ndarray:
-    """The matrix [r]x with [r]x v = r x v."""
-    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-
-
-def wrench_map(J: np.ndarray) -> np.ndarray:
-    """N = pinv(J^T), shape (6, n_arm): the end-effector wrench that explains joint torques."""
-    if J.shape[1] == 6:
-        # the square case: an LU solve is 3x cheaper than the SVD; fall back near singularities
-        try:
-            N = np.linalg.inv(J.T)
-            if np.abs(N).max() < 1e6:
-                return N
-        except np.linalg.LinAlgError:
-            pass
-    return np.linalg.pinv(J.T, rcond=PINV_RCOND)
-
-
 def joint_torque_rows(
     base: AllowableBaseWrenchSet,
     ee_point: np.ndarray,
@@ -205,157 +171,13 @@ def joint_torque_rows(
         ``(A, b, N)``: unit rows (m, n_arm), offsets (m,) [N m], and N = pinv(J^T), all owned by
         the caller.
     """
-    rows = TorqueRows(base, torque_limits)
+    rows = TorqueRows(base, torque_limits, backend="numpy")  # once per base tick: no kernel
     A, b = rows.update(ee_point, com, J, g, base_fraction)
     return A, b, rows.N
 
 
-class TorqueRows:
-    r"""Rows of the model for one stance, refreshed per arm pose at 1 kHz into its own buffers.
-
-    Base rows :math:`H S(p_e - o) N` with :math:`N = (J^\top)^+`, unit-normalised, then the
-    actuator rows. The arrays returned by :meth:`update` are overwritten by the next call (copy
-    them to keep them).
-    """
-
-    def __init__(self, base: AllowableBaseWrenchSet, torque_limits: np.ndarray) -> None:
-        """Allocate for ``base``'s stance and the actuator limits [N m]."""
-        self.base = base
-        H = base.rows
-        m, n = H.shape[0], torque_limits.shape[0]
-        # contiguous: the compiled task limit reads them as plain arrays (usually no copy)
-        self._H, self._m, self._n = H, m, n
-        self._h = np.ascontiguousarray(base.row_offsets)
-        self._sign = np.ascontiguousarray(base.gravity_weight)
-        self._mass = base.mass
-        self._ref = base.reference
-        self._mg = base.mass * GRAVITY
-        # the compiled rows handle the square (6-joint) case; the NumPy code everything else
-        self._kernel = kernels.compiled if n == 6 and m <= 4096 else None
-        if self._kernel is not None:
-            self._Ht = np.ascontiguousarray(H.T)  # the task limit's layout: rows innermost
-        self.A = np.empty((m + 2 * n, n))
-        self.A[m : m + n] = np.eye(n)
-        self.A[m + n :] = -np.eye(n)
-        self.b = np.empty(m + 2 * n)
-        self.b[m : m + n] = torque_limits
-        self.b[m + n :] = torque_limits
-        self._limits = self.b[m : m + n]
-        self._rhs = np.empty((6, n + 1))
-        self.N = np.zeros((6, n))
-        """The wrench map of the last update, pinv(J^T)."""
-        self.g_margin = np.nan
-        """max(A g - b) at the last update [N m]: > 0 when g(q) itself is outside the model."""
-
-    def rebase(self, base: AllowableBaseWrenchSet) -> TorqueRows:
-        """Rows for ``base``: these, re-pointed, or new ones for a new stance.
-
-        A base tick on an unchanged stance hands over the same row arrays (the very same objects
-        in one process, equal copies through the real-time runner's shared memory): then only
-        the reference point and mass are taken over and the buffers are kept.
-        """
-        if base is self.base:
-            return self
-        if not self.base.same_stance_rows(base):
-            return TorqueRows(base, self._limits.copy())
-        self.base = base
-        self._sign = np.ascontiguousarray(base.gravity_weight)
-        self._mass = base.mass
-        self._ref = base.reference
-        self._mg = base.mass * GRAVITY
-        return self
-
-    def _pose(
-        self, H: np.ndarray, J: np.ndarray, ee_point: np.ndarray, com: np.ndarray, g: np.ndarray
-    ) -> tuple[object, ...]:
-        """The stance and pose arguments both compiled kernels take, in their order."""
-        return (H, self._h, self._sign, J, ee_point, com, self._ref, self._mg, g)
-
-    def _load(self, ee_point: np.ndarray, com: np.ndarray, J: np.ndarray) -> np.ndarray:
-        """Fill ``[S N | w_grav]`` for this pose; returns the (6, n + 1) buffer."""
-        n = self._n
-        self.N = wrench_map(J)
-        rhs = self._rhs
-        # S(r) [f; n] = [f; n + r x f]: the end-effector wrench moved to the reference point
-        rhs[:, :n] = self.N
-        rhs[3:, :n] += skew(ee_point - self._ref) @ self.N[:3]
-        rhs[:, n] = gravity_wrench(self._mass, com, self._ref)
-        return rhs
-
-    def update(
-        self, ee_point: np.ndarray, com: np.ndarray, J: np.ndarray, g: np.ndarray, fraction: float
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Rows ``(A, b)`` at this pose, base rows scaled by ``fraction`` about g."""
-        n, m = self._n, self._m
-        if self._kernel is not None:
-            g_margin = self._kernel.torque_rows(
-                *self._pose(self._H, J, ee_point, com, g), fraction, self.A, self.b, self.N
-            )
-            if g_margin is not None:
-                self.g_margin = g_margin
-                return self.A, self.b
-        P = self._H @ self._load(ee_point, com, J)  # (m, n + 1): rows and gravity's share
-        A_base = P[:, :n]
-        norms = np.sqrt(np.einsum("ij,ij->i", A_base, A_base))
-        norms[norms < 1e-12] = 1.0  # a zero row stays zero (it constrains nothing)
-        inv = 1.0 / norms
-        np.multiply(A_base, inv[:, None], out=self.A[:m])
-        self.b[:m] = (A_base @ g + fraction * (self._h + self._sign * P[:, n])) * inv
-        self.g_margin = float(np.max(self.A @ g - self.b))
-        return self.A, self.b
-
-    def task_limit(
-        self,
-        ee_point: np.ndarray,
-        com: np.ndarray,
-        J: np.ndarray,
-        g: np.ndarray,
-        request: np.ndarray,
-        fraction: float,
-    ) -> tuple[np.ndarray, float, float, bool]:
-        r"""The task-preserving limit :math:`g + s (\tau_r - g)` at this pose, rows never built.
-
-        The same answer as the ratio test on :meth:`update`'s rows, from two products: the
-        base rows act on the end-effector wrench through :math:`H S`, so with
-        :math:`u = S N (\tau_r - g)` their ratio test needs only :math:`H [u, w_{grav}]`;
-        the slack of a base row at g is ``fraction`` times its wrench-space offset.
-
-        Returns:
-            ``(tau, s, margin, g_inside)``: the limited torques [N m], the scale kept [-], the
-            margin of tau in the unit-row model [N m] and whether g(q) itself is allowable.
-        """
-        n = self._n
-        if self._kernel is not None:
-            tau = np.empty(n)
-            out = self._kernel.task_limit(
-                *self._pose(self._Ht, J, ee_point, com, g), request, self._limits, fraction, tau
-            )
-            if out is not None:
-                return tau, out[0], out[1], out[2]
-        rhs = self._load(ee_point, com, J)
-        SN = rhs[:, :n]
-        d = request - g
-        P = self._H @ np.stack([SN @ d, rhs[:, n]], axis=1)  # (m, 2): along d, gravity's share
-        slack = fraction * (self._h + self._sign * P[:, 1])  # base slack at g
-        ad = P[:, 0]
-        lim = self._limits
-        g_inside = bool(slack.min() >= 0.0) and bool(np.all(np.abs(g) <= lim))
-        s = 1.0
-        pos = ad > 1e-15
-        if pos.any():
-            s = min(s, float((slack[pos] / ad[pos]).min()))
-        up, lo = d > 1e-15, d < -1e-15
-        if up.any():
-            s = min(s, float(((lim - g)[up] / d[up]).min()))
-        if lo.any():
-            s = min(s, float(((-lim - g)[lo] / d[lo]).min()))
-        s = max(0.0, s)
-        tau = g + s * d
-        # margin in the unit-row model: the base rows' norms are those of H S N
-        A_base = self._H @ SN
-        norms = np.maximum(np.sqrt(np.einsum("ij,ij->i", A_base, A_base)), 1e-12)
-        margin = max(float(((s * ad - slack) / norms).max()), float((np.abs(tau) - lim).max()))
-        return tau, s, margin, g_inside
+def _ratio(ad: np.ndarray, slack: np.ndarray) -> float:
+    return ratio_test(ad, slack)[0]
 
 
 class TorqueModeler:
@@ -440,14 +262,10 @@ def inscribed_ellipsoid(polytope: Polytope, center: np.ndarray) -> Ellipsoid:
 def torque_limit_model(
     robot: Robot,
     q: np.ndarray,
+    stance: StanceParams | None = None,
     *,
-    friction: float,
-    min_normal_force: float,
-    friction_sides: int = 8,
     kind: str = "polytope",
-    min_force_model: str = "exact",
-    max_base_displacement: tuple[float, float] | None = None,
-    leg_stiffness: tuple[float, float, float] | None = None,
+    **fields: Any,
 ) -> TorqueLimitModel:
     """Joint-torque-limit model of ``robot`` at configuration ``q``.
 
@@ -457,29 +275,16 @@ def torque_limit_model(
     Args:
         robot: From :func:`steadyarm.load_robot`.
         q: Configuration, Pinocchio ordering, shape (nq,).
-        friction: Coulomb coefficient of the feet [-].
-        min_normal_force: Normal force every foot keeps [N].
-        friction_sides: Edges of the friction pyramid [-].
+        stance: What is assumed of the feet and the ground (:class:`~steadyarm.StanceParams`).
         kind: ``"polytope"`` (exact, default) or ``"ellipsoid"``.
-        min_force_model: ``"exact"`` (default) or ``"reserved"``, see
-            :class:`~steadyarm.stabilizer.base_evaluator.BaseEvaluator`.
-        max_base_displacement: Claim 2's metric, (translation [m], rotation [rad]) per axis;
-            None (default) for none.
-        leg_stiffness: Leg stiffness at the feet [N/m] (x, y, z); default: the robot config's.
+        **fields: Stance fields given one by one, on top of ``stance``
+            (``friction=0.6, min_normal_force=15.0``).
 
     Raises:
         ConfigError: A parameter or ``q`` is invalid.
         InfeasibleBaseError: The base cannot hold even the unloaded arm at ``q``.
     """
     q = robot.check_configuration(q)
-    evaluator = BaseEvaluator(
-        robot,
-        friction=friction,
-        min_normal_force=min_normal_force,
-        friction_sides=friction_sides,
-        foot_tolerance=0.0,
-        min_force_model=min_force_model,
-        max_base_displacement=max_base_displacement,
-        leg_stiffness=leg_stiffness if leg_stiffness is not None else robot.config.leg_stiffness,
-    )
+    stance = stance_params(stance, {"foot_tolerance": 0.0, **fields})
+    evaluator = BaseEvaluator(robot, stance)
     return TorqueModeler(robot, evaluator, kind).build(robot.evaluate(q))

@@ -23,10 +23,10 @@ import numpy as np
 from scipy.optimize import minimize
 
 from steadyarm.errors import ConfigError, NoSolutionFound
-from steadyarm.sets import ConvexSet, Ellipsoid, HalfSpace, Polytope
+from steadyarm.params import OPTIMIZERS as METHODS
+from steadyarm.params import PROJECTIONS
+from steadyarm.sets import ConvexSet, Ellipsoid, HalfSpace, Polytope, ray_scale
 
-PROJECTIONS = ("task", "euclidean")
-METHODS = ("exact", "sqp")
 MARGIN_TOL = 1e-9
 """Largest margin an answer may have and still count as inside the model."""
 
@@ -63,15 +63,7 @@ def task_scale(A: np.ndarray, b: np.ndarray, g: np.ndarray, d: np.ndarray) -> tu
 
     ``g`` must be inside (b - A g >= 0): then the answer is inside by construction.
     """
-    ad = A @ d
-    slack = b - A @ g
-    pos = ad > 1e-15
-    if not np.any(pos):
-        return 1.0, -1
-    ratios = np.full(ad.shape, np.inf)
-    ratios[pos] = slack[pos] / ad[pos]
-    i = int(np.argmin(ratios))
-    return float(min(1.0, max(0.0, ratios[i]))), i if ratios[i] < 1.0 else -1
+    return ray_scale(A, b, g, d, 1.0)
 
 
 class LowSpeedTorqueOptimizer:

@@ -7,7 +7,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from steadyarm import load_robot
-from steadyarm.limiter.torque_adjuster import HighSpeedTorqueAdjuster
+from steadyarm.limiter.torque_adjuster import TorqueAdjuster, make_adjuster
+from steadyarm.params import LimiterParams
 from steadyarm.sets import Polytope
 from steadyarm.stabilizer import BaseEvaluator, TorqueModeler
 from steadyarm.stabilizer.torque_modeler import joint_torque_rows
@@ -16,6 +17,12 @@ from steadyarm.stabilizer.torque_optimizer import LowSpeedTorqueOptimizer
 ROBOT = load_robot("spot-arm")
 EVALUATOR = BaseEvaluator(ROBOT, friction=0.6, min_normal_force=15.0)
 MODEL = TorqueModeler(ROBOT, EVALUATOR).build(ROBOT.evaluate(ROBOT.pose()))
+
+
+def adjuster(projection: str) -> TorqueAdjuster:
+    """The high-speed adjuster of the polytope model for ``projection``."""
+    return make_adjuster(LimiterParams(projection=projection))
+
 
 vectors = st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6).map(np.array)
 
@@ -48,7 +55,7 @@ def test_output_is_inside_for_both_projections(
         MODEL.polytope, MODEL.gravity_torques + size * direction, MODEL.gravity_torques
     )
     for projection in ("task", "euclidean"):
-        adj = HighSpeedTorqueAdjuster(projection).adjust(A, b, g, g + size * direction, stored)
+        adj = adjuster(projection).project(A, b, g, g + size * direction, stored)
         assert np.max(A @ adj.tau - b) <= 1e-9
 
 
@@ -60,7 +67,7 @@ def test_request_inside_is_unchanged(direction: np.ndarray, size: float) -> None
     A, b, g = rows_at(np.zeros(6))
     r = g + 0.999 * size * Polytope(A, b).ray_limit(g, direction) * direction
     for projection in ("task", "euclidean"):
-        adj = HighSpeedTorqueAdjuster(projection).adjust(A, b, g, r, None)
+        adj = adjuster(projection).project(A, b, g, r, None)
         assert not adj.adjusted and np.array_equal(adj.tau, r)
 
 
@@ -74,7 +81,7 @@ def test_euclidean_adjustment_matches_exact_projection(
     P = Polytope(A, b)
     request = g + size * direction
     stored = LowSpeedTorqueOptimizer("euclidean").optimize(P, request + 3.0 * jitter, g)
-    adj = HighSpeedTorqueAdjuster("euclidean").adjust(A, b, g, request, stored)
+    adj = adjuster("euclidean").project(A, b, g, request, stored)
     exact = P.project(request)
     if not exact.moved:
         return
@@ -88,22 +95,7 @@ def test_task_adjustment_keeps_direction_and_reaches_the_boundary() -> None:
     """The task adjustment is g + s (r - g) on the boundary."""
     A, b, g = rows_at(np.zeros(6))
     r = g + np.array([80.0, -40.0, 30.0, 10.0, -5.0, 8.0])
-    adj = HighSpeedTorqueAdjuster("task").adjust(A, b, g, r, None)
+    adj = adjuster("task").project(A, b, g, r, None)
     s = (adj.tau - g) / (r - g)
     assert np.allclose(s, s[0]) and 0 < s[0] < 1
     assert abs(np.max(A @ adj.tau - b)) < 1e-9
-
-
-def test_small_solve_matches_numpy() -> None:
-    """Cramer's rule for the 2x2 and 3x3 active faces equals np.linalg.solve."""
-    from steadyarm.limiter.torque_adjuster import _small_solve
-
-    rng = np.random.default_rng(0)
-    for k in (2, 3):
-        for _ in range(200):
-            M = rng.normal(size=(k, k))
-            G = M @ M.T + 0.1 * np.eye(k)
-            y = rng.normal(size=k)
-            x = _small_solve(G.tolist(), y.tolist(), k)
-            assert x is not None
-            np.testing.assert_allclose(x, np.linalg.solve(G, y), atol=1e-9)

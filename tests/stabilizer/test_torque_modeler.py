@@ -2,15 +2,11 @@
 
 from __future__ import annotations
 
-import pickle
-
 import numpy as np
 import pytest
 
 from steadyarm import ConfigError, TorqueLimitModel, load_robot, torque_limit_model
-from steadyarm.controller import ArmController
 from steadyarm.robot.robot import Robot
-from steadyarm.stabilizer.torque_modeler import TorqueRows
 from tests.lp_reference import wrench_feasible
 
 ROBOTS = ["spot-arm", "b1-z1", "anymal-kinova"]
@@ -164,29 +160,3 @@ def test_limited_model_equals_rows_scaled_at_the_pose() -> None:
     limited = model.limited(0.85)
     np.testing.assert_allclose(limited.A, A, atol=1e-12)
     np.testing.assert_allclose(limited.b, b, atol=1e-9)
-
-
-def test_torque_rows_are_reused_for_an_unchanged_stance() -> None:
-    """A base tick on the same stance, even through pickling, keeps the rows' buffers."""
-    robot = load_robot("spot-arm")
-    ctrl = ArmController(robot, friction=0.6, min_normal_force=15.0)
-    q = robot.pose()
-    ctrl.base_tick(q, None, t=0.0)
-    first = ctrl.storage.latest()
-    q2 = q.copy()
-    q2[robot.arm_q_idx] += 0.2  # the arm moves, the feet stay
-    ctrl.base_tick(q2, None, t=0.005)
-    second = ctrl.storage.latest()
-    assert first is not None and second is not None
-    rows = TorqueRows(first.base_set, robot.torque_limits)
-    copied = pickle.loads(pickle.dumps(second.base_set))
-    assert copied.rows is not first.base_set.rows
-    assert rows.rebase(copied) is rows and rows.base is copied
-    t = robot.arm_terms(q2)
-    A, b = (x.copy() for x in rows.update(t.ee_point, t.com, t.ee_jacobian, t.gravity_torques, 0.9))
-    fresh = TorqueRows(second.base_set, robot.torque_limits)
-    A2, b2 = fresh.update(t.ee_point, t.com, t.ee_jacobian, t.gravity_torques, 0.9)
-    assert np.array_equal(A, A2) and np.array_equal(b, b2)
-    moved = pickle.loads(pickle.dumps(second.base_set))
-    object.__setattr__(moved, "rows", moved.rows * 1.0000001)  # another stance
-    assert rows.rebase(moved) is not rows

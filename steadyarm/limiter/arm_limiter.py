@@ -1,0 +1,373 @@
+r"""Arm limiter 300 [0045]-[0058]: one high-rate tick from the arm's state to the torques to send.
+
+External torque observer 310 -> contact detector -> torque selector 320 -> (free motion: the
+actuator clip and the free-motion limiter of [0054]; contact: the high-speed torque adjuster
+330) -> the torques the transmitter 340 sends. The model is re-evaluated at the current arm pose
+every tick it limits: the stance (contact wrench set, mass) comes from the newest stored model,
+the end-effector point, Jacobian, centre of gravity and g(q) are this tick's.
+
+Faults never raise. ``ArmCommand.fault`` carries a reason code:
+
+- ``"input_invalid"``: wrong size or non-finite q, dq, request or measured torque, an absurd
+  magnitude (|dq| > 1e3, |torque| > 1e6, |q| > 1e4), or q's quaternion is not unit: the safe
+  torque is the last good g(q) clipped to the actuator limits (zero before any good tick).
+- ``"no_model"``: no base tick yet: safe torque g(q) clipped.
+- ``"no_allowable_set"``: the last base tick found no allowable set (the base cannot even hold
+  the unloaded arm), or g(q) is outside the refreshed model: safe torque g(q) clipped.
+- ``"internal_error"``: anything else went wrong in the tick (a bug, or an input that is not
+  numbers at all): safe torque as for ``input_invalid``; the exception is logged.
+- ``"stale_model"``: no base tick for longer than ``stale_after``: every request is limited (even
+  in free motion) with the base rows scaled by ``limit_fraction * stale_fraction``; it clears
+  itself when base ticks resume.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from steadyarm import kernels
+from steadyarm.diagnostics import FaultLog
+from steadyarm.errors import ConfigError
+from steadyarm.limiter.contact_detector import ContactDetector, ContactThresholds
+from steadyarm.limiter.free_motion_limiter import FreeMotionLimiter
+from steadyarm.limiter.torque_adjuster import Adjustment, make_adjuster
+from steadyarm.limiter.torque_observer import OBSERVERS, TorqueObserver, make_observer
+from steadyarm.limiter.torque_rows import TorqueRows
+from steadyarm.limiter.torque_selector import TorqueSelector
+from steadyarm.params import LimiterParams
+from steadyarm.robot.robot import Robot
+from steadyarm.stabilizer.storage import StoredModel, TorqueStorage
+
+MAX_VELOCITY = 1e3
+"""Largest |dq| entry accepted per tick [rad/s, m/s]; beyond it the tick input is invalid."""
+MAX_TORQUE = 1e6
+"""Largest |torque| entry accepted per tick [N m]."""
+MAX_POSITION = 1e4
+"""Largest |q| entry accepted per tick [m, rad, -]."""
+
+
+class ArmCommand(NamedTuple):
+    """Result of one arm tick: an immutable value.
+
+    A NamedTuple because it is built 1000 times a second: a frozen dataclass costs five times as
+    much to build.
+
+    Attributes:
+        tau: Torques to transmit (n_arm,) [N m]; always finite.
+        contact: The contact state the torque selector used.
+        adjusted: True when the request was limited.
+        fault: None or a reason code (see the module docstring).
+        requested: The request as given (n_arm,) [N m] (NaN where it was not finite).
+        coarse: The coarse adjustment step (n_arm,) [N m] (= tau when not adjusted).
+        residual: Filtered external torque estimate (n_arm,) [N m].
+        margin: Margin of ``tau`` in the model at this pose (<= 1e-9 when adjusted), NaN if
+            the model was not evaluated this tick.
+        exact: True when ``tau`` is the exact answer of the chosen projection.
+        mode: ``"free"``, ``"contact"``, ``"stale"``, ``"safe"`` or ``"off"`` (limiter off).
+    """
+
+    tau: np.ndarray
+    contact: bool
+    adjusted: bool
+    fault: str | None
+    requested: np.ndarray
+    coarse: np.ndarray
+    residual: np.ndarray
+    margin: float
+    exact: bool
+    mode: str
+
+
+def make_torque_observer(robot: Robot, params: LimiterParams) -> TorqueObserver:
+    """The external torque observer 310 named in ``params``.
+
+    Raises:
+        ConfigError: Unknown observer, or options its constructor does not take.
+    """
+    name, options = params.observer, params.observer_options
+    if name not in OBSERVERS:
+        raise ConfigError("observer", name, f"one of {sorted(OBSERVERS)}")
+    try:
+        return make_observer(name, robot, backend=params.backend, **options)
+    except TypeError as e:  # an unknown keyword of the observer's constructor
+        raise ConfigError(
+            "observer_options", dict(options), f"keyword arguments of observer {name!r} ({e})"
+        ) from e
+    except ConfigError as e:  # a bad value: name it as the caller wrote it
+        raise ConfigError(f"observer_options.{e.field}", e.value, e.expected) from e
+
+
+def make_detector(robot: Robot, params: LimiterParams) -> ContactDetector:
+    """The contact detector with the thresholds of ``params`` (default 8 / 4 N m, 3 / 50 ticks).
+
+    Raises:
+        ConfigError: Thresholds for another number of joints.
+    """
+    thresholds = params.thresholds
+    if thresholds is None:
+        thresholds = ContactThresholds.uniform(robot.n_arm, 8.0, 4.0, on_ticks=3, off_ticks=50)
+    if thresholds.n_arm != robot.n_arm:
+        raise ConfigError("thresholds", thresholds.n_arm, f"levels for {robot.n_arm} joints")
+    return ContactDetector(thresholds, params.backend)
+
+
+class ArmLimiter:
+    """The arm limiter of one robot, reading the base stabilizer's results from ``storage``."""
+
+    def __init__(
+        self, robot: Robot, params: LimiterParams, storage: TorqueStorage, faults: FaultLog
+    ) -> None:
+        """Build the boxes of FIG. 3A from checked parameters.
+
+        Raises:
+            ConfigError: An observer, threshold or backend does not fit the robot.
+        """
+        self.robot, self.params, self.storage, self.faults = robot, params, storage, faults
+        self.observer = make_torque_observer(robot, params)
+        self.detector = make_detector(robot, params)
+        self.selector = TorqueSelector(robot.torque_limits)
+        self.adjuster = make_adjuster(params)
+        self.free_motion = (
+            FreeMotionLimiter(robot, params.backend) if params.free_motion_limit else None
+        )
+        self.base_fault: tuple[float, str] | None = None
+        """``(time [s], reason)`` of the last base tick when it failed, else None."""
+        self._kernel = kernels.resolve(params.backend)
+        self._limits = robot.torque_limits
+        self._n = robot.n_arm
+        nq, nv = robot.model.nq, robot.model.nv
+        self._shapes = ((nq,), (nv,), (self._n,))
+        bounds = (
+            np.full(nq, MAX_POSITION),
+            np.full(nv, MAX_VELOCITY),
+            np.full(2 * self._n, MAX_TORQUE),
+        )
+        self._input_bounds = np.concatenate(bounds)
+        self._safe_tau = np.zeros(self._n)
+        self._zeros = np.zeros(self._n)
+        self._zeros.setflags(write=False)
+        self._observer_ready = False
+        self._rows: TorqueRows | None = None
+
+    def tick(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        tau_request: np.ndarray,
+        tau_measured: np.ndarray,
+        contact: bool | None,
+        now: float,
+        dt: float,
+    ) -> ArmCommand:
+        """One tick [0045]-[0058]. Never raises; always returns finite torques.
+
+        Args:
+            q: Configuration (nq,), Pinocchio order.
+            dq: Velocity (nv,).
+            tau_request: Requested arm torques (n_arm,) [N m].
+            tau_measured: Arm torques that acted during the last tick (n_arm,) [N m].
+            contact: The caller's contact state; None lets the observer decide.
+            now: Time [s].
+            dt: Time since the previous arm tick [s].
+        """
+        try:
+            if not self.params.enabled:
+                return self._off(tau_request, contact)
+            return self._tick(q, dq, tau_request, tau_measured, contact, now, dt)
+        except Exception as e:  # a bug or an odd input must not stop the 1 kHz loop
+            try:
+                request = np.asarray(tau_request, dtype=float)
+            except Exception:  # the safe path must not raise
+                request = np.full(self._n, np.nan)
+            return self._safe(request, "internal_error", f"{type(e).__name__}: {e}")
+
+    def reset_episode(self) -> None:
+        """Start a new episode: the observer restarts and the detector returns to free."""
+        self._observer_ready = False
+        self.detector.reset()
+
+    def _tick(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        tau_request: np.ndarray,
+        tau_measured: np.ndarray,
+        contact: bool | None,
+        now: float,
+        dt: float,
+    ) -> ArmCommand:
+        """The body of :meth:`tick`; it may raise only on a bug or an unusable input."""
+        q = np.asarray(q, dtype=float)
+        dq = np.asarray(dq, dtype=float)
+        request = np.asarray(tau_request, dtype=float)
+        measured = np.asarray(tau_measured, dtype=float)
+        if not (self._input_ok(q, dq, request, measured) and math.isfinite(dt) and dt > 0):
+            return self._safe(request, "input_invalid", "bad tick input")
+        residual = self._observe(q, dq, measured, dt)
+        selection = self.selector.select(self.detector.update(residual), contact)
+        entry = self.storage.latest()
+        if self.base_fault is not None or entry is None:
+            reason, detail = (
+                ("no_allowable_set", "last base tick had no allowable set")
+                if self.base_fault is not None
+                else ("no_model", "no base tick yet")
+            )
+            return self._safe(request, reason, detail, q=q, residual=residual,
+                              contact=selection.contact)  # fmt: skip
+        stale = now - entry.time > self.params.stale_after
+        if not (selection.adjust or stale):
+            return self._free(q, dq, request, residual, entry)
+        return self._limit(q, request, residual, entry, selection.contact, stale)
+
+    def _input_ok(
+        self, q: np.ndarray, dq: np.ndarray, request: np.ndarray, measured: np.ndarray
+    ) -> bool:
+        """Shapes, NaN/Inf, absurd magnitudes and a unit quaternion, in one pass."""
+        shape_q, shape_v, shape_arm = self._shapes
+        if not (
+            q.shape == shape_q
+            and dq.shape == shape_v
+            and request.shape == shape_arm
+            and measured.shape == shape_arm
+        ):
+            return False
+        if self._kernel is not None:
+            return bool(self._kernel.tick_input_ok(self._input_bounds, q, dq, request, measured))
+        # every comparison with NaN is False
+        x = np.concatenate((q, dq, request, measured))
+        np.abs(x, out=x)
+        return bool((x <= self._input_bounds).all()) and abs(float(q[3:7] @ q[3:7]) - 1.0) < 1e-3
+
+    def _observe(
+        self, q: np.ndarray, dq: np.ndarray, measured: np.ndarray, dt: float
+    ) -> np.ndarray:
+        """The external torque residual from the torques that acted during the last tick."""
+        if not self._observer_ready:
+            self.observer.reset(q, dq)
+            self._observer_ready = True
+            return np.zeros(self._n)
+        return self.observer.update_checked(q, dq, measured, dt)
+
+    def _free(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        request: np.ndarray,
+        residual: np.ndarray,
+        entry: StoredModel,
+    ) -> ArmCommand:
+        """Free motion [0054]: the actuator clip, then the free-motion limiter."""
+        tau = self.selector.free_motion(request)
+        if self.free_motion is not None:
+            # scaled towards b_a (the torques that keep the arm from accelerating)
+            tau = self.free_motion.limit(
+                q, dq, tau, entry.base_set, self.params.limit_fraction,
+                self.observer.last_dynamics,
+            ).tau  # fmt: skip
+            # at high arm speed b_a itself can exceed the motors: they cannot give more
+            tau = self.selector.free_motion(tau)
+        self._safe_tau = tau
+        adjusted = bool(np.any(tau != request))
+        return ArmCommand(
+            tau, False, adjusted, None, request, tau, residual, math.nan, True, "free"
+        )
+
+    def _limit(
+        self,
+        q: np.ndarray,
+        request: np.ndarray,
+        residual: np.ndarray,
+        entry: StoredModel,
+        contact: bool,
+        stale: bool,
+    ) -> ArmCommand:
+        """In contact (or stale): the request adjusted onto the model at this pose."""
+        params = self.params
+        fraction = params.limit_fraction * (params.stale_fraction if stale else 1.0)
+        terms = self.robot.arm_terms(q)
+        if self._rows is None:
+            self._rows = TorqueRows(entry.base_set, self._limits, params.backend)
+        elif self._rows.base is not entry.base_set:
+            self._rows = self._rows.rebase(entry.base_set)
+        adj = self.adjuster.adjust(self._rows, terms, request, fraction, entry, self.storage)
+        g = terms.gravity_torques
+        if adj is None:
+            return self._safe(request, "no_allowable_set", "g(q) outside the model at this pose",
+                              q=q, residual=residual, contact=contact, g=g)  # fmt: skip
+        return self._contact_command(adj, contact, request, residual, g, stale)
+
+    def _contact_command(
+        self,
+        adj: Adjustment,
+        contact: bool,
+        request: np.ndarray,
+        residual: np.ndarray,
+        g: np.ndarray,
+        stale: bool,
+    ) -> ArmCommand:
+        """The in-contact (or stale) command for an adjustment, with diagnostics."""
+        diagnostics = self.faults.diagnostics
+        diagnostics.adjusted += adj.adjusted
+        diagnostics.inexact += adj.adjusted and not adj.exact
+        self._safe_tau = g  # clipped when used: most ticks never need it
+        fault = None
+        if stale:
+            fault = "stale_model"
+            self.faults.arm(fault, "no base tick for too long")
+        return ArmCommand(
+            adj.tau,
+            contact,
+            adj.adjusted,
+            fault,
+            request,
+            adj.coarse,
+            residual,
+            adj.margin,
+            adj.exact,
+            "stale" if stale else "contact",
+        )
+
+    def _off(self, tau_request: np.ndarray, contact: bool | None) -> ArmCommand:
+        """Limiter off: the request clipped to the actuator limits; non-finite entries -> 0."""
+        request = np.array(tau_request, dtype=float)
+        if request.shape != (self._n,):
+            return self._safe(request, "input_invalid", "bad tick input")
+        tau = self.selector.free_motion(request)
+        fault = None
+        if not np.all(np.isfinite(tau)):
+            tau = np.where(np.isfinite(tau), tau, 0.0)
+            fault = "input_invalid"
+            self.faults.arm(fault, "non-finite request with the limiter off")
+        return ArmCommand(
+            tau, bool(contact), False, fault, request, tau, self._zeros, math.nan, True, "off"
+        )
+
+    def _safe(
+        self,
+        request: np.ndarray,
+        reason: str,
+        detail: str,
+        *,
+        q: np.ndarray | None = None,
+        residual: np.ndarray | None = None,
+        contact: bool = True,
+        g: np.ndarray | None = None,
+    ) -> ArmCommand:
+        """The arm held against gravity, clipped to the actuator limits, flagged."""
+        self.faults.arm(reason, detail)
+        if g is None and q is not None:
+            try:
+                g = self.robot.arm_terms(q).gravity_torques
+            except Exception:  # the safe path must not raise
+                g = None
+        tau = np.clip(self._safe_tau if g is None else g, -self._limits, self._limits)
+        tau = np.where(np.isfinite(tau), tau, 0.0)
+        self._safe_tau = tau
+        req = request if request.shape == (self._n,) else np.full(self._n, np.nan)
+        res = residual if residual is not None else np.zeros(self._n)
+        return ArmCommand(
+            tau.copy(), contact, True, reason, req, tau.copy(), res, math.nan, False, "safe"
+        )

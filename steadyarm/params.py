@@ -1,0 +1,264 @@
+"""The parameters of the two loops, each declared once, checked once when built.
+
+- :class:`StanceParams`: what the base evaluator [0038] assumes of the feet and the ground
+  (friction, minimum normal force, the friction pyramid, claim 2's displacement metric).
+- :class:`LimiterParams`: how the arm controller limits (projection, margin, model kind,
+  observer, stale-model handling, compiled or NumPy steps).
+
+Every entry point takes these types: :class:`~steadyarm.controller.ArmController`,
+:func:`~steadyarm.stabilizer.torque_modeler.torque_limit_model`, the scenario YAML, the
+real-time spec and the CLI. :func:`split_fields` routes keyword arguments named after their
+fields, so ``ArmController(robot, friction=0.6, min_normal_force=15.0, projection="task")``
+means the same as passing the two objects.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from steadyarm.errors import ConfigError
+from steadyarm.kernels import BACKENDS
+from steadyarm.limiter.contact_detector import ContactThresholds
+from steadyarm.validation import (
+    boolean,
+    check_keys,
+    choice,
+    finite_float,
+    fraction,
+    integer,
+    mapping,
+    renamed,
+    vector,
+)
+
+MIN_FORCE_MODELS = ("exact", "reserved")
+PROJECTIONS = ("task", "euclidean")
+KINDS = ("polytope", "ellipsoid")
+OPTIMIZERS = ("exact", "sqp")
+
+DEFAULT_LIMIT_FRACTION = 0.85
+"""Share of the quasi-static limit the arm may use by default (see the README's measurements)."""
+
+
+@dataclass(frozen=True)
+class StanceParams:
+    """What the base evaluator [0038] assumes of the stance and the ground.
+
+    Attributes:
+        friction: Coulomb coefficient of the feet on the ground [-], > 0.
+        min_normal_force: Normal force every foot keeps [N], >= 0.
+        friction_sides: Edges of the friction pyramid inscribed in the Coulomb cone [-], >= 3.
+        min_force_model: ``"exact"``: each foot force in its pyramid with normal component
+            >= ``min_normal_force``; ``"reserved"``: ``min_normal_force`` is a preload on top of
+            a force in the pyramid (carries no friction; smaller set, cheaper, needed above four
+            feet).
+        foot_tolerance: Foot movement relative to the other feet below which the stance's
+            contact set is reused [m], >= 0.
+        max_base_displacement: Claim 2's metric: largest base translation [m] and rotation
+            [rad] per world axis an external wrench may cause; None for none.
+        leg_stiffness: Leg stiffness at each foot along world x, y, z [N/m]; None: the robot
+            config's. Needed for ``max_base_displacement``.
+    """
+
+    friction: float
+    min_normal_force: float
+    friction_sides: int = 8
+    min_force_model: str = "exact"
+    foot_tolerance: float = 1e-3
+    max_base_displacement: tuple[float, float] | None = None
+    leg_stiffness: tuple[float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        """Check every field.
+
+        Raises:
+            ConfigError: A field is out of range; the message names it.
+        """
+        _set(self, "friction", finite_float("friction", self.friction, positive=True))
+        _set(
+            self,
+            "min_normal_force",
+            finite_float("min_normal_force", self.min_normal_force, nonneg=True),
+        )
+        _set(self, "friction_sides", integer("friction_sides", self.friction_sides, minimum=3))
+        choice("min_force_model", self.min_force_model, MIN_FORCE_MODELS)
+        _set(
+            self, "foot_tolerance", finite_float("foot_tolerance", self.foot_tolerance, nonneg=True)
+        )
+        if self.leg_stiffness is not None:
+            k = vector("leg_stiffness", self.leg_stiffness, 3, positive=True)
+            _set(self, "leg_stiffness", k)
+        if self.max_base_displacement is not None:
+            d = vector("max_base_displacement", self.max_base_displacement, 2, positive=True)
+            _set(self, "max_base_displacement", d)
+
+    @classmethod
+    def from_mapping(cls, raw: Any, where: str = "") -> StanceParams:
+        """Read from a YAML mapping (keys = field names); errors name ``where.field``."""
+        return _from_mapping(cls, raw, where)
+
+
+@dataclass(frozen=True)
+class LimiterParams:
+    """How the arm controller limits the arm's torques.
+
+    Attributes:
+        enabled: False: the controller sends the request clipped to the actuator limits (the
+            base stabilizer still builds models, for comparison); its commands say ``"off"``.
+        projection: ``"task"`` (keeps the end-effector wrench direction) or ``"euclidean"``
+            (the nearest allowable torque, the patent's projection).
+        limit_fraction: Share of the quasi-static base limit the arm may use, in (0, 1].
+        kind: Torque model kind, ``"polytope"`` or ``"ellipsoid"``.
+        optimizer: Low-speed method of the Euclidean projection, ``"exact"`` or ``"sqp"``.
+        observer: External torque observer by registry name (``"momentum"``, ``"expected"``).
+        observer_options: Keyword arguments of the observer (e.g. ``{"gain": 50.0}``).
+        thresholds: Contact detector levels; None: 8 N m on / 4 N m off per joint, 3 ticks on,
+            50 ticks off.
+        stale_after: Age of the newest base tick beyond which the arm limiter goes
+            conservative [s], > 0.
+        stale_fraction: Extra factor on ``limit_fraction`` while stale, in (0, 1].
+        storage_capacity: Base ticks kept in storage [-], >= 1.
+        max_iterations: Fine-step iterations of the Euclidean adjuster [-], >= 1.
+        free_motion_limit: In free motion, scale requests whose arm accelerations would push
+            the base out of its allowable set (the optional limiter of [0054]).
+        backend: The 1 kHz steps: ``"compiled"`` (the C kernels; an error where they are not
+            built), ``"numpy"`` (the reference code) or ``"auto"`` (compiled where built, unless
+            ``STEADYARM_NO_KERNELS`` is set).
+    """
+
+    enabled: bool = True
+    projection: str = "task"
+    limit_fraction: float = DEFAULT_LIMIT_FRACTION
+    kind: str = "polytope"
+    optimizer: str = "exact"
+    observer: str = "momentum"
+    observer_options: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    thresholds: ContactThresholds | None = None
+    stale_after: float = 0.025
+    stale_fraction: float = 0.5
+    storage_capacity: int = 8
+    max_iterations: int = 8
+    free_motion_limit: bool = True
+    backend: str = "auto"
+
+    def __post_init__(self) -> None:
+        """Check every field (the observer's name and options are checked when it is built).
+
+        Raises:
+            ConfigError: A field is out of range; the message names it.
+        """
+        boolean("enabled", self.enabled)
+        choice("projection", self.projection, PROJECTIONS)
+        _set(self, "limit_fraction", fraction("limit_fraction", self.limit_fraction))
+        choice("kind", self.kind, KINDS)
+        choice("optimizer", self.optimizer, OPTIMIZERS)
+        if not isinstance(self.observer, str):
+            raise ConfigError("observer", self.observer, "an observer name, e.g. momentum")
+        options = mapping("observer_options", self.observer_options)
+        _set(self, "observer_options", MappingProxyType(dict(options)))
+        if self.thresholds is not None and not isinstance(self.thresholds, ContactThresholds):
+            raise ConfigError("thresholds", self.thresholds, "a ContactThresholds or None")
+        _set(self, "stale_after", finite_float("stale_after", self.stale_after, positive=True))
+        _set(self, "stale_fraction", fraction("stale_fraction", self.stale_fraction))
+        _set(
+            self,
+            "storage_capacity",
+            integer("storage_capacity", self.storage_capacity, minimum=1, unit="entries"),
+        )
+        _set(self, "max_iterations", integer("max_iterations", self.max_iterations, minimum=1))
+        boolean("free_motion_limit", self.free_motion_limit)
+        choice("backend", self.backend, BACKENDS)
+
+    @classmethod
+    def from_mapping(cls, raw: Any, where: str = "") -> LimiterParams:
+        """Read from a YAML mapping (keys = field names but ``thresholds``)."""
+        return _from_mapping(cls, raw, where)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # MappingProxyType does not pickle; the real-time runner sends params to its process
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        values["observer_options"] = dict(self.observer_options)
+        return (_rebuild, (type(self), values))
+
+
+def _rebuild(cls: type[LimiterParams], values: dict[str, Any]) -> LimiterParams:
+    return cls(**values)
+
+
+def split_fields(
+    stance: StanceParams | None = None,
+    limiter: LimiterParams | None = None,
+    fields: Mapping[str, Any] | None = None,
+) -> tuple[StanceParams, LimiterParams]:
+    """Both parameter objects, with ``fields`` (named after their fields) applied on top.
+
+    Raises:
+        ConfigError: A field name belongs to neither type, a stance is missing its required
+            fields, or a value is out of range.
+    """
+    fields = dict(fields or {})
+    stance_names = {f.name for f in dataclasses.fields(StanceParams)}
+    limiter_names = {f.name for f in dataclasses.fields(LimiterParams)}
+    for name in fields:
+        if name not in stance_names | limiter_names:
+            known = sorted(stance_names | limiter_names)
+            raise ConfigError(name, fields[name], f"a parameter name: {', '.join(known)}")
+    for given, cls in ((stance, StanceParams), (limiter, LimiterParams)):
+        if given is not None and not isinstance(given, cls):
+            raise ConfigError(cls.__name__, given, f"a {cls.__name__}")
+    s_fields = {k: v for k, v in fields.items() if k in stance_names}
+    l_fields = {k: v for k, v in fields.items() if k in limiter_names}
+    if stance is None:
+        for required in ("friction", "min_normal_force"):
+            if required not in s_fields:
+                raise ConfigError(required, None, "a value (or a StanceParams)")
+        stance = StanceParams(**s_fields)
+    elif s_fields:
+        stance = dataclasses.replace(stance, **s_fields)
+    if limiter is None:
+        limiter = LimiterParams(**l_fields)
+    elif l_fields:
+        limiter = dataclasses.replace(limiter, **l_fields)
+    return stance, limiter
+
+
+def stance_params(stance: StanceParams | None, fields: Mapping[str, Any]) -> StanceParams:
+    """``stance`` with ``fields`` (named after its fields) on top.
+
+    Raises:
+        ConfigError: A field that is not a stance parameter, or a bad value.
+    """
+    names = {f.name for f in dataclasses.fields(StanceParams)}
+    for name in fields:
+        if name not in names:
+            raise ConfigError(name, fields[name], f"a stance parameter: {', '.join(sorted(names))}")
+    return split_fields(stance, None, fields)[0]
+
+
+def _set(obj: Any, name: str, value: Any) -> None:
+    object.__setattr__(obj, name, value)
+
+
+def _from_mapping(cls: Any, raw: Any, where: str) -> Any:
+    raw = mapping(where or cls.__name__, raw)
+    names = [f.name for f in dataclasses.fields(cls) if f.name != "thresholds"]
+    check_keys(where, raw, names)
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()}
+    try:
+        return cls(**values)
+    except TypeError as e:  # a required field missing
+        missing = [
+            f.name
+            for f in dataclasses.fields(cls)
+            if f.default is dataclasses.MISSING
+            and f.default_factory is dataclasses.MISSING
+            and f.name not in values
+        ]
+        field_name = missing[0] if missing else "?"
+        raise renamed(where, ConfigError(field_name, None, "this key (it is required)")) from e
+    except ConfigError as e:
+        raise renamed(where, e) from e
