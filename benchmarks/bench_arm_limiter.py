@@ -227,12 +227,12 @@ def main() -> None:
 
     # the adjuster alone against exact solvers on the same rows and requests
     ctrl, _records, _at, _bt = results["euclidean"]
-    adjuster = ctrl.adjuster
+    adjuster = ctrl.limiter.adjuster
     P_cache = [Polytope(A, b) for A, b, *_ in cases]
     t_adj, t_daqp, errs, exact_flags, outside = [], [], [], [], 0
     for (A, b, g, request, _tau, stored), P in zip(cases, P_cache, strict=True):
         t0 = time.perf_counter()
-        adj = adjuster.adjust(A, b, g, request, stored)
+        adj = adjuster.project(A, b, g, request, stored)
         t_adj.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         ex = P.project(request).point

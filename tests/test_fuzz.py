@@ -254,7 +254,7 @@ def check(ctrl: ArmController, cmd: ArmCommand, args: dict[str, Any], spec: Any 
     fraction = ctrl.limit_fraction
     if cmd.mode == "stale":
         assert cmd.fault == "stale_model"
-        fraction *= ctrl.stale_fraction
+        fraction *= ctrl.limiter_params.stale_fraction
     else:
         assert cmd.fault is None
     margin = model_at(ctrl, q, fraction).margin(cmd.tau)

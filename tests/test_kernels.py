@@ -10,18 +10,19 @@ import pytest
 
 from steadyarm import kernels, load_robot
 from steadyarm.controller import ArmController
+from steadyarm.errors import ConfigError, SolverNotFound
 from steadyarm.limiter import MomentumObserver
 from steadyarm.limiter.contact_detector import ContactDetector, ContactThresholds
 from steadyarm.limiter.free_motion_limiter import FreeMotionLimiter
-from steadyarm.limiter.torque_adjuster import HighSpeedTorqueAdjuster
+from steadyarm.limiter.torque_adjuster import EuclideanAdjuster, TaskAdjuster
+from steadyarm.limiter.torque_rows import TorqueRows
 from steadyarm.robot import Robot
-from steadyarm.sets import Polytope
+from steadyarm.sets import HalfSpace, Polytope
 from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet
-from steadyarm.stabilizer.torque_modeler import TorqueRows
 from steadyarm.stabilizer.torque_optimizer import LowSpeedTorqueOptimizer
 
-K = kernels.compiled
-needs_kernels = pytest.mark.skipif(K is None, reason="kernels disabled or not built")
+K = kernels.built
+needs_kernels = pytest.mark.skipif(K is None, reason="kernels not built")
 
 
 def test_kernels_are_built_unless_disabled() -> None:
@@ -45,10 +46,15 @@ def base_set(robot: Robot) -> AllowableBaseWrenchSet:
     return entry.base_set
 
 
-def numpy_twin(rows: TorqueRows) -> TorqueRows:
-    twin = TorqueRows(rows.base, rows.b[rows._m : rows._m + rows._n].copy())
-    twin._kernel = None
-    return twin
+def test_backends_are_chosen_by_name() -> None:
+    assert kernels.resolve("numpy") is None
+    assert kernels.resolve("compiled") is K or K is None
+    assert "numpy" in kernels.available()
+    with pytest.raises(ConfigError, match="backend"):
+        kernels.resolve("fortran")
+    if K is None:
+        with pytest.raises(SolverNotFound, match="not built"):
+            kernels.resolve("compiled")
 
 
 @needs_kernels
@@ -56,9 +62,8 @@ def test_torque_rows_and_task_limit_match_numpy(
     robot: Robot, base_set: AllowableBaseWrenchSet
 ) -> None:
     rng = np.random.default_rng(0)
-    fast = TorqueRows(base_set, robot.torque_limits)
-    ref = numpy_twin(fast)
-    assert fast._kernel is not None and ref._kernel is None
+    fast = TorqueRows(base_set, robot.torque_limits, backend="compiled")
+    ref = TorqueRows(base_set, robot.torque_limits, backend="numpy")
     q0 = robot.pose()
     n_limited = 0
     for _ in range(300):
@@ -92,8 +97,8 @@ def test_torque_rows_and_task_limit_match_numpy(
 def test_singular_jacobian_falls_back_to_the_pseudo_inverse(
     robot: Robot, base_set: AllowableBaseWrenchSet
 ) -> None:
-    fast = TorqueRows(base_set, robot.torque_limits)
-    ref = numpy_twin(fast)
+    fast = TorqueRows(base_set, robot.torque_limits, backend="compiled")
+    ref = TorqueRows(base_set, robot.torque_limits, backend="numpy")
     t = robot.arm_terms(robot.pose())
     J = t.ee_jacobian.copy()
     J[:, 2] = 0.0  # a joint with no effect on the end effector: J^T has a zero row
@@ -115,8 +120,8 @@ def test_singular_jacobian_falls_back_to_the_pseudo_inverse(
 @needs_kernels
 def test_momentum_step_matches_numpy_on_a_moving_base() -> None:
     robot = load_robot("spot-arm")
-    fast, ref = MomentumObserver(robot, gain=40.0), MomentumObserver(robot, gain=40.0)
-    ref._kernel = None
+    fast = MomentumObserver(robot, gain=40.0, backend="compiled")
+    ref = MomentumObserver(robot, gain=40.0, backend="numpy")
     rng = np.random.default_rng(1)
     q = robot.pose()
     dq = rng.normal(size=robot.model.nv) * 0.5
@@ -140,8 +145,7 @@ def test_latches_match_numpy_with_nan_and_collision() -> None:
         on_ticks=2,
         off_ticks=4,
     )
-    fast, ref = ContactDetector(th), ContactDetector(th)
-    ref._kernel = None
+    fast, ref = ContactDetector(th, "compiled"), ContactDetector(th, "numpy")
     rng = np.random.default_rng(2)
     for k in range(3000):
         r = rng.normal(size=3) * rng.choice([0.5, 2.0, 6.0])
@@ -198,9 +202,7 @@ def test_bad_arguments_raise_clear_errors() -> None:
 
 @needs_kernels
 def test_free_motion_limit_matches_numpy(robot: Robot, base_set: AllowableBaseWrenchSet) -> None:
-    fast, ref = FreeMotionLimiter(robot), FreeMotionLimiter(robot)
-    ref._kernel = None
-    assert fast._kernel is not None
+    fast, ref = FreeMotionLimiter(robot, "compiled"), FreeMotionLimiter(robot, "numpy")
     rng = np.random.default_rng(4)
     q0 = robot.pose()
     observer = MomentumObserver(robot)
@@ -226,8 +228,7 @@ def test_free_motion_limit_matches_numpy(robot: Robot, base_set: AllowableBaseWr
 
 @needs_kernels
 def test_euclidean_adjuster_matches_numpy(robot: Robot, base_set: AllowableBaseWrenchSet) -> None:
-    fast, ref = HighSpeedTorqueAdjuster("euclidean"), HighSpeedTorqueAdjuster("euclidean")
-    ref._kernel = None
+    fast, ref = EuclideanAdjuster(backend="compiled"), EuclideanAdjuster(backend="numpy")
     optimizer = LowSpeedTorqueOptimizer("euclidean")
     rows = TorqueRows(base_set, robot.torque_limits)
     rng = np.random.default_rng(5)
@@ -244,8 +245,8 @@ def test_euclidean_adjuster_matches_numpy(robot: Robot, base_set: AllowableBaseW
             near = g + rng.normal(size=robot.n_arm) * 50.0
             stored = optimizer.optimize(Polytope(A, b), near, g)
         request = g + rng.normal(size=robot.n_arm) * rng.choice([5.0, 50.0, 500.0])
-        a = fast.adjust(A, b, g, request, stored)
-        r = ref.adjust(A, b, g, request, stored)
+        a = fast.project(A, b, g, request, stored)
+        r = ref.project(A, b, g, request, stored)
         scale = 1.0 + np.abs(r.tau).max()
         assert np.abs(a.tau - r.tau).max() <= 1e-9 * scale
         assert np.abs(a.coarse - r.coarse).max() <= 1e-9 * scale
@@ -253,3 +254,21 @@ def test_euclidean_adjuster_matches_numpy(robot: Robot, base_set: AllowableBaseW
         assert a.margin <= 1e-9 and a.margin == pytest.approx(r.margin, abs=1e-9 * scale)
         kinds["inside" if not a.adjusted else "exact" if a.exact else "inexact"] += 1
     assert kinds["inside"] >= 10 and kinds["exact"] >= 50
+
+
+@needs_kernels
+def test_coarse_step_matches_numpy() -> None:
+    fast, ref = TaskAdjuster("compiled"), TaskAdjuster("numpy")
+    rng = np.random.default_rng(6)
+    hits = 0
+    for _ in range(2000):
+        normal = rng.normal(size=6)
+        plane = HalfSpace(normal / np.linalg.norm(normal), float(rng.normal()))
+        g, request = rng.normal(size=6), rng.normal(size=6) * 3.0
+        a = fast._coarse_step(plane, g, request)
+        r = ref._coarse_step(plane, g, request)
+        assert (a is None) == (r is None)
+        if a is not None and r is not None:
+            hits += 1
+            assert np.abs(a - r).max() <= 1e-12 * (1.0 + np.abs(r).max())
+    assert 500 <= hits <= 1500

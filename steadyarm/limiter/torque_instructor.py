@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from steadyarm.robot.config import finite_float
 from steadyarm.robot.robot import Robot
+from steadyarm.validation import finite_float
 
 
 @dataclass(frozen=True)

@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import yaml
 
 from steadyarm.errors import ConfigError
+from steadyarm.validation import check_keys, finite_float, vector3
 
 TOP_LEVEL_KEYS = (
     "feet",
@@ -131,7 +131,7 @@ class RobotConfig:
         """
         if not isinstance(data, Mapping):
             raise ConfigError("config", data, "a mapping with keys " + ", ".join(TOP_LEVEL_KEYS))
-        _check_keys("config", data, TOP_LEVEL_KEYS, required=("feet", "arm_joints", "end_effector"))
+        check_keys("config", data, TOP_LEVEL_KEYS, required=("feet", "arm_joints", "end_effector"))
         feet_raw = data["feet"]
         if not isinstance(feet_raw, Sequence) or isinstance(feet_raw, str) or len(feet_raw) < 1:
             raise ConfigError("feet", feet_raw, "a non-empty list of feet")
@@ -171,7 +171,11 @@ class RobotConfig:
         if default_pose is not None and default_pose not in poses:
             raise ConfigError("default_pose", default_pose, f"one of poses {sorted(poses)}")
         stiffness_raw = data.get("leg_stiffness")
-        stiffness = None if stiffness_raw is None else _positive3("leg_stiffness", stiffness_raw)
+        stiffness = (
+            None
+            if stiffness_raw is None
+            else vector3("leg_stiffness", stiffness_raw, positive=True)
+        )
         return cls(
             leg_stiffness=stiffness,
             feet=feet,
@@ -210,54 +214,15 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-def _check_keys(
-    where: str, data: Mapping[str, Any], allowed: Sequence[str], required: Sequence[str] = ()
-) -> None:
-    for key in data:
-        if key not in allowed:
-            raise ConfigError(f"{where}.{key}", data[key], f"a known key: {', '.join(allowed)}")
-    for key in required:
-        if key not in data:
-            raise ConfigError(f"{where}.{key}", None, "this key (it is required)")
-
-
-def finite_float(where: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> float:
-    """Return ``value`` as a finite float or raise :class:`ConfigError` naming ``where``."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise ConfigError(where, value, "a number")
-    x = float(value)
-    if not math.isfinite(x):
-        raise ConfigError(where, value, "a finite number")
-    if positive and x <= 0:
-        raise ConfigError(where, value, "a number > 0")
-    if nonneg and x < 0:
-        raise ConfigError(where, value, "a number >= 0")
-    return x
-
-
-def _vector3(where: str, value: Any) -> tuple[float, float, float]:
-    if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != 3:
-        raise ConfigError(where, value, "a list of 3 numbers [m]")
-    x, y, z = (finite_float(f"{where}[{i}]", v) for i, v in enumerate(value))
-    return (x, y, z)
-
-
-def _positive3(where: str, value: Any) -> tuple[float, float, float]:
-    x, y, z = _vector3(where, value)
-    for i, v in enumerate((x, y, z)):
-        finite_float(f"{where}[{i}]", v, positive=True)
-    return (x, y, z)
-
-
 def _foot(where: str, raw: Any) -> FootConfig:
     if isinstance(raw, str):
         return FootConfig(frame=raw)
     if not isinstance(raw, Mapping):
         raise ConfigError(where, raw, "a frame name or a mapping with keys frame, offset, radius")
-    _check_keys(where, raw, FOOT_KEYS, required=("frame",))
+    check_keys(where, raw, FOOT_KEYS, required=("frame",))
     if not isinstance(raw["frame"], str):
         raise ConfigError(f"{where}.frame", raw["frame"], "a frame or body name")
-    offset = _vector3(f"{where}.offset", raw.get("offset", [0.0, 0.0, 0.0]))
+    offset = vector3(f"{where}.offset", raw.get("offset", [0.0, 0.0, 0.0]))
     radius = finite_float(f"{where}.radius", raw.get("radius", 0.0), nonneg=True)
     return FootConfig(frame=raw["frame"], offset=offset, radius=radius)
 
@@ -267,10 +232,10 @@ def _end_effector(raw: Any) -> EndEffectorConfig:
         return EndEffectorConfig(frame=raw)
     if not isinstance(raw, Mapping):
         raise ConfigError("end_effector", raw, "a frame name or a mapping with keys frame, offset")
-    _check_keys("end_effector", raw, END_EFFECTOR_KEYS, required=("frame",))
+    check_keys("end_effector", raw, END_EFFECTOR_KEYS, required=("frame",))
     if not isinstance(raw["frame"], str):
         raise ConfigError("end_effector.frame", raw["frame"], "a frame or body name")
-    offset = _vector3("end_effector.offset", raw.get("offset", [0.0, 0.0, 0.0]))
+    offset = vector3("end_effector.offset", raw.get("offset", [0.0, 0.0, 0.0]))
     return EndEffectorConfig(frame=raw["frame"], offset=offset)
 
 
@@ -288,7 +253,7 @@ def _name_to_float(where: str, raw: Any, *, positive: bool = False) -> dict[str,
 def _pose(where: str, raw: Any) -> PoseConfig:
     if not isinstance(raw, Mapping):
         raise ConfigError(where, raw, "a mapping with keys base, joints")
-    _check_keys(where, raw, POSE_KEYS)
+    check_keys(where, raw, POSE_KEYS)
     base_raw = raw.get("base")
     base: tuple[float, ...] | None = None
     if base_raw is not None:

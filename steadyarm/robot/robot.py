@@ -6,6 +6,7 @@ Configurations ``q`` use Pinocchio's ordering for the loaded model: the free-fly
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -88,71 +89,24 @@ class Robot:
             InvalidFrame: A foot or end-effector frame does not exist.
             InvalidJoint: An arm or locked joint does not exist or is not a 1-DOF joint.
         """
-        if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
-            raise RobotDescriptionError(
-                f"{name}: the first joint must be a free-flyer (floating base); "
-                f"got {model.joints[1].shortname() if model.njoints > 1 else 'none'}"
-            )
-        joint_names = [str(n) for n in model.names]
-        for j in config.locked_joints:
-            if j not in joint_names:
-                raise InvalidJoint("locked_joints", j, f"a joint of the model: {joint_names[1:]}")
-        if config.locked_joints:
-            q_ref = pin.neutral(model)
-            for j, v in config.locked_joints.items():
-                jm = model.joints[model.getJointId(j)]
-                if jm.nq != 1:
-                    raise InvalidJoint("locked_joints", j, "a 1-DOF joint")
-                q_ref[jm.idx_q] = v
-            ids = [model.getJointId(j) for j in config.locked_joints]
-            model = pin.buildReducedModel(model, ids, q_ref)
-            joint_names = [str(n) for n in model.names]
-        model.gravity.linear = GRAVITY.copy()
+        model = _reduced_model(model, config, name)
         self.model = model
         self.config = config
         self.name = name
-        frame_names = [f.name for f in model.frames]
-
-        def frame_id(field: str, fname: str) -> int:
-            if not model.existFrame(fname):
-                raise InvalidFrame(field, fname, f"a frame of the model: {frame_names}")
-            return int(model.getFrameId(fname))
-
         self.feet = tuple(
             Foot(
                 name=f.frame,
-                frame_id=frame_id(f"feet[{i}].frame", f.frame),
+                frame_id=_frame_id(model, f"feet[{i}].frame", f.frame),
                 offset=_readonly(np.array(f.offset, dtype=float)),
                 radius=f.radius,
             )
             for i, f in enumerate(config.feet)
         )
-        self.ee_frame_id = frame_id("end_effector.frame", config.end_effector.frame)
+        self.ee_frame_id = _frame_id(model, "end_effector.frame", config.end_effector.frame)
         self.ee_offset = _readonly(np.array(config.end_effector.offset, dtype=float))
-        # A frame at the end-effector point itself: its Jacobian is the point's, with no
-        # offset correction per tick.
-        ee = model.frames[self.ee_frame_id]
-        self.ee_point_frame_id = int(
-            model.addFrame(
-                pin.Frame(
-                    EE_POINT_FRAME,
-                    ee.parentJoint,
-                    self.ee_frame_id,
-                    ee.placement * pin.SE3(np.eye(3), self.ee_offset.copy()),
-                    pin.FrameType.OP_FRAME,
-                )
-            )
-        )
+        self.ee_point_frame_id = _add_point_frame(model, self.ee_frame_id, self.ee_offset)
         self.data = model.createData()
-        idx_v, idx_q = [], []
-        for j in config.arm_joints:
-            if j not in joint_names:
-                raise InvalidJoint("arm_joints", j, f"a joint of the model: {joint_names[1:]}")
-            jm = model.joints[model.getJointId(j)]
-            if jm.nv != 1:
-                raise InvalidJoint("arm_joints", j, "a 1-DOF joint")
-            idx_v.append(jm.idx_v)
-            idx_q.append(jm.idx_q)
+        idx_v, idx_q = _arm_indices(model, config.arm_joints)
         self.arm_joints = tuple(config.arm_joints)
         self.arm_v_idx = _readonly(np.array(idx_v, dtype=int))
         contiguous = idx_v == list(range(idx_v[0], idx_v[0] + len(idx_v)))
@@ -161,16 +115,7 @@ class Robot:
         )
         """The arm's velocity indices, as a slice when contiguous (views, not copies)."""
         self.arm_q_idx = _readonly(np.array(idx_q, dtype=int))
-        if config.torque_limits is not None:
-            limits = np.array([config.torque_limits[j] for j in self.arm_joints], dtype=float)
-        else:
-            limits = np.array(model.effortLimit)[self.arm_v_idx].astype(float)
-            bad = [j for j, x in zip(self.arm_joints, limits, strict=True) if not 0 < x < np.inf]
-            if bad:
-                raise ConfigError(
-                    "torque_limits", None, f"limits for {bad}: the description gives none"
-                )
-        self.torque_limits = _readonly(limits)
+        self.torque_limits = _readonly(_torque_limits(model, config, self.arm_v_idx))
         self.mass = float(pin.computeTotalMass(model))
         self._poses = {k: self._pose_q(k) for k in config.poses}
 
@@ -293,6 +238,75 @@ class ArmTerms(NamedTuple):
     com: np.ndarray
     ee_jacobian: np.ndarray
     gravity_torques: np.ndarray
+
+
+def _reduced_model(model: pin.Model, config: RobotConfig, name: str) -> pin.Model:
+    """The model with a free-flyer checked, the locked joints removed and our gravity."""
+    if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
+        raise RobotDescriptionError(
+            f"{name}: the first joint must be a free-flyer (floating base); "
+            f"got {model.joints[1].shortname() if model.njoints > 1 else 'none'}"
+        )
+    joint_names = [str(n) for n in model.names]
+    for j in config.locked_joints:
+        if j not in joint_names:
+            raise InvalidJoint("locked_joints", j, f"a joint of the model: {joint_names[1:]}")
+    if config.locked_joints:
+        q_ref = pin.neutral(model)
+        for j, v in config.locked_joints.items():
+            jm = model.joints[model.getJointId(j)]
+            if jm.nq != 1:
+                raise InvalidJoint("locked_joints", j, "a 1-DOF joint")
+            q_ref[jm.idx_q] = v
+        ids = [model.getJointId(j) for j in config.locked_joints]
+        model = pin.buildReducedModel(model, ids, q_ref)
+    model.gravity.linear = GRAVITY.copy()
+    return model
+
+
+def _frame_id(model: pin.Model, field: str, name: str) -> int:
+    if not model.existFrame(name):
+        raise InvalidFrame(field, name, f"a frame of the model: {[f.name for f in model.frames]}")
+    return int(model.getFrameId(name))
+
+
+def _add_point_frame(model: pin.Model, frame_id: int, offset: np.ndarray) -> int:
+    """A frame at the end-effector point itself: its Jacobian is the point's, no offset per tick."""
+    ee = model.frames[frame_id]
+    frame = pin.Frame(
+        EE_POINT_FRAME,
+        ee.parentJoint,
+        frame_id,
+        ee.placement * pin.SE3(np.eye(3), offset.copy()),
+        pin.FrameType.OP_FRAME,
+    )
+    return int(model.addFrame(frame))
+
+
+def _arm_indices(model: pin.Model, arm_joints: Sequence[str]) -> tuple[list[int], list[int]]:
+    """Velocity and configuration indices of the arm joints, each checked to be 1-DOF."""
+    joint_names = [str(n) for n in model.names]
+    idx_v, idx_q = [], []
+    for j in arm_joints:
+        if j not in joint_names:
+            raise InvalidJoint("arm_joints", j, f"a joint of the model: {joint_names[1:]}")
+        jm = model.joints[model.getJointId(j)]
+        if jm.nv != 1:
+            raise InvalidJoint("arm_joints", j, "a 1-DOF joint")
+        idx_v.append(jm.idx_v)
+        idx_q.append(jm.idx_q)
+    return idx_v, idx_q
+
+
+def _torque_limits(model: pin.Model, config: RobotConfig, arm_v_idx: np.ndarray) -> np.ndarray:
+    """The configured torque limits [N m], else the description's effort limits."""
+    if config.torque_limits is not None:
+        return np.array([config.torque_limits[j] for j in config.arm_joints], dtype=float)
+    limits = np.array(model.effortLimit)[arm_v_idx].astype(float)
+    bad = [j for j, x in zip(config.arm_joints, limits, strict=True) if not 0 < x < np.inf]
+    if bad:
+        raise ConfigError("torque_limits", None, f"limits for {bad}: the description gives none")
+    return limits
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:

@@ -164,9 +164,12 @@ def _slsqp_project(model: ConvexSet, request: np.ndarray, g: np.ndarray) -> np.n
         cons = {"type": "ineq", "fun": lambda x: np.array([-model.margin(x)])}
     # the objective scaled to O(1) at the start, so that ftol means the same for any request
     scale = max(float((g - request) @ (g - request)), 1e-12)
+    # started at the task projection (feasible, and nearer than g): from g itself SLSQP ran out
+    # of iterations on a spot-arm ellipsoid
+    start = g + min(1.0, model.ray_limit(g, request - g)) * (request - g)
     res = minimize(
         lambda x: 0.5 * float((x - request) @ (x - request)) / scale,
-        g.copy(),
+        start,
         jac=lambda x: (x - request) / scale,
         constraints=[cons],
         method="SLSQP",
