@@ -22,7 +22,7 @@ from typing import Any
 
 from steadyarm.errors import ConfigError
 from steadyarm.kernels import BACKENDS
-from steadyarm.limiter.contact_detector import ContactThresholds
+from steadyarm.limiter.observers.contact_detector import ContactThresholds
 from steadyarm.validation import (
     boolean,
     check_keys,

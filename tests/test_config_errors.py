@@ -24,7 +24,7 @@ from steadyarm import (
     torque_limit_model,
 )
 from steadyarm.controller import ArmController
-from steadyarm.limiter.contact_detector import ContactThresholds
+from steadyarm.limiter.observers.contact_detector import ContactThresholds
 from steadyarm.robot import RobotConfig
 from steadyarm.robot.builtin import builtin_paths
 

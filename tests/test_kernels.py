@@ -12,8 +12,8 @@ from steadyarm import kernels, load_robot
 from steadyarm.controller import ArmController
 from steadyarm.errors import ConfigError, SolverNotFound
 from steadyarm.limiter import MomentumObserver
-from steadyarm.limiter.contact_detector import ContactDetector, ContactThresholds
 from steadyarm.limiter.free_motion_limiter import FreeMotionLimiter
+from steadyarm.limiter.observers.contact_detector import ContactDetector, ContactThresholds
 from steadyarm.limiter.torque_adjuster import EuclideanAdjuster, TaskAdjuster
 from steadyarm.limiter.torque_rows import TorqueRows
 from steadyarm.robot import Robot

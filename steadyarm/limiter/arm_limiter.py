@@ -31,10 +31,10 @@ import numpy as np
 from steadyarm import kernels
 from steadyarm.diagnostics import FaultLog
 from steadyarm.errors import ConfigError
-from steadyarm.limiter.contact_detector import ContactDetector, ContactThresholds
 from steadyarm.limiter.free_motion_limiter import FreeMotionLimiter
+from steadyarm.limiter.observers.contact_detector import ContactDetector, ContactThresholds
+from steadyarm.limiter.observers.torque_observer import OBSERVERS, TorqueObserver, make_observer
 from steadyarm.limiter.torque_adjuster import Adjustment, make_adjuster
-from steadyarm.limiter.torque_observer import OBSERVERS, TorqueObserver, make_observer
 from steadyarm.limiter.torque_rows import TorqueRows
 from steadyarm.limiter.torque_selector import TorqueSelector
 from steadyarm.params import LimiterParams

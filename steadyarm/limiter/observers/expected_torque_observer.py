@@ -30,7 +30,11 @@ import numpy as np
 import pinocchio as pin
 
 from steadyarm.errors import ConfigError
-from steadyarm.limiter.torque_observer import TorqueObserver, per_joint_values, register_observer
+from steadyarm.limiter.observers.torque_observer import (
+    TorqueObserver,
+    per_joint_values,
+    register_observer,
+)
 from steadyarm.robot import Robot
 
 
@@ -145,7 +149,7 @@ def _lowpass_gain(cutoff: np.ndarray, dt: float) -> np.ndarray:
 class ExpectedTorqueObserver(TorqueObserver):
     """Residual between model-expected and commanded arm torques, low-pass filtered ([0050]).
 
-    The sign is the same as :class:`~steadyarm.limiter.momentum_observer.MomentumObserver`'s:
+    The sign is the same as :class:`~steadyarm.limiter.observers.MomentumObserver`'s:
     ``tau_fil = tau_exp - tau_com`` estimates the external torque on the joints. A step of
     external torque reaches the residual through both filters in series (time constants
     ``1 / (2 pi cutoff)`` and ``1 / (2 pi accel_cutoff)``).

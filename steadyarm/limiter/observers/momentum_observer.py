@@ -28,7 +28,11 @@ import numpy as np
 import pinocchio as pin
 
 from steadyarm import kernels
-from steadyarm.limiter.torque_observer import TorqueObserver, per_joint_values, register_observer
+from steadyarm.limiter.observers.torque_observer import (
+    TorqueObserver,
+    per_joint_values,
+    register_observer,
+)
 from steadyarm.robot import Robot
 
 
