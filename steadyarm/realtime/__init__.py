@@ -1,22 +1,26 @@
 """Real-time runner: base stabilizer and arm limiter as separate loops at their own rates.
 
+- :mod:`~steadyarm.realtime.config`: what to build (:class:`ControllerSpec`) and the rates
+  (:class:`RealtimeConfig`);
+- :mod:`~steadyarm.realtime.pacing`: tick slots, :func:`sleep_until`, SCHED_FIFO;
+- :mod:`~steadyarm.realtime.channel`: the seqlock shared-memory channel and its messages;
+- :mod:`~steadyarm.realtime.base_loop`: the base stabilizer in a process or a thread;
+- :mod:`~steadyarm.realtime.request_source`: the application's requests;
+- :mod:`~steadyarm.realtime.log_backend`: a recorded log as the arm;
+- :mod:`~steadyarm.realtime.stats`: timing and the run's report;
+- :mod:`~steadyarm.realtime.runner`: :class:`RealtimeRunner`, the fast loop.
+
 The MuJoCo backend (:mod:`steadyarm.realtime.mujoco_backend`) needs the ``sim`` extra and is not
 imported here.
 """
 
-from steadyarm.realtime.runner import (
-    ControllerSpec,
-    ImpedanceRequest,
-    LogBackend,
-    LoopStats,
-    RealtimeConfig,
-    RealtimeReport,
-    RealtimeRunner,
-    RequestSource,
-    SeqlockChannel,
-    save_log,
-    sleep_until,
-)
+from steadyarm.realtime.channel import SeqlockChannel
+from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
+from steadyarm.realtime.log_backend import LogBackend, save_log
+from steadyarm.realtime.pacing import sleep_until
+from steadyarm.realtime.request_source import ImpedanceRequest, RequestSource
+from steadyarm.realtime.runner import RealtimeRunner
+from steadyarm.realtime.stats import LoopStats, RealtimeReport
 
 __all__ = [
     "ControllerSpec",

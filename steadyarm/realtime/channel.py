@@ -1,0 +1,184 @@
+"""The handoff between the two processes: a seqlock channel and the messages it carries.
+
+:class:`SeqlockChannel` moves bytes without blocking. The writer makes the slot's sequence number
+odd, writes the payload and its CRC-32, makes the sequence even, then publishes the slot's
+message number; the reader takes the published slot, copies it and keeps the copy only when the
+sequence was even and unchanged across the copy and the CRC matches. A torn read is thrown away
+(and counted) and the previous message stays in use, so the fast loop never waits and never
+unpickles a half-written entry. Two slots alternate, so the writer is almost never in the slot
+the reader wants. 8-byte aligned stores are atomic and stay in order on x86-64 (total store
+order); the CRC also catches a reordered read on a weaker CPU.
+
+Two kinds of message cross it: the fast loop's newest configuration and request towards the
+base stabilizer (:class:`StateCodec`, raw floats), and the base stabilizer's updates back
+(:func:`encode_update` / :func:`decode_update`: a pickled
+:class:`~steadyarm.stabilizer.storage.StoredModel` or a fault notice).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import pickle
+import zlib
+from typing import Any
+
+import numpy as np
+
+from steadyarm.controller import BaseUpdate
+from steadyarm.errors import ConfigError
+from steadyarm.stabilizer.storage import StoredModel
+
+_HEADER = 64  # bytes per header: published count, or a slot's seq, length, crc
+
+MODEL_CAPACITY = 4 * 1024 * 1024
+"""Payload bytes per slot of the model channel [B]; a spot-arm entry pickles to about 90 kB."""
+
+
+class SeqlockChannel:
+    """One writer, one reader, latest value only, in shared memory; neither side ever waits.
+
+    Layout: a header (message count), then two slots, each a header (sequence, length,
+    CRC-32) and ``capacity`` payload bytes. See the module docstring for the protocol.
+    """
+
+    def __init__(self, buffer: Any, capacity: int) -> None:
+        """Wrap ``buffer`` (a ``multiprocessing`` RawArray of :meth:`size` bytes).
+
+        Args:
+            buffer: The shared bytes.
+            capacity: Payload bytes per slot [B].
+
+        Raises:
+            ConfigError: ``buffer`` is smaller than :meth:`size` of ``capacity``.
+        """
+        self.capacity = int(capacity)
+        raw = np.frombuffer(buffer, dtype=np.uint8)
+        if raw.size < self.size(capacity):
+            raise ConfigError("buffer", raw.size, f"at least {self.size(capacity)} bytes")
+        self._raw = raw
+        self._published = raw[:8].view(np.uint64)
+        self._slots = []
+        for i in range(2):
+            off = _HEADER + i * (_HEADER + self.capacity)
+            header = raw[off : off + 24].view(np.uint64)  # seq, length, crc
+            payload = raw[off + _HEADER : off + _HEADER + self.capacity]
+            self._slots.append((header, payload))
+        self._written = int(self._published[0])
+        self._read = 0
+        self.torn_reads = 0
+
+    @staticmethod
+    def size(capacity: int) -> int:
+        """Bytes of shared memory for ``capacity`` payload bytes per slot [B]."""
+        return _HEADER + 2 * (_HEADER + int(capacity))
+
+    @classmethod
+    def create(cls, capacity: int, ctx: Any = None) -> tuple[SeqlockChannel, Any]:
+        """A new channel and its RawArray (pass the RawArray to the other process).
+
+        Args:
+            capacity: Payload bytes per slot [B].
+            ctx: A multiprocessing context; the default one when None.
+        """
+        raw = (ctx or mp).RawArray("B", cls.size(capacity))
+        return cls(raw, capacity), raw
+
+    def write(self, data: bytes) -> bool:
+        """Publish ``data`` (single writer). Returns False, writing nothing, when it is too big."""
+        n = len(data)
+        if n > self.capacity:
+            return False
+        k = self._written + 1
+        header, payload = self._slots[k % 2]
+        header[0] += 1  # odd: the slot is being written
+        payload[:n] = np.frombuffer(data, dtype=np.uint8)
+        header[1] = n
+        header[2] = zlib.crc32(data)
+        header[0] += 1  # even: the slot is complete
+        self._published[0] = k
+        self._written = k
+        return True
+
+    def read(self) -> bytes | None:
+        """The newest complete message if it is new since the last read, else None; never waits."""
+        k = int(self._published[0])
+        if k == self._read:
+            return None
+        header, payload = self._slots[k % 2]
+        s1 = int(header[0])
+        if s1 % 2:
+            self.torn_reads += 1
+            return None
+        n = min(int(header[1]), self.capacity)
+        crc = int(header[2])
+        data = payload[:n].tobytes()
+        if int(header[0]) != s1 or zlib.crc32(data) != crc:
+            self.torn_reads += 1
+            return None
+        self._read = k
+        return data
+
+
+class StateCodec:
+    """The fast loop's newest state for the base stabilizer as one message of floats.
+
+    Layout (float64): run time [s], configuration q (nq,), a request flag (1.0: a request
+    follows), request (n_arm,) [N m].
+    """
+
+    def __init__(self, nq: int, n_arm: int) -> None:
+        """Messages for a robot with ``nq`` configuration entries and ``n_arm`` arm joints."""
+        self.nq, self.n_arm = nq, n_arm
+        self._buf = np.zeros(1 + nq + 1 + n_arm)
+
+    @property
+    def size(self) -> int:
+        """Bytes of one message [B]."""
+        return 8 * len(self._buf)
+
+    def encode(self, t: float, q: np.ndarray | None, request: np.ndarray) -> bytes:
+        """The message for run time ``t`` [s], ``q`` (None: the last one given) and ``request``.
+
+        A request of the wrong shape is sent as none (the base ticks without it).
+        """
+        buf, nq = self._buf, self.nq
+        buf[0] = t
+        if q is not None:
+            buf[1 : 1 + nq] = q
+        if request.shape == (self.n_arm,):
+            buf[1 + nq] = 1.0
+            buf[2 + nq :] = request
+        else:
+            buf[1 + nq] = 0.0
+        return buf.tobytes()
+
+    def decode(self, data: bytes) -> tuple[np.ndarray, np.ndarray | None]:
+        """Configuration and request (None when none was sent) of a message, as copies."""
+        nq = self.nq
+        v = np.frombuffer(data, dtype=float)
+        request = v[2 + nq :].copy() if v[1 + nq] > 0.5 else None
+        return v[1 : 1 + nq].copy(), request
+
+
+def encode_update(update: BaseUpdate, entry: StoredModel | None) -> bytes:
+    """A base tick's result as a message: its stored ``entry``, or a fault notice without one."""
+    if entry is not None:
+        return _dumps(("entry", entry))
+    return encode_fault(update.time, update.fault or "no_allowable_set")
+
+
+def encode_fault(time: float, reason: str) -> bytes:
+    """A fault notice made at base time ``time`` [s] with reason code ``reason``."""
+    return _dumps(("fault", (time, reason)))
+
+
+def decode_update(data: bytes) -> tuple[StoredModel | None, tuple[float, str] | None]:
+    """The ``(entry, fault)`` pair of a message, as ``ArmController.receive_base_update`` takes."""
+    kind, payload = pickle.loads(data)
+    if kind == "entry":
+        return payload, None
+    return None, payload
+
+
+def _dumps(msg: tuple[str, Any]) -> bytes:
+    return pickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)

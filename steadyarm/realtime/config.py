@@ -1,0 +1,135 @@
+"""What a real-time run builds and its pacing: :class:`ControllerSpec`, :class:`RealtimeConfig`.
+
+Both are frozen and picklable: the spec crosses into the base stabilizer's process, where that
+loop builds its own controller from it, so both loops run on the same parameters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from steadyarm.controller import ArmController
+from steadyarm.errors import ConfigError
+from steadyarm.params import LimiterParams, StanceParams, split_fields
+from steadyarm.robot import Robot, load_robot
+from steadyarm.validation import choice, finite_float, integer
+
+BASE_MODES = ("process", "thread")
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """How to build the robot and an :class:`ArmController`, in this process or another one.
+
+    Attributes:
+        robot: Built-in robot name or path of a URDF/MJCF description.
+        config: YAML configuration path (required for a description path).
+        stance: What the base evaluator [0038] assumes of the feet and the ground; default
+            friction 0.6 [-], minimum normal force 15 N.
+        limiter: How the arm controller limits (default :class:`LimiterParams`).
+    """
+
+    robot: str | Path = "spot-arm"
+    config: str | Path | None = None
+    stance: StanceParams = field(default_factory=lambda: StanceParams(0.6, 15.0))
+    limiter: LimiterParams = field(default_factory=LimiterParams)
+
+    def __post_init__(self) -> None:
+        """Check the parameter types (their values were checked when they were built).
+
+        Raises:
+            ConfigError: ``stance`` or ``limiter`` is not of its type.
+        """
+        for name, cls in (("stance", StanceParams), ("limiter", LimiterParams)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(name, getattr(self, name), f"a {cls.__name__}")
+
+    @classmethod
+    def from_fields(
+        cls, robot: str | Path = "spot-arm", config: str | Path | None = None, **fields: Any
+    ) -> ControllerSpec:
+        """A spec from parameter fields given one by one (``friction=0.6, projection="task"``).
+
+        Args:
+            robot: As :attr:`robot`.
+            config: As :attr:`config`.
+            **fields: Fields of :class:`StanceParams` and :class:`LimiterParams`
+                (``friction`` and ``min_normal_force`` are required).
+
+        Raises:
+            ConfigError: A field of neither type, a missing stance field, or a bad value.
+        """
+        stance, limiter = split_fields(None, None, fields)
+        return cls(robot, config, stance, limiter)
+
+    def load_robot(self) -> Robot:
+        """Load the robot (a fresh Pinocchio model and data)."""
+        return load_robot(self.robot, self.config)
+
+    def build(self, robot: Robot | None = None) -> ArmController:
+        """Build a controller on ``robot`` (a freshly loaded one when None)."""
+        return ArmController(
+            robot if robot is not None else self.load_robot(), self.stance, self.limiter
+        )
+
+
+@dataclass(frozen=True)
+class RealtimeConfig:
+    """Rates and pacing of :class:`~steadyarm.realtime.runner.RealtimeRunner`.
+
+    Attributes:
+        arm_hz: Arm limiter rate [Hz].
+        base_hz: Base stabilizer rate [Hz], at most ``arm_hz``.
+        duration: Length of the run [s].
+        base_mode: ``"process"`` or ``"thread"`` (see :mod:`steadyarm.realtime.base_loop`).
+        spin: Busy-wait before each arm slot after the sleep [s], 0 <= spin < one arm
+            period; None (the default): the fast loop never sleeps, except with
+            ``base_mode="thread"`` (the base thread would starve) or a ``priority`` (Linux
+            throttles a SCHED_FIFO task that never sleeps: 50 ms of every second), where it
+            sleeps as with 0.3 ms. Measured on a 2-core VM,
+            sleeping between ticks let the core go cold: ``arm_tick`` took 70 us median
+            instead of 41 us and 12% of the deadlines were missed instead of 0.3%. The
+            base stabilizer always sleeps until 0.3 ms before its slot.
+        switch_interval: Interpreter switch interval while running (``sys.setswitchinterval``)
+            [s]; None keeps Python's (5 ms). Matters for ``base_mode="thread"``.
+        priority: SCHED_FIFO priority for the fast loop (1-99), None to keep the normal
+            scheduler; needs the right to set it (the report says whether it was granted).
+        warmup_ticks: Arm ticks run before the clock starts (caches, first model) [-].
+        record: Keep every arm tick's torque and timing in the report.
+    """
+
+    arm_hz: float = 1000.0
+    base_hz: float = 200.0
+    duration: float = 1.0
+    base_mode: str = "process"
+    spin: float | None = None
+    switch_interval: float | None = None
+    priority: int | None = None
+    warmup_ticks: int = 20
+    record: bool = False
+
+    def __post_init__(self) -> None:
+        """Check every field.
+
+        Raises:
+            ConfigError: A field is out of range; the message names it.
+        """
+        arm_hz = finite_float("arm_hz", self.arm_hz, positive=True)
+        base_hz = finite_float("base_hz", self.base_hz, positive=True)
+        if base_hz > arm_hz:
+            raise ConfigError("base_hz", self.base_hz, f"a rate <= arm_hz = {arm_hz:g} Hz")
+        finite_float("duration", self.duration, positive=True)
+        choice("base_mode", self.base_mode, BASE_MODES)
+        if self.spin is not None:
+            spin = finite_float("spin", self.spin, nonneg=True)
+            if spin >= 1.0 / arm_hz:
+                raise ConfigError(
+                    "spin", self.spin, f"None or a time < one arm period {1.0 / arm_hz:g} s"
+                )
+        if self.switch_interval is not None:
+            finite_float("switch_interval", self.switch_interval, positive=True)
+        if self.priority is not None and integer("priority", self.priority, minimum=1) > 99:
+            raise ConfigError("priority", self.priority, "None or an int in 1..99")
+        integer("warmup_ticks", self.warmup_ticks, minimum=0)

@@ -1,0 +1,56 @@
+"""Seqlock channel and its messages: only complete, new messages get through, unchanged."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from steadyarm.controller import BaseUpdate
+from steadyarm.realtime import SeqlockChannel
+from steadyarm.realtime.channel import StateCodec, decode_update, encode_fault, encode_update
+from tests.realtime.logs import Q0, ROBOT
+
+
+def test_seqlock_roundtrip_and_torn_reads() -> None:
+    """Only complete, new messages are read; a slot being written or corrupted is skipped."""
+    chan, raw = SeqlockChannel.create(64)
+    reader = SeqlockChannel(raw, 64)
+    assert reader.read() is None
+    assert chan.write(b"first") and reader.read() == b"first"
+    assert reader.read() is None  # nothing new
+    assert chan.write(b"second") and chan.write(b"third")
+    assert reader.read() == b"third"  # latest only
+    assert not chan.write(b"x" * 65)  # too big: nothing written
+    chan.write(b"fourth")
+    header, payload = reader._slots[chan._written % 2]
+    header[0] += 1  # the writer is inside the slot
+    assert reader.read() is None and reader.torn_reads == 1
+    header[0] += 1  # done, but the payload was changed under the reader (CRC mismatch)
+    payload[0] ^= 0xFF
+    assert reader.read() is None and reader.torn_reads == 2
+    chan.write(b"fifth")
+    assert reader.read() == b"fifth"
+
+
+def test_state_codec_roundtrip() -> None:
+    """Configuration and request come back as sent; a wrong-size request comes back as None."""
+    codec = StateCodec(ROBOT.model.nq, ROBOT.n_arm)
+    request = np.arange(ROBOT.n_arm, dtype=float)
+    data = codec.encode(0.25, Q0, request)
+    assert len(data) == codec.size
+    q, got = codec.decode(data)
+    np.testing.assert_array_equal(q, Q0)
+    assert got is not None
+    np.testing.assert_array_equal(got, request)
+    q, got = codec.decode(codec.encode(0.5, None, np.zeros(2)))
+    np.testing.assert_array_equal(q, Q0)  # the last q given is kept
+    assert got is None
+
+
+def test_fault_notices_roundtrip() -> None:
+    """A failed base tick crosses as (time, reason); an unnamed fault as no_allowable_set."""
+    assert decode_update(encode_fault(1.5, "payload_too_large")) == (
+        None,
+        (1.5, "payload_too_large"),
+    )
+    update = BaseUpdate(2.0, None, None, None)
+    assert decode_update(encode_update(update, None)) == (None, (2.0, "no_allowable_set"))
