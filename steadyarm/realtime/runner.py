@@ -152,15 +152,11 @@ class RealtimeRunner:
         transmit = self.transmitter.transmit
         period, spin, t0 = slots.period, self._arm_spin(), slots.t0
         unknown_mode = MODE_CODES["safe"]
-        compute, lateness, modes, taus = (
-            samples.compute,
-            samples.lateness,
-            samples.modes,
-            samples.taus,
-        )
+        compute, lateness = samples.compute, samples.lateness
         tick_time, backend_time = samples.arm_tick, samples.backend
+        modes, taus, capacity = samples.modes, samples.taus, len(samples)
         all_finite, adjusted, last_time, n = True, 0, math.nan, 0
-        while n < len(samples):
+        while n < capacity:
             slot = slots.wait(spin)
             if slot is None:
                 break
