@@ -12,14 +12,21 @@ from steadyarm.controller import ArmController
 from steadyarm.limiter.torque_transmitter import ArmState, RecordingArm, TorqueTransmitter
 from steadyarm.sets import Polytope
 from steadyarm.stabilizer.torque_modeler import joint_torque_rows
+from tests.conftest import BACKENDS
 
 ROBOT = load_robot("spot-arm")
 Q0 = ROBOT.pose()
 DQ0 = np.zeros(ROBOT.model.nv)
 
 
-def controller(**kw: object) -> ArmController:
-    return ArmController(ROBOT, friction=0.6, min_normal_force=15.0, **kw)  # type: ignore[arg-type]
+def controller(backend: str = "auto", **kw: object) -> ArmController:
+    return ArmController(
+        ROBOT,
+        friction=0.6,
+        min_normal_force=15.0,
+        backend=backend,
+        **kw,  # type: ignore[arg-type]
+    )
 
 
 def model_at(ctrl: ArmController, q: np.ndarray) -> tuple[Polytope, np.ndarray]:
@@ -39,9 +46,9 @@ def model_at(ctrl: ArmController, q: np.ndarray) -> tuple[Polytope, np.ndarray]:
     return Polytope(A, b), s.gravity_torques
 
 
-def test_method_400_adjusts_a_second_request_with_the_stored_optimum() -> None:
+def test_method_400_adjusts_a_second_request_with_the_stored_optimum(backend: str) -> None:
     """FIG. 4: model, first request optimized, second request at a second pose adjusted, sent."""
-    ctrl = controller(projection="euclidean")
+    ctrl = controller(backend, projection="euclidean")
     g = ROBOT.evaluate(Q0).gravity_torques
     first = g + np.array([60.0, -30.0, 20.0, 5.0, 5.0, 2.0])
     update = ctrl.base_tick(Q0, first, t=0.0)  # 402-406
@@ -58,9 +65,9 @@ def test_method_400_adjusts_a_second_request_with_the_stored_optimum() -> None:
     assert np.array_equal(arm.sent[-1], cmd.tau)
 
 
-def test_method_500_passes_free_motion_and_limits_contact() -> None:
+def test_method_500_passes_free_motion_and_limits_contact(backend: str) -> None:
     """FIG. 5: without contact the request is executed; with contact it is adjusted."""
-    ctrl = controller(free_motion_limit=False)
+    ctrl = controller(backend, free_motion_limit=False)
     g = ROBOT.evaluate(Q0).gravity_torques
     ctrl.base_tick(Q0, None, t=0.0)
     big = g + np.array([60.0, -30.0, 20.0, 5.0, 5.0, 2.0])
@@ -71,9 +78,9 @@ def test_method_500_passes_free_motion_and_limits_contact() -> None:
     assert touch.adjusted and P.margin(touch.tau) <= 1e-9 and P.margin(big) > 0
 
 
-def test_observer_detects_contact_and_the_request_is_limited() -> None:
+def test_observer_detects_contact_and_the_request_is_limited(backend: str) -> None:
     """With no contact stated, a persistent external torque switches the selector to adjust."""
-    ctrl = controller()
+    ctrl = controller(backend)
     g = ROBOT.evaluate(Q0).gravity_torques
     ctrl.base_tick(Q0, None, t=0.0)
     request = g + np.array([60.0, -30.0, 20.0, 5.0, 5.0, 2.0])
@@ -92,12 +99,13 @@ def test_observer_detects_contact_and_the_request_is_limited() -> None:
     size=st.floats(0, 300),
     drift=st.lists(st.floats(-0.05, 0.05), min_size=6, max_size=6).map(np.array),
     projection=st.sampled_from(["task", "euclidean"]),
+    backend=st.sampled_from(BACKENDS),
 )
 def test_every_contact_output_is_inside_the_model(
-    direction: np.ndarray, size: float, drift: np.ndarray, projection: str
+    direction: np.ndarray, size: float, drift: np.ndarray, projection: str, backend: str
 ) -> None:
     """In contact, arm_tick's torque is inside the model of the current pose."""
-    ctrl = CONTROLLERS[projection]
+    ctrl = CONTROLLERS[projection, backend]
     q = Q0.copy()
     q[ROBOT.arm_q_idx] += drift
     P, g = model_at(ctrl, q)
@@ -109,7 +117,7 @@ def test_every_contact_output_is_inside_the_model(
         assert np.array_equal(cmd.tau, request)
 
 
-CONTROLLERS = {p: controller(projection=p) for p in ("task", "euclidean")}
+CONTROLLERS = {(p, b): controller(b, projection=p) for p in ("task", "euclidean") for b in BACKENDS}
 for _c in CONTROLLERS.values():
     _c.base_tick(Q0, ROBOT.evaluate(Q0).gravity_torques + 50.0, t=0.0)
 
@@ -126,9 +134,9 @@ for _c in CONTROLLERS.values():
         {"dt": -1.0},
     ],
 )
-def test_bad_tick_input_gives_safe_torque_and_fault(bad: dict[str, object]) -> None:
+def test_bad_tick_input_gives_safe_torque_and_fault(bad: dict[str, object], backend: str) -> None:
     """NaN/Inf/wrong-sized input never raises: finite safe torque, fault flagged and counted."""
-    ctrl = controller()
+    ctrl = controller(backend)
     g = ROBOT.evaluate(Q0).gravity_torques
     ctrl.base_tick(Q0, None, t=0.0)
     ctrl.arm_tick(Q0, DQ0, g, g, contact=True, t=0.001)
@@ -142,9 +150,9 @@ def test_bad_tick_input_gives_safe_torque_and_fault(bad: dict[str, object]) -> N
 
 
 @pytest.mark.parametrize("case", ["not numbers", "a bug inside"])
-def test_anything_raised_in_a_tick_gives_safe_torque_and_fault(case: str) -> None:
+def test_anything_raised_in_a_tick_gives_safe_torque_and_fault(case: str, backend: str) -> None:
     """An input that is not numbers, or an exception deep in the tick, never escapes it."""
-    ctrl = controller()
+    ctrl = controller(backend)
     g = ROBOT.evaluate(Q0).gravity_torques
     ctrl.base_tick(Q0, None, t=0.0)
     good = ctrl.arm_tick(Q0, DQ0, g, g, contact=True, t=0.001)
@@ -163,18 +171,18 @@ def test_anything_raised_in_a_tick_gives_safe_torque_and_fault(case: str) -> Non
     assert ctrl.diagnostics.faults["internal_error"] == 1
 
 
-def test_no_base_tick_gives_gravity_hold() -> None:
+def test_no_base_tick_gives_gravity_hold(backend: str) -> None:
     """Before any base tick the arm is held against gravity, flagged no_model."""
-    ctrl = controller()
+    ctrl = controller(backend)
     g = ROBOT.evaluate(Q0).gravity_torques
     cmd = ctrl.arm_tick(Q0, DQ0, g + 50, g, contact=True, t=0.0)
     assert cmd.fault == "no_model"
     np.testing.assert_allclose(cmd.tau, np.clip(g, -ROBOT.torque_limits, ROBOT.torque_limits))
 
 
-def test_stale_model_is_conservative_and_recovers() -> None:
+def test_stale_model_is_conservative_and_recovers(backend: str) -> None:
     """Past stale_after every request is limited harder; a new base tick clears it."""
-    ctrl = controller(stale_after=0.025)
+    ctrl = controller(backend, stale_after=0.025)
     g = ROBOT.evaluate(Q0).gravity_torques
     ctrl.base_tick(Q0, None, t=0.0)
     big = g + np.array([60.0, -30.0, 20.0, 5.0, 5.0, 2.0])

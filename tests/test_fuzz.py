@@ -41,6 +41,7 @@ from steadyarm import load_robot
 from steadyarm.controller import ArmCommand, ArmController
 from steadyarm.sets import Polytope
 from steadyarm.stabilizer.torque_modeler import joint_torque_rows
+from tests.conftest import BACKENDS
 
 LONG = os.environ.get("STEADYARM_FUZZ_LONG", "") not in ("", "0")
 LONG_TICKS = 100_000
@@ -56,10 +57,15 @@ G0 = ROBOT.evaluate(Q0).gravity_torques.copy()
 LOWER = np.asarray(ROBOT.model.lowerPositionLimit)[ROBOT.arm_q_idx]
 UPPER = np.asarray(ROBOT.model.upperPositionLimit)[ROBOT.arm_q_idx]
 
+SETTINGS: dict[str, dict[str, Any]] = {
+    "task": {"friction": 0.6, "min_normal_force": 15.0},
+    "euclidean": {"friction": 0.6, "min_normal_force": 15.0, "projection": "euclidean"},
+    "ellipsoid": {"friction": 0.5, "min_normal_force": 10.0, "kind": "ellipsoid"},
+}
 CONTROLLERS = {
-    "task": ArmController(ROBOT, friction=0.6, min_normal_force=15.0),
-    "euclidean": ArmController(ROBOT, friction=0.6, min_normal_force=15.0, projection="euclidean"),
-    "ellipsoid": ArmController(ROBOT, friction=0.5, min_normal_force=10.0, kind="ellipsoid"),
+    f"{name}/{backend}": ArmController(ROBOT, backend=backend, **kw)
+    for name, kw in SETTINGS.items()
+    for backend in BACKENDS
 }
 for _c in CONTROLLERS.values():
     _c.base_tick(Q0, G0 + 40.0, t=0.0)  # the cold build once per module
@@ -333,9 +339,9 @@ def test_base_faults_are_logged_once_and_counted(caplog: pytest.LogCaptureFixtur
     assert ctrl.arm_tick(Q0, np.zeros(NV), G0, G0, contact=True, t=0.101).fault is None
 
 
-def test_fast_free_motion_stays_within_actuator_limits() -> None:
+def test_fast_free_motion_stays_within_actuator_limits(backend: str) -> None:
     """In free motion at 10 rad/s arm speed the torque stays within the actuator limits."""
-    ctrl = CONTROLLERS["task"]
+    ctrl = CONTROLLERS[f"task/{backend}"]
     Episode(ctrl)
     rng = np.random.default_rng(0)
     worst = 0.0
