@@ -24,6 +24,7 @@ import numpy as np
 from steadyarm.diagnostics import Diagnostics, FaultLog
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.arm_limiter import ArmCommand, ArmLimiter
+from steadyarm.limiter.observers import ContactDetector, TorqueObserver
 from steadyarm.params import DEFAULT_LIMIT_FRACTION, LimiterParams, StanceParams, split_fields
 from steadyarm.robot.robot import Robot
 from steadyarm.stabilizer.base_stabilizer import BaseStabilizer, BaseUpdate
@@ -77,12 +78,12 @@ class ArmController:
         return self.limiter_params.limit_fraction
 
     @property
-    def observer(self) -> Any:
+    def observer(self) -> TorqueObserver:
         """The external torque observer 310."""
         return self.limiter.observer
 
     @property
-    def detector(self) -> Any:
+    def detector(self) -> ContactDetector:
         """The contact detector behind the observer."""
         return self.limiter.detector
 

@@ -220,4 +220,4 @@ def test_infeasible_base_falls_back_and_flags() -> None:
 def test_bad_configuration_names_the_field(kwargs: dict[str, object], field: str) -> None:
     """Constructor arguments are checked once, with the field named."""
     with pytest.raises(ConfigError, match=field):
-        controller(**kwargs)
+        controller("auto", **kwargs)

@@ -182,7 +182,7 @@ class ExpectedTorqueObserver(TorqueObserver):
         Raises:
             ConfigError: A cutoff is not positive and finite, or ``history`` has the wrong size.
         """
-        super().__init__(robot)
+        super().__init__(robot, backend=backend)
         self.cutoff = per_joint_values("cutoff", cutoff, self.n_arm)
         self.accel_cutoff = float(per_joint_values("accel_cutoff", accel_cutoff, 1)[0])
         if history is not None and history.n_arm != self.n_arm:

@@ -82,7 +82,7 @@ class MomentumObserver(TorqueObserver):
         Raises:
             ConfigError: ``gain`` is not positive and finite or has the wrong shape.
         """
-        super().__init__(robot)
+        super().__init__(robot, backend=backend)
         self.gain = per_joint_values("gain", gain, self.n_arm)
         self._model = robot.model
         self._data = robot.model.createData()  # own workspace: robot.data is shared

@@ -107,13 +107,16 @@ class TorqueObserver(abc.ABC):
     name: str = "abstract"
     """Registry name; set by :func:`register_observer`."""
 
-    def __init__(self, robot: Robot) -> None:
+    def __init__(self, robot: Robot, *, backend: str = "auto") -> None:
         """Bind the observer to ``robot``.
 
         Args:
             robot: The robot; its model must be the one ``q`` and ``dq`` refer to.
+            backend: ``"auto"``, ``"numpy"`` or ``"compiled"`` (:mod:`steadyarm.kernels`), for
+                observers with a compiled step.
         """
         self.robot = robot
+        self.backend = backend
         self.n_arm = robot.n_arm
         self._nq = robot.model.nq
         self._nv = robot.model.nv
