@@ -29,10 +29,9 @@ typecheck: $(STAMP)
 	$(BIN)/mypy
 
 pytest: $(STAMP)
+	@# the controller and fuzz tests run on each backend (tests/conftest.py), and
+	@# tests/test_kernels.py checks every compiled kernel against its NumPy reference
 	$(BIN)/pytest
-	@# the NumPy reference code the compiled kernels replace, where no C compiler is found
-	STEADYARM_NO_KERNELS=1 $(BIN)/pytest -q tests/test_kernels.py tests/limiter tests/stabilizer \
-		tests/test_controller.py tests/test_fuzz.py
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -e ".[sim,dev,bench]"

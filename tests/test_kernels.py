@@ -25,11 +25,18 @@ K = kernels.built
 needs_kernels = pytest.mark.skipif(K is None, reason="kernels not built")
 
 
-def test_kernels_are_built_unless_disabled() -> None:
+def test_kernels_are_built() -> None:
     # make test builds them (gcc is part of the machine): a silent build failure would leave
     # the 1 kHz path on the slow NumPy code
-    if os.environ.get("STEADYARM_NO_KERNELS", "") in ("", "0"):
+    if os.environ.get("STEADYARM_EXPECT_NO_KERNELS", "") in ("", "0"):
         assert K is not None, "steadyarm._kernels was not built: check the C compiler"
+
+
+def test_auto_honours_the_opt_out(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("STEADYARM_NO_KERNELS", "1")
+    assert kernels.resolve("auto") is None
+    monkeypatch.setenv("STEADYARM_NO_KERNELS", "0")
+    assert kernels.resolve("auto") is K
 
 
 @pytest.fixture(scope="module", params=["spot-arm", "b1-z1", "anymal-kinova"])
