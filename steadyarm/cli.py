@@ -1,4 +1,8 @@
-"""Command line: ``steadyarm model`` and ``steadyarm demo``."""
+"""Command line: ``steadyarm model``, ``sim``, ``demo`` and ``faults``.
+
+This module only parses: each command is a function of :mod:`steadyarm.commands`. Exit codes:
+0 ok, 1 a steadyarm error, 2 a bad command line, 3 a run the limiter should have held failed.
+"""
 
 from __future__ import annotations
 
@@ -6,43 +10,23 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from steadyarm.errors import SteadyArmError
-from steadyarm.robot import DEFAULT_ROBOT, load_robot
-from steadyarm.stabilizer.torque_modeler import KINDS, torque_limit_model
+from steadyarm.commands.exit_codes import USAGE
+from steadyarm.commands.model import DEFAULT_STANCE, run_model
+from steadyarm.errors import ConfigError
+from steadyarm.params import KINDS, MIN_FORCE_MODELS, StanceParams
+from steadyarm.robot import DEFAULT_ROBOT
 
-
-def _positive_float(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError as e:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from e
-    if not np.isfinite(x) or x < 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return x
+STANCE_OPTIONS = ("friction", "min_normal_force", "friction_sides", "min_force_model")
+"""The model command's options that are fields of :class:`~steadyarm.params.StanceParams`."""
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="steadyarm", description=__doc__)
+    p = argparse.ArgumentParser(prog="steadyarm", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
-    m = sub.add_parser("model", help="joint-torque-limit model of a robot at a pose")
-    m.add_argument("--robot", default=DEFAULT_ROBOT, help="built-in name or URDF/MJCF path")
-    m.add_argument("--config", help="YAML configuration (required for a path)")
-    pose = m.add_mutually_exclusive_group()
-    pose.add_argument("--q", help="configuration as a JSON list (Pinocchio order)")
-    pose.add_argument("--pose", help="a named pose from the configuration")
-    m.add_argument("--friction", type=_positive_float, default=0.6, help="[-] (default 0.6)")
-    m.add_argument(
-        "--min-normal-force", type=_positive_float, default=15.0, help="[N] (default 15)"
-    )
-    m.add_argument("--friction-sides", type=int, default=8, help="pyramid edges (default 8)")
-    m.add_argument("--kind", choices=KINDS, default="polytope")
-    m.add_argument("--json", action="store_true", help="print the model as JSON")
-    m.add_argument("--plot", help="write a PNG plot to this file")
+    _model_parser(sub.add_parser("model", help="joint-torque-limit model of a robot at a pose"))
     s = sub.add_parser("sim", help="run one scenario in MuJoCo")
     s.add_argument("scenario", help="scenario YAML file (or a shipped scenario's name)")
     s.add_argument("--limiter", choices=("on", "off"), help="override the scenario's limiter")
@@ -62,69 +46,76 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _model_parser(m: argparse.ArgumentParser) -> None:
+    s = DEFAULT_STANCE
+    m.add_argument("--robot", default=DEFAULT_ROBOT, help="built-in name or URDF/MJCF path")
+    m.add_argument("--config", help="YAML configuration (required for a path)")
+    pose = m.add_mutually_exclusive_group()
+    pose.add_argument("--q", help="configuration as a JSON list (Pinocchio order)")
+    pose.add_argument("--pose", help="a named pose from the configuration")
+    m.add_argument("--friction", type=float, default=s.friction, help="[-] (default 0.6)")
+    m.add_argument(
+        "--min-normal-force", type=float, default=s.min_normal_force, help="[N] (default 15)"
+    )
+    m.add_argument(
+        "--friction-sides", type=int, default=s.friction_sides, help="pyramid edges (default 8)"
+    )
+    m.add_argument(
+        "--min-force-model",
+        choices=MIN_FORCE_MODELS,
+        default=s.min_force_model,
+        help="how each foot keeps its minimum normal force (default exact)",
+    )
+    m.add_argument("--kind", choices=KINDS, default="polytope")
+    m.add_argument("--json", action="store_true", help="print the model as JSON")
+    m.add_argument("--plot", help="write a PNG plot to this file")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 1 steadyarm error, 2 usage)."""
+    """Run the CLI; returns the exit code (0 ok, 1 steadyarm error, 2 usage, 3 run failed)."""
     args = _parser().parse_args(argv)
-    try:
-        if args.command == "model":
-            return _model(args)
-        if args.command == "sim":
-            from steadyarm.sim.cli_commands import run_sim
+    if args.command == "model":
+        return _model(args)
+    # the simulation needs the sim extra (MuJoCo): imported only by the commands that run it
+    from steadyarm.commands import simulation
 
-            return run_sim(args.scenario, args.limiter, args.json_path, args.report_dir)
-        if args.command == "faults":
-            from steadyarm.sim.cli_commands import run_fault_demo
-
-            return run_fault_demo(args.report)
-        return _demo(Path(args.report), args.robots, not args.no_faults)
-    except SteadyArmError as e:
-        print(f"steadyarm: {type(e).__name__}: {e}", file=sys.stderr)
-        return 1
+    if args.command == "sim":
+        return simulation.run_sim(args.scenario, args.limiter, args.json_path, args.report_dir)
+    if args.command == "faults":
+        return simulation.run_fault_demo(args.report)
+    robots = args.robots or (simulation.DEMO_ROBOT, *simulation.OTHER_ROBOTS)
+    return simulation.run_demo(args.report, robots, faults=not args.no_faults)
 
 
 def _model(args: argparse.Namespace) -> int:
-    from steadyarm.report.model_json import model_to_json
-    from steadyarm.report.model_plot import plot_model
-
-    robot = load_robot(args.robot, args.config)
+    try:
+        stance = StanceParams(**{name: getattr(args, name) for name in STANCE_OPTIONS})
+    except ConfigError as e:
+        return _usage_error(
+            f"--{e.field.replace('_', '-')}", f"got {e.value!r}; expected {e.expected}"
+        )
+    q = None
     if args.q is not None:
         try:
             q = np.array(json.loads(args.q), dtype=float)
         except (ValueError, TypeError) as e:
-            print(f"steadyarm: --q: expected a JSON list of numbers ({e})", file=sys.stderr)
-            return 2
-    else:
-        q = robot.pose(args.pose)
-    params: dict[str, Any] = {
-        "friction": args.friction,
-        "min_normal_force_N": args.min_normal_force,
-        "friction_sides": args.friction_sides,
-        "kind": args.kind,
-    }
-    model = torque_limit_model(
-        robot,
-        q,
-        friction=args.friction,
-        min_normal_force=args.min_normal_force,
-        friction_sides=args.friction_sides,
+            return _usage_error("--q", f"expected a JSON list of numbers ({e})")
+    return run_model(
+        args.robot,
+        config=args.config,
+        q=q,
+        pose=args.pose,
+        stance=stance,
         kind=args.kind,
+        as_json=args.json,
+        plot=args.plot,
     )
-    if args.plot:
-        plot_model(model, args.plot, list(robot.arm_joints))
-    if args.json:
-        json.dump(model_to_json(robot, model, params), sys.stdout)
-        print()
-    else:
-        print(f"{robot.name}: {model.polytope.n_rows} rows; largest end-effector force [N]:")
-        for axis, v in model.ee_force_limits().items():
-            print(f"  {axis}: {v['force_N']:8.1f}  (bound by {v['binding']})")
-    return 0
 
 
-def _demo(report: Path, robots: list[str] | None, faults: bool) -> int:
-    from steadyarm.sim.cli_commands import DEMO_ROBOT, OTHER_ROBOTS, run_demo
-
-    return run_demo(report, robots or (DEMO_ROBOT, *OTHER_ROBOTS), faults=faults)
+def _usage_error(option: str, message: str) -> int:
+    """Print a bad option's value as one line on stderr; the usage exit code."""
+    print(f"steadyarm: {option}: {message}", file=sys.stderr)
+    return USAGE
 
 
 if __name__ == "__main__":

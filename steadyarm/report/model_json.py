@@ -4,10 +4,33 @@ from __future__ import annotations
 
 from typing import Any
 
+from steadyarm.params import StanceParams
 from steadyarm.robot.robot import Robot
 from steadyarm.stabilizer.torque_modeler import TorqueLimitModel
 
 SCHEMA = "steadyarm.model/1"
+
+
+def model_parameters(stance: StanceParams, kind: str | None = None) -> dict[str, Any]:
+    """The ``parameters`` object of the model JSON: the stance the model assumed, and its kind.
+
+    ``min_force_model`` is written only when it is not the default ``"exact"``, so the JSON
+    of the default model keeps the fields it always had.
+
+    Args:
+        stance: The stance the model was built with.
+        kind: The model kind (``"polytope"`` or ``"ellipsoid"``); omitted when None.
+    """
+    params: dict[str, Any] = {
+        "friction": stance.friction,
+        "min_normal_force_N": stance.min_normal_force,
+        "friction_sides": stance.friction_sides,
+    }
+    if kind is not None:
+        params["kind"] = kind
+    if stance.min_force_model != "exact":
+        params["min_force_model"] = stance.min_force_model
+    return params
 
 
 def model_to_json(

@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
+from steadyarm.report.figures import closed, plt, save_figure
 from steadyarm.sets import ConvexSet
 from steadyarm.stabilizer.torque_modeler import TorqueLimitModel
 
@@ -31,15 +29,29 @@ def slice_outline(
 
 
 def plot_model(model: TorqueLimitModel, path: str | Path, joint_names: list[str]) -> Path:
-    """Write a PNG: the support polygon with the centre of gravity, and torque-model slices."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write a PNG: the support polygon with the centre of gravity, and torque-model slices.
+
+    Args:
+        model: The model to draw.
+        path: The PNG file (folders created).
+        joint_names: The arm joints' names, for the slices' axes.
+
+    Returns:
+        ``path``.
+    """
     n = model.n_arm
     pairs = [(k, k + 1) for k in range(0, min(n - 1, 5), 2)] or [(0, 0)]
     fig, axes = plt.subplots(1, 1 + len(pairs), figsize=(4.2 * (1 + len(pairs)), 4.2))
-    ax = axes[0]
+    _draw_base(axes[0], model)
+    for ax, (i, j) in zip(axes[1:], pairs, strict=True):
+        _draw_slice(ax, model, i, j, joint_names)
+    return save_figure(fig, path, dpi=110)
+
+
+def _draw_base(ax: Any, model: TorqueLimitModel) -> None:
+    """Top view of the base: support polygon, feet, centre of gravity, end effector [m]."""
     base = model.base_set
-    poly = np.vstack([base.support_polygon, base.support_polygon[:1]])
+    poly = closed(base.support_polygon)
     ax.fill(poly[:, 0], poly[:, 1], alpha=0.2, label="support polygon")
     ax.plot(base.foot_points[:, 0], base.foot_points[:, 1], "ko", label="feet")
     ax.plot(*base.com[:2], "r*", ms=14, label="centre of gravity")
@@ -49,33 +61,31 @@ def plot_model(model: TorqueLimitModel, path: str | Path, joint_names: list[str]
     ax.set_ylabel("y [m]")
     ax.set_title("base (top view)")
     ax.legend(fontsize=7, loc="best")
+
+
+def _draw_slice(ax: Any, model: TorqueLimitModel, i: int, j: int, joint_names: list[str]) -> None:
+    """The slice of the polytope and the ellipsoid through g(q) in joints i and j [N m]."""
     g = model.gravity_torques
-    for ax, (i, j) in zip(axes[1:], pairs, strict=True):
-        for convex, style, label in (
-            (model.polytope, "-", "polytope (exact)"),
-            (model.ellipsoid, "--", "ellipsoid (inner)"),
-        ):
-            o = slice_outline(convex, g, i, j)
-            o = np.vstack([o, o[:1]])
-            ax.plot(o[:, 0], o[:, 1], style, label=label)
-        lim = model.torque_limits
-        ax.add_patch(
-            plt.Rectangle(
-                (-lim[i], -lim[j]),
-                2 * lim[i],
-                2 * lim[j],
-                fill=False,
-                ls=":",
-                color="gray",
-                label="actuator limits",
-            )
+    for convex, style, label in (
+        (model.polytope, "-", "polytope (exact)"),
+        (model.ellipsoid, "--", "ellipsoid (inner)"),
+    ):
+        o = closed(slice_outline(convex, g, i, j))
+        ax.plot(o[:, 0], o[:, 1], style, label=label)
+    lim = model.torque_limits
+    ax.add_patch(
+        plt.Rectangle(
+            (-lim[i], -lim[j]),
+            2 * lim[i],
+            2 * lim[j],
+            fill=False,
+            ls=":",
+            color="gray",
+            label="actuator limits",
         )
-        ax.plot(g[i], g[j], "k+", ms=12, label="g(q)")
-        ax.set_xlabel(f"{joint_names[i]} [N m]")
-        ax.set_ylabel(f"{joint_names[j]} [N m]")
-        ax.set_title("torque model slice through g(q)")
-        ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    )
+    ax.plot(g[i], g[j], "k+", ms=12, label="g(q)")
+    ax.set_xlabel(f"{joint_names[i]} [N m]")
+    ax.set_ylabel(f"{joint_names[j]} [N m]")
+    ax.set_title("torque model slice through g(q)")
+    ax.legend(fontsize=7, loc="best")
