@@ -204,19 +204,71 @@ def compute_metrics(
     """
     keep = trace.t >= 0
     n = int(keep.sum())
-    t = trace.t[keep]
+    base = _base_summary(trace, keep)
+    force = _force_summary(trace, keep, base.bad, nominal_direction)
+    d = force.direction
+    if limit_along is not None:
+        lim = float(limit_along(d))
+    else:
+        limits = trace.limit_along_task[keep]
+        finite = limits[np.isfinite(limits)]
+        lim = float(finite[0]) if finite.size else math.nan
+    delay, false = _contact_detection(
+        trace.t[keep], trace.true_contact[keep], trace.detected_contact[keep]
+    )
+    margin = trace.model_margin[keep]
+    violations = int(np.sum(np.nan_to_num(margin, nan=-1.0) > VIOLATION_MARGIN))
+    rtf = trace.sim_time / trace.wall_time if trace.wall_time > 0 else math.inf
+    return RunMetrics(
+        tipped=bool(base.tipped),
+        failed=bool(base.failure),
+        failure=base.failure,
+        max_tilt_deg=base.max_tilt,
+        max_foot_lift_m=base.max_lift,
+        max_foot_slip_m=base.max_slip,
+        min_foot_normal_force_N=base.min_normal,
+        max_friction_used=base.friction_used,
+        peak_ee_force_N=force.peak,
+        mean_ee_force_N=force.mean_magnitude,
+        sustained_ee_force_N=force.sustained,
+        ee_force_direction=(float(d[0]), float(d[1]), float(d[2])),
+        quasi_static_limit_N=lim,
+        limit_fraction_used=float(force.sustained / lim if lim > 0 else math.nan),
+        peak_limit_fraction=float(force.peak / lim if lim > 0 else math.nan),
+        contact_detection_delay_ms=delay,
+        false_contact_detections=false,
+        ticks=n,
+        ticks_adjusted=int(trace.adjusted[keep].sum()),
+        model_violations=violations,
+        sim_time_s=float(trace.sim_time),
+        wall_time_s=float(trace.wall_time),
+        real_time_factor=float(rtf),
+    )
+
+
+@dataclass(frozen=True)
+class _BaseSummary:
+    """What the run did to the base (see :class:`RunMetrics`); ``bad``: failed samples (n,)."""
+
+    max_tilt: float
+    max_lift: float
+    max_slip: float
+    min_normal: float
+    friction_used: float
+    tipped: bool
+    failure: tuple[str, ...]
+    bad: np.ndarray
+
+
+def _base_summary(trace: Trace, keep: np.ndarray) -> _BaseSummary:
+    n = int(keep.sum())
     tilt = trace.tilt_deg[keep]
     gap = trace.foot_gap[keep]
     slip = trace.foot_slip[keep]
     normal = trace.foot_normal[keep]
-    F = trace.ee_force[keep]
-    mag = np.linalg.norm(F, axis=1) if n else np.zeros(0)
-    true = trace.true_contact[keep]
-    det = trace.detected_contact[keep]
     max_tilt = float(tilt.max()) if n else 0.0
     max_lift = float(max(0.0, gap.max())) if n else 0.0
     max_slip = float(slip.max()) if n else 0.0
-    min_normal = float(normal.min()) if n else math.nan
     friction_used = math.nan
     if trace.foot_tangential is not None and n:
         total_t = trace.foot_tangential[keep].sum(axis=1)
@@ -224,7 +276,6 @@ def compute_metrics(
         loaded = total_n >= FRICTION_MIN_NORMAL
         if loaded.any():
             friction_used = float(np.max(total_t[loaded] / total_n[loaded]))
-    tipped = max_tilt > TIP_TILT_DEG or trace.unstable
     failure = []
     if trace.unstable:
         failure.append("unstable")
@@ -234,13 +285,43 @@ def compute_metrics(
         failure.append("slip")
     if max_lift > MAX_LIFT:
         failure.append("lift")
-    # the force that mattered: in contact, up to the first failure (after it the robot may
-    # hang on the handle or fall against the wall in any direction)
     bad = (
         (tilt > TIP_TILT_DEG) | (slip.max(axis=1) > MAX_SLIP) | (gap.max(axis=1) > MAX_LIFT)
         if n
         else np.zeros(0, dtype=bool)
     )
+    return _BaseSummary(
+        max_tilt=max_tilt,
+        max_lift=max_lift,
+        max_slip=max_slip,
+        min_normal=float(normal.min()) if n else math.nan,
+        friction_used=friction_used,
+        tipped=bool(max_tilt > TIP_TILT_DEG or trace.unstable),
+        failure=tuple(failure),
+        bad=bad,
+    )
+
+
+@dataclass(frozen=True)
+class _ForceSummary:
+    """The end-effector force of the run (see :class:`RunMetrics`); ``direction`` unit (3,)."""
+
+    direction: np.ndarray
+    peak: float
+    mean_magnitude: float
+    sustained: float
+
+
+def _force_summary(
+    trace: Trace, keep: np.ndarray, bad: np.ndarray, nominal_direction: np.ndarray
+) -> _ForceSummary:
+    n = int(keep.sum())
+    t = trace.t[keep]
+    F = trace.ee_force[keep]
+    true = trace.true_contact[keep]
+    mag = np.linalg.norm(F, axis=1) if n else np.zeros(0)
+    # the force that mattered: in contact, up to the first failure (after it the robot may
+    # hang on the handle or fall against the wall in any direction)
     upto = np.arange(n) <= (int(np.argmax(bad)) if bad.any() else n)
     if (true & upto).any():
         mean_f = F[true & upto].mean(axis=0)
@@ -253,16 +334,15 @@ def compute_metrics(
     d = d / np.linalg.norm(d)
     hold = t >= (t[-1] - HOLD_WINDOW) if n else np.zeros(0, dtype=bool)
     sustained = float((F[hold] @ d).mean()) if hold.any() else 0.0
-    if limit_along is not None:
-        quasi_static_limit = float(limit_along(d))
-    else:
-        limits = trace.limit_along_task[keep]
-        finite = limits[np.isfinite(limits)]
-        quasi_static_limit = float(finite[0]) if finite.size else math.nan
     peak = float(mag.max()) if n else 0.0
-    lim = float(quasi_static_limit)
-    frac = sustained / lim if lim > 0 else math.nan
-    peak_frac = peak / lim if lim > 0 else math.nan
+    return _ForceSummary(direction=d, peak=peak, mean_magnitude=mean_mag, sustained=sustained)
+
+
+def _contact_detection(
+    t: np.ndarray, true: np.ndarray, det: np.ndarray
+) -> tuple[float | None, int]:
+    """Detection delay after the first true contact [ms] (None: none) and false detections."""
+    n = len(t)
     delay = None
     if true.any() and det.any():
         k_true = int(np.argmax(true))
@@ -275,31 +355,4 @@ def compute_metrics(
         window = (t >= t[k] - FALSE_CONTACT_WINDOW) & (t <= t[k])
         if not true[window].any():
             false += 1
-    margin = trace.model_margin[keep]
-    violations = int(np.sum(np.nan_to_num(margin, nan=-1.0) > VIOLATION_MARGIN))
-    rtf = trace.sim_time / trace.wall_time if trace.wall_time > 0 else math.inf
-    return RunMetrics(
-        tipped=bool(tipped),
-        failed=bool(failure),
-        failure=tuple(failure),
-        max_tilt_deg=max_tilt,
-        max_foot_lift_m=max_lift,
-        max_foot_slip_m=max_slip,
-        min_foot_normal_force_N=min_normal,
-        max_friction_used=friction_used,
-        peak_ee_force_N=peak,
-        mean_ee_force_N=mean_mag,
-        sustained_ee_force_N=sustained,
-        ee_force_direction=(float(d[0]), float(d[1]), float(d[2])),
-        quasi_static_limit_N=lim,
-        limit_fraction_used=float(frac),
-        peak_limit_fraction=float(peak_frac),
-        contact_detection_delay_ms=delay,
-        false_contact_detections=false,
-        ticks=n,
-        ticks_adjusted=int(trace.adjusted[keep].sum()),
-        model_violations=violations,
-        sim_time_s=float(trace.sim_time),
-        wall_time_s=float(trace.wall_time),
-        real_time_factor=float(rtf),
-    )
+    return delay, false

@@ -33,6 +33,11 @@ _ONE_DOF = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
 
 MIN_FOOT_RADIUS = 1e-3
 """Radius given to the sphere of a point foot (radius 0 in the configuration) [m]."""
+ARM_ARMATURE = 0.02
+"""Reflected rotor inertia of every non-leg joint in the simulation (the runner's and the
+real-time backend's scenes, and the runner's Pinocchio model) [kg m^2]. Geared arm motors have it
+(a 100:1 gear turns 2e-6 kg m^2 of rotor into 0.02); without it the wrist roll (8e-4 kg m^2 of
+link) is unstable at 1 kHz under the impedance's explicit damping."""
 
 
 @dataclass(frozen=True)
@@ -292,77 +297,16 @@ def build_scene(
     for key in list(spec.keys):
         spec.delete(key)  # keyframes index the description's qpos and ctrl, which change here
     _lock_joints(spec, robot)
-    model_pin = robot.model
     leg_names = leg_joint_names(robot)
-    arm_names = set(robot.arm_joints)
-    for j in spec.joints:
-        if j.type == mujoco.mjtJoint.mjJNT_FREE:
-            continue
-        j.armature = options.leg_armature if j.name in leg_names else options.arm_armature
-        if not options.actuator_limits:
-            j.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
-    opt = spec.option
-    opt.timestep = options.timestep
-    opt.noslip_iterations = options.noslip_iterations
-    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    if not _has_floor(spec):
-        floor = spec.worldbody.add_geom()
-        floor.name = "floor"
-        floor.type = mujoco.mjtGeom.mjGEOM_PLANE
-        floor.size = [0.0, 0.0, 0.05]
-        floor.rgba = [0.3, 0.35, 0.4, 1.0]
-    for g in spec.worldbody.geoms:
-        if g.type == mujoco.mjtGeom.mjGEOM_PLANE:
-            g.friction = [options.friction, g.friction[1], g.friction[2]]
+    _set_physics(spec, options, leg_names)
+    model_pin = robot.model
     names = tuple(str(model_pin.names[i]) for i in range(2, model_pin.njoints))
-    for a in list(spec.actuators):
-        spec.delete(a)
-    for name in names:
-        act = spec.add_actuator()
-        act.name = name
-        act.target = name
-        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        act.gainprm[0] = 1.0  # motor: force = ctrl [N m or N]
-        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    _add_motors(spec, names)
     mj_model = _compile(spec, path)
     joints = _joint_map(robot, mj_model, names)
     root_id = int(mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, root.name))
-
-    # Where the configured frames sit in MuJoCo bodies: both models at the same configuration.
-    d0 = mujoco.MjData(mj_model)
-    q0 = pin.neutral(model_pin)
-    d0.qpos[:] = joints.to_mj_q(q0)
-    mujoco.mj_kinematics(mj_model, d0)
-    pin.framesForwardKinematics(model_pin, robot.data, q0)
-    body_names = [mj_model.body(i).name for i in range(mj_model.nbody)]
-
-    def locate(frame_id: int, offset: np.ndarray) -> tuple[int, np.ndarray]:
-        b = _body_of_frame(robot, frame_id, mj_model, body_names, root_id)
-        p = robot.data.oMf[frame_id].act(offset)
-        R = d0.xmat[b].reshape(3, 3)
-        return b, R.T @ (p - d0.xpos[b])
-
-    foot_specs = []
-    for i, foot in enumerate(robot.feet):
-        b, centre = locate(foot.frame_id, foot.offset)
-        radius = max(foot.radius, MIN_FOOT_RADIUS)
-        body = spec.body(body_names[b])
-        g = _find_sphere(body, centre, radius)
-        if g is None:
-            g = body.add_geom()
-            g.name = f"steadyarm_foot_{i}"
-            g.type = mujoco.mjtGeom.mjGEOM_SPHERE
-            g.size = [radius, 0.0, 0.0]
-            g.pos = centre
-            g.mass = 0.0
-            g.rgba = [0.9, 0.5, 0.1, 1.0]
-        if not g.name:
-            g.name = f"steadyarm_foot_{i}"
-        g.priority = 1
-        g.condim = options.foot_condim
-        g.friction = [options.friction, g.friction[1], g.friction[2]]
-        foot_specs.append(g.name)
+    locate = _FrameLocator(robot, mj_model, joints, root_id)
+    foot_names = _add_feet(spec, robot, options, locate)
     if not options.self_collision and path.suffix.lower() == ".urdf":
         # bit 2: robot geoms meet the floor only, never each other
         for body in spec.worldbody.find_all(mujoco.mjtObj.mjOBJ_BODY):
@@ -375,8 +319,9 @@ def build_scene(
         edit_spec(spec)
     mj_model = _compile(spec, path)
     foot_ids = np.array(
-        [mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in foot_specs], dtype=int
+        [mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in foot_names], dtype=int
     )
+    arm_names = set(robot.arm_joints)
     leg_idx = np.array([k for k, n in enumerate(names) if n in leg_names], dtype=int)
     arm_idx = np.array([names.index(n) for n in robot.arm_joints], dtype=int)
     other_idx = np.array(
@@ -398,6 +343,95 @@ def build_scene(
         arm_joint_idx=arm_idx,
         other_joint_idx=other_idx,
     )
+
+
+def _set_physics(spec: mujoco.MjSpec, options: SceneOptions, leg_names: set[str]) -> None:
+    """Armature, actuator limits, solver options, a floor when there is none, its friction."""
+    for j in spec.joints:
+        if j.type == mujoco.mjtJoint.mjJNT_FREE:
+            continue
+        j.armature = options.leg_armature if j.name in leg_names else options.arm_armature
+        if not options.actuator_limits:
+            j.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    opt = spec.option
+    opt.timestep = options.timestep
+    opt.noslip_iterations = options.noslip_iterations
+    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    if not _has_floor(spec):
+        floor = spec.worldbody.add_geom()
+        floor.name = "floor"
+        floor.type = mujoco.mjtGeom.mjGEOM_PLANE
+        floor.size = [0.0, 0.0, 0.05]
+        floor.rgba = [0.3, 0.35, 0.4, 1.0]
+    for g in spec.worldbody.geoms:
+        if g.type == mujoco.mjtGeom.mjGEOM_PLANE:
+            g.friction = [options.friction, g.friction[1], g.friction[2]]
+
+
+def _add_motors(spec: mujoco.MjSpec, names: tuple[str, ...]) -> None:
+    """Replace the description's actuators by one torque motor per joint, in ``names`` order."""
+    for a in list(spec.actuators):
+        spec.delete(a)
+    for name in names:
+        act = spec.add_actuator()
+        act.name = name
+        act.target = name
+        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        act.gainprm[0] = 1.0  # motor: force = ctrl [N m or N]
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+
+
+class _FrameLocator:
+    """Where Pinocchio frames sit in MuJoCo bodies: both models at the neutral configuration."""
+
+    def __init__(self, robot: Robot, m: mujoco.MjModel, joints: JointMap, root_id: int) -> None:
+        self.robot, self.model, self.root_id = robot, m, root_id
+        self.data = mujoco.MjData(m)
+        q0 = pin.neutral(robot.model)
+        self.data.qpos[:] = joints.to_mj_q(q0)
+        mujoco.mj_kinematics(m, self.data)
+        pin.framesForwardKinematics(robot.model, robot.data, q0)
+        self.body_names = [m.body(i).name for i in range(m.nbody)]
+
+    def __call__(self, frame_id: int, offset: np.ndarray) -> tuple[int, np.ndarray]:
+        """MuJoCo body of a frame and the point ``offset`` [m] (frame axes) in that body [m]."""
+        d = self.data
+        b = _body_of_frame(self.robot, frame_id, self.model, self.body_names, self.root_id)
+        p = self.robot.data.oMf[frame_id].act(offset)
+        R = d.xmat[b].reshape(3, 3)
+        return b, R.T @ (p - d.xpos[b])
+
+
+def _add_feet(
+    spec: mujoco.MjSpec, robot: Robot, options: SceneOptions, locate: _FrameLocator
+) -> list[str]:
+    """A contact sphere at each configured foot (the description's own when it has one there).
+
+    Returns:
+        The names of the foot geoms, in ``robot.feet`` order.
+    """
+    names = []
+    for i, foot in enumerate(robot.feet):
+        b, centre = locate(foot.frame_id, foot.offset)
+        radius = max(foot.radius, MIN_FOOT_RADIUS)
+        body = spec.body(locate.body_names[b])
+        g = _find_sphere(body, centre, radius)
+        if g is None:
+            g = body.add_geom()
+            g.name = f"steadyarm_foot_{i}"
+            g.type = mujoco.mjtGeom.mjGEOM_SPHERE
+            g.size = [radius, 0.0, 0.0]
+            g.pos = centre
+            g.mass = 0.0
+            g.rgba = [0.9, 0.5, 0.1, 1.0]
+        if not g.name:
+            g.name = f"steadyarm_foot_{i}"
+        g.priority = 1
+        g.condim = options.foot_condim
+        g.friction = [options.friction, g.friction[1], g.friction[2]]
+        names.append(g.name)
+    return names
 
 
 def description_path(robot: Robot, description: str | Path | None = None) -> Path:
