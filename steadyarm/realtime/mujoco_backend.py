@@ -1,9 +1,10 @@
 """A MuJoCo scene as an :class:`~steadyarm.limiter.torque_transmitter.ArmInterface`, in real time.
 
-The scene is :func:`steadyarm.sim.build_scene` of the robot, settled on the floor; the legs are
-held by :class:`~steadyarm.sim.stance.StanceController` (the stand-in for the robot's own
-locomotion controller), other non-arm joints (the gripper) by a PD with gravity compensation,
-and the arm gets the torques it is sent.
+The scene is :func:`steadyarm.sim.build_scene` of the robot, settled on the floor, stepped by
+:class:`~steadyarm.sim.physics.PhysicsStep` (the simulation's one physics step): the legs are
+held by the stance controller (the stand-in for the robot's own locomotion controller), other
+non-arm joints (the gripper) by a PD with gravity compensation, and the arm gets the torques it
+is sent.
 
 Real time: physics is stepped inside :meth:`MujocoBackend.send`, so it runs in the caller's
 loop. Each send steps at least once, and more (up to ``max_catch_up``) while the simulated time
@@ -16,18 +17,13 @@ from __future__ import annotations
 import time
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.torque_transmitter import ArmState
 from steadyarm.robot import Robot
-from steadyarm.sim.scene import Scene, SceneOptions, build_scene, settle
-from steadyarm.sim.stance import StanceController, StanceGains
-
-ARM_ARMATURE = 0.02
-"""Rotor inertia of the non-leg joints in the scene [kg m^2]; as the simulation runner's, it keeps
-the wrist stable at 1 kHz under an impedance's explicit damping."""
+from steadyarm.sim.physics import PhysicsStep
+from steadyarm.sim.scene import ARM_ARMATURE, Scene, SceneOptions, build_scene, settle
 
 
 class MujocoBackend:
@@ -64,17 +60,8 @@ class MujocoBackend:
         self.scene: Scene = build_scene(
             robot, options or SceneOptions(arm_armature=ARM_ARMATURE), description
         )
-        m, d = self.scene.model, self.scene.data
         self.q_start = settle(self.scene, q)
-        self.stance = StanceController(self.scene, self.q_start, hold_arm=False)
-        jm = self.scene.joints
-        gains = StanceGains()
-        self._kp = gains.arm_kp
-        self._other = np.asarray(self.scene.other_joint_idx, dtype=int)
-        self._other_dofs = jm.mj_dof_idx[self._other]
-        self._other_qpos = jm.mj_qpos_idx[self._other]
-        m.dof_damping[self._other_dofs] += gains.arm_kv  # implicit damping, as the legs
-        self._other_ref = d.qpos[self._other_qpos].copy()
+        self.physics = PhysicsStep(self.scene, self.q_start, track_slip=False)
         self._arm = np.asarray(self.scene.arm_joint_idx, dtype=int)
         self._n_arm = robot.n_arm
         self.realtime = realtime
@@ -85,7 +72,6 @@ class MujocoBackend:
         self.sends = 0
         self.max_steps_per_send = 0
         self.min_tilt_cos = 1.0
-        self._z0 = self.scene.base_rotation()[:, 2].copy()
 
     def read_state(self) -> ArmState:
         """Configuration and velocity (Pinocchio order), the arm torques that acted [N m]."""
@@ -112,17 +98,11 @@ class MujocoBackend:
             behind = (now - self._wall0) - (float(d.time) - self._sim0)
             n = int(min(self.max_catch_up, max(1, behind // m.opt.timestep)))
         for _ in range(n):
-            ctrl = self.stance.torques()
-            qo = d.qpos[self._other_qpos]
-            ctrl[self._other] = self._kp * (self._other_ref - qo) + d.qfrc_bias[self._other_dofs]
-            ctrl[self._arm] = tau
-            d.ctrl[:] = ctrl
-            mujoco.mj_step(m, d)
+            self.physics.step(tau)
         self.steps += n
         self.sends += 1
         self.max_steps_per_send = max(self.max_steps_per_send, n)
-        z = self.scene.base_rotation()[:, 2]
-        self.min_tilt_cos = min(self.min_tilt_cos, float(z @ self._z0))
+        self.min_tilt_cos = min(self.min_tilt_cos, self.physics.tilt_cos())
 
     def info(self) -> dict[str, Any]:
         """Physics steps, real-time factor (simulated / wall time) and the largest base tilt."""

@@ -17,8 +17,9 @@ import mujoco
 import numpy as np
 
 from steadyarm.errors import ConfigError
+from steadyarm.sim.physics import PhysicsStep
 from steadyarm.sim.scene import Scene, settle
-from steadyarm.sim.stance import StanceController, StanceGains
+from steadyarm.sim.stance import StanceGains
 
 FAILURE_REASONS = ("lift", "slip", "tilt", "unstable")
 """Values of :attr:`RampResult.reason` when the base fails."""
@@ -191,93 +192,131 @@ def run_force_ramp(
     Returns:
         The result, with the force at failure.
     """
-    criteria = criteria or FailureCriteria()
-    m, d = scene.model, scene.data
     q = settle(scene, q)
-    ctl = StanceController(scene, q, gains)
-    arm_dofs = scene.joints.mj_dof_idx[scene.arm_joint_idx]
-    jacp = np.zeros((3, m.nv))
-    n_steps = round(ramp.duration / m.opt.timestep)
-    n_settle = round(ramp.settle_time / m.opt.timestep)
-    every = max(1, round(trace_period / m.opt.timestep))
-    cos_tilt = math.cos(math.radians(criteria.tilt_deg))
-    z0 = scene.base_rotation()[:, 2]
-    ee0 = _ee_in_base(scene)
-    feet = scene.foot_geom_ids
-    radius = m.geom_size[feet, 0]
-    down = np.zeros((len(feet), 3))
-    down[:, 2] = -radius  # centre -> lowest point, world axes
-    slip_vec = np.zeros((len(feet), 2))
-    foot_bodies = m.geom_bodyid[feet]
-    foot_roots = m.body_rootid[foot_bodies]
-    f_loss, t_loss, foot_loss = math.nan, math.nan, None
+    dt = scene.model.opt.timestep
+    n_steps = round(ramp.duration / dt)
+    n_settle = round(ramp.settle_time / dt)
+    every = max(1, round(trace_period / dt))
+    push = _EndEffectorPush(scene, ramp, arm_feedforward)
+    watch = _FailureWatch(criteria or FailureCriteria(), scene.robot.n_arm)
     trace: list[tuple[float, float, float, float, float]] = []
-    failed, reason, foot = False, None, None
-    f_fail, t_fail = math.nan, math.nan
-    tau_fail = np.full(scene.robot.n_arm, math.nan)
-    offset = np.zeros(scene.robot.n_arm)
+    ee0 = _ee_in_base(scene)
     wall0 = time.perf_counter()
-    try:
+    with PhysicsStep(scene, q, gains, hold_arm=True) as physics:
         for k in range(n_steps):
-            t = k * m.opt.timestep
-            s = ramp.force_at(t)
-            F = s * ramp.direction  # exerted by the end effector on the world
-            apply_ee_force(scene, -F)
-            if arm_feedforward and s > 0:
-                mujoco.mj_jac(m, d, jacp, None, scene.ee_point_world(), scene.ee_body_id)
-                offset = jacp[:, arm_dofs].T @ F
-            tau = ctl.apply(offset if arm_feedforward else None)
-            mujoco.mj_step(m, d)
+            t = k * dt
+            s = push.apply(t)
+            tau = physics.step(push.arm_offset)
             if k == n_settle:
-                z0 = scene.base_rotation()[:, 2]
+                physics.mark_reference()
                 ee0 = _ee_in_base(scene)
-                slip_vec[:] = 0.0
-            lift = d.geom_xpos[feet, 2] - radius
-            # velocity of the material point at the bottom of each sphere; cvel is
-            # [angular; linear] at the subtree centre of mass of the body's root, world axes
-            cvel = d.cvel[foot_bodies]
-            r = d.geom_xpos[feet] + down - d.subtree_com[foot_roots]
-            slip_vec += (cvel[:, 3:5] + np.cross(cvel[:, :3], r)[:, :2]) * m.opt.timestep
-            slip = np.linalg.norm(slip_vec, axis=1)
-            cz = float(np.clip(d.xmat[scene.root_body_id].reshape(3, 3)[:, 2] @ z0, -1, 1))
+            lift, slip, cz = physics.foot_gap(), physics.foot_slip(), physics.tilt_cos()
             if k % every == 0:
                 trace.append((t, s, lift.max(), slip.max(), math.degrees(math.acos(cz))))
-            if k < n_settle or failed:
+            if k < n_settle or watch.failed:
                 continue
-            if foot_loss is None and lift.max() > 0:
-                f_loss, t_loss, foot_loss = s, t, int(np.argmax(lift))
-            why = None
-            if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
-                why, foot = "unstable", None
-            elif lift.max() > criteria.lift:
-                why, foot = "lift", int(np.argmax(lift))
-            elif slip.max() > criteria.slip:
-                why, foot = "slip", int(np.argmax(slip))
-            elif cz < cos_tilt:
-                why, foot = "tilt", None
-            if why is not None:
-                failed, reason, f_fail, t_fail = True, why, s, t
-                tau_fail = tau[scene.arm_joint_idx].copy()
-                if stop_on_failure:
-                    break
-    finally:
-        ctl.release()
+            watch.check(s, t, lift, slip, cz, physics.unstable, tau[scene.arm_joint_idx])
+            if watch.failed and stop_on_failure:
+                break
     wall = time.perf_counter() - wall0
     ee_moved = float(np.linalg.norm(_ee_in_base(scene) - ee0))
+    return _ramp_result(ramp, watch, trace, ee_moved, float(scene.data.time), wall)
+
+
+class _EndEffectorPush:
+    """The ramp's force on the robot at the end-effector point, and the arm torques exerting it."""
+
+    def __init__(self, scene: Scene, ramp: ForceRamp, arm_feedforward: bool) -> None:
+        self.scene = scene
+        self.ramp = ramp
+        self.arm_feedforward = arm_feedforward
+        self._arm_dofs = scene.joints.mj_dof_idx[scene.arm_joint_idx]
+        self._jacp = np.zeros((3, scene.model.nv))
+        self.arm_offset: np.ndarray | None = (
+            np.zeros(scene.robot.n_arm) if arm_feedforward else None
+        )
+
+    def apply(self, t: float) -> float:
+        """Apply the force of time ``t`` [s] (``xfrc_applied``) and update :attr:`arm_offset`.
+
+        Returns:
+            The force's magnitude [N].
+        """
+        s = self.ramp.force_at(t)
+        F = s * self.ramp.direction  # exerted by the end effector on the world
+        apply_ee_force(self.scene, -F)
+        if self.arm_feedforward and s > 0:
+            sc = self.scene
+            mujoco.mj_jac(sc.model, sc.data, self._jacp, None, sc.ee_point_world(), sc.ee_body_id)
+            self.arm_offset = self._jacp[:, self._arm_dofs].T @ F  # J^T F [N m]
+        return s
+
+
+class _FailureWatch:
+    """The first failure of the base, and the first foot to lose contact."""
+
+    def __init__(self, criteria: FailureCriteria, n_arm: int) -> None:
+        self.cos_tilt = math.cos(math.radians(criteria.tilt_deg))
+        self.criteria = criteria
+        self.failed = False
+        self.reason: str | None = None
+        self.foot: int | None = None
+        self.force, self.time = math.nan, math.nan
+        self.arm_torque = np.full(n_arm, math.nan)
+        self.loss_force, self.loss_time = math.nan, math.nan
+        self.loss_foot: int | None = None
+
+    def check(
+        self,
+        s: float,
+        t: float,
+        lift: np.ndarray,
+        slip: np.ndarray,
+        cz: float,
+        unstable: bool,
+        arm_torque: np.ndarray,
+    ) -> None:
+        """Look at one step: force ``s`` [N] at ``t`` [s], gaps and slips [m], tilt cosine."""
+        if self.loss_foot is None and lift.max() > 0:
+            self.loss_force, self.loss_time, self.loss_foot = s, t, int(np.argmax(lift))
+        why, foot = None, None
+        if unstable:
+            why = "unstable"
+        elif lift.max() > self.criteria.lift:
+            why, foot = "lift", int(np.argmax(lift))
+        elif slip.max() > self.criteria.slip:
+            why, foot = "slip", int(np.argmax(slip))
+        elif cz < self.cos_tilt:
+            why = "tilt"
+        if why is not None:
+            self.failed, self.reason, self.foot = True, why, foot
+            self.force, self.time = s, t
+            self.arm_torque = arm_torque.copy()
+
+
+def _ramp_result(
+    ramp: ForceRamp,
+    watch: _FailureWatch,
+    trace: list[tuple[float, float, float, float, float]],
+    ee_moved: float,
+    sim_time: float,
+    wall: float,
+) -> RampResult:
     tr = np.array(trace, dtype=float).reshape(-1, 5)
     cols = [np.ascontiguousarray(tr[:, i]) for i in range(5)]
+    tau_fail = watch.arm_torque
     for a in (*cols, tau_fail):
         a.setflags(write=False)
     return RampResult(
         ramp=ramp,
-        failed=failed,
-        failure_force=f_fail,
-        failure_time=t_fail,
-        contact_loss_force=f_loss,
-        contact_loss_time=t_loss,
-        contact_loss_foot=foot_loss,
-        reason=reason,
-        foot=foot,
+        failed=watch.failed,
+        failure_force=watch.force,
+        failure_time=watch.time,
+        contact_loss_force=watch.loss_force,
+        contact_loss_time=watch.loss_time,
+        contact_loss_foot=watch.loss_foot,
+        reason=watch.reason,
+        foot=watch.foot,
         arm_torque_at_failure=tau_fail,
         ee_deflection=ee_moved,
         trace_time=cols[0],
@@ -285,7 +324,7 @@ def run_force_ramp(
         trace_lift=cols[2],
         trace_slip=cols[3],
         trace_tilt_deg=cols[4],
-        sim_time=float(d.time),
+        sim_time=sim_time,
         wall_time=wall,
     )
 

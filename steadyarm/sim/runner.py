@@ -2,14 +2,15 @@
 
 The loops (dm_control's ``compute_n_steps``: integer sub-steps, checked when built):
 
-* physics at ``rates.physics_hz`` (MuJoCo timestep ``1 / physics_hz``, 1 kHz by default);
+* physics at ``rates.physics_hz`` (MuJoCo timestep ``1 / physics_hz``, 1 kHz by default), one
+  :class:`~steadyarm.sim.physics.PhysicsStep` each (the legs by the stiff stance controller);
 * arm limiter (:meth:`ArmController.arm_tick`) at ``rates.arm_hz`` (1 kHz);
-* base stabilizer (:meth:`ArmController.base_tick`) at ``rates.base_hz`` (200 Hz);
-* legs by the stiff :class:`~steadyarm.sim.stance.StanceController` at the physics rate.
+* base stabilizer (:meth:`ArmController.base_tick`) at ``rates.base_hz`` (200 Hz).
 
 The arm controller sees only what the robot measures: joint positions and velocities (the base
 state as a perfect state estimate) and the arm torques it sent on the previous tick. MuJoCo's
-contact and constraint forces go only to the metrics.
+contact and constraint forces go only to the metrics, through the
+:class:`~steadyarm.sim.recorder.Recorder`.
 
 Faults (:mod:`steadyarm.sim.faults`) enter where a real robot would meet them: the floor's true
 friction in MuJoCo's geoms, an unknown payload in MuJoCo's hand body, the torque sensors in the
@@ -17,9 +18,10 @@ friction in MuJoCo's geoms, an unknown payload in MuJoCo's hand body, the torque
 :meth:`ArmController.base_tick` and the arm limiter (each update is computed from the state at
 its own time and stamped with it, then handed to the controller when it arrives).
 
-With ``limiter.enabled`` false the :class:`PassThroughController` sends the requested torques,
-clipped to the arm's torque limits (the motors saturate); it still builds the torque-limit model
-(at :data:`PASS_THROUGH_MODEL_HZ`) so that the metrics can say how far outside it the run went.
+With ``limiter.enabled`` false the controller runs in its limiter-off mode: it sends the
+requested torques clipped to the arm's torque limits (the motors saturate). Its base tick still
+builds the torque-limit model, so that the metrics can say how far outside it the run went; the
+runner calls it only at :data:`LIMITER_OFF_MODEL_HZ`.
 """
 
 from __future__ import annotations
@@ -30,40 +32,36 @@ import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
-import mujoco
 import numpy as np
 
-import steadyarm.sim.scene as scene_module
-from steadyarm.errors import ConfigError, SteadyArmError
+from steadyarm.controller import ArmCommand, ArmController
+from steadyarm.errors import ConfigError
 from steadyarm.limiter.torque_instructor import EndEffectorTarget, ImpedanceInstructor
 from steadyarm.robot import Robot, load_robot
-from steadyarm.sim.faults import FaultInjector, physics_friction
-from steadyarm.sim.metrics import CONTACT_FORCE, RunMetrics, Trace, compute_metrics
-from steadyarm.sim.scenario import (
-    Scenario,
-    Task,
-    TaskContext,
-    attach_point_mass,
-    make_task,
-    point_velocity,
+from steadyarm.sim.faults import FaultInjector, PendingUpdate, physics_friction
+from steadyarm.sim.metrics import SCHEMA, RunMetrics, Trace, compute_metrics
+from steadyarm.sim.payload import PayloadForce, attach_point_mass
+from steadyarm.sim.physics import PhysicsStep
+from steadyarm.sim.recorder import Recorder
+from steadyarm.sim.scenario import Scenario
+from steadyarm.sim.scene import (
+    ARM_ARMATURE,
+    Scene,
+    SceneOptions,
+    build_scene,
+    leg_joint_names,
+    settle,
 )
-from steadyarm.sim.scene import Scene, SceneOptions, build_scene, settle
-from steadyarm.sim.stance import StanceController, StanceGains
-from steadyarm.stabilizer.torque_modeler import TorqueLimitModel, torque_limit_model
+from steadyarm.sim.tasks import Task, TaskContext, make_task
+from steadyarm.stabilizer.torque_modeler import TorqueLimitModel
 
-PASS_THROUGH_MODEL_HZ = 2.0
+LIMITER_OFF_MODEL_HZ = 2.0
 """Rate at which the limiter-off run rebuilds the model for its metrics [Hz].
 
 A model takes tens to hundreds of milliseconds to build; the limiter-off run needs it only to
 count violations and to know the limit at the start."""
-SNAPSHOT_HZ = 50.0
-"""Rate at which ``qpos`` is kept for pictures [Hz]."""
-ARM_ARMATURE = 0.02
-"""Reflected rotor inertia of every non-leg joint, in MuJoCo and in the robot's Pinocchio model
-[kg m^2]. Geared arm motors have it (a 100:1 gear turns 2e-6 kg m^2 of rotor into 0.02); without it
-the wrist roll (8e-4 kg m^2 of link) is unstable at 1 kHz under the impedance's explicit damping."""
 FALL_TILT_DEG = 45.0
 """A run stops early once the base has tilted this far [deg]."""
 
@@ -99,179 +97,30 @@ def rate_ratios(physics_hz: float, arm_hz: float, base_hz: float) -> tuple[int, 
     return n_arm, n_arm * per_base
 
 
-class ControllerLike(Protocol):
-    """What the runner needs of an arm controller (:class:`steadyarm.controller.ArmController`)."""
-
-    def base_tick(self, q: np.ndarray, tau_request: np.ndarray | None = ..., t: float = ...) -> Any:
-        """Base stabilizer tick."""
-        ...
-
-    def arm_tick(
-        self,
-        q: np.ndarray,
-        dq: np.ndarray,
-        tau_request: np.ndarray,
-        tau_measured: np.ndarray,
-        contact: bool | None = ...,
-        t: float = ...,
-        dt: float = ...,
-    ) -> Any:
-        """Arm limiter tick."""
-        ...
-
-
-@dataclass(frozen=True)
-class PassThroughCommand:
-    """The limiter-off arm command, with the fields of ``ArmCommand`` the runner reads.
-
-    Attributes:
-        tau: Sent torques (the request clipped to the torque limits) [N m], (n_arm,).
-        requested: The request [N m], (n_arm,).
-        coarse: None (no adjustment).
-        residual: Zeros (no observer runs) [N m], (n_arm,).
-        contact: Always False (no observer).
-        adjusted: Always False.
-        fault: Always None.
-    """
-
-    tau: np.ndarray
-    requested: np.ndarray
-    coarse: np.ndarray | None
-    residual: np.ndarray
-    contact: bool = False
-    adjusted: bool = False
-    fault: str | None = None
-
-
-@dataclass(frozen=True)
-class PassThroughUpdate:
-    """The limiter-off base update: only the model, for the metrics.
-
-    Attributes:
-        model: The torque-limit model at the last rebuild, or None.
-    """
-
-    model: TorqueLimitModel | None
-
-
-class PassThroughController:
-    """``limiter: off``: send the request, clipped to the arm's torque limits."""
-
-    def __init__(
-        self,
-        robot: Robot,
-        *,
-        friction: float,
-        min_normal_force: float,
-        friction_sides: int = 8,
-        model_period: float = 1.0 / PASS_THROUGH_MODEL_HZ,
-    ) -> None:
-        """Keep the settings the metrics model is built with.
-
-        Args:
-            robot: The robot.
-            friction: Coulomb coefficient [-].
-            min_normal_force: Normal force every foot keeps [N].
-            friction_sides: Friction pyramid edges [-].
-            model_period: Time between model rebuilds [s].
-        """
-        self.robot = robot
-        self.friction = friction
-        self.min_normal_force = min_normal_force
-        self.friction_sides = friction_sides
-        self._period = model_period
-        self._t_model = -math.inf
-        self._model: TorqueLimitModel | None = None
-        self._zeros = np.zeros(robot.n_arm)
-        self._zeros.setflags(write=False)
-
-    def base_tick(
-        self, q: np.ndarray, tau_request: np.ndarray | None = None, t: float = 0.0
-    ) -> PassThroughUpdate:
-        """Rebuild the model every ``model_period``; keep the last one if the base is lost."""
-        if t - self._t_model >= self._period - 1e-12:
-            self._t_model = t
-            with contextlib.suppress(SteadyArmError):
-                self._model = torque_limit_model(
-                    self.robot,
-                    q,
-                    friction=self.friction,
-                    min_normal_force=self.min_normal_force,
-                    friction_sides=self.friction_sides,
-                )
-        return PassThroughUpdate(model=self._model)
-
-    def arm_tick(
-        self,
-        q: np.ndarray,
-        dq: np.ndarray,
-        tau_request: np.ndarray,
-        tau_measured: np.ndarray,
-        contact: bool | None = None,
-        t: float = 0.0,
-        dt: float = 0.001,
-    ) -> PassThroughCommand:
-        """The request clipped to the torque limits [N m]."""
-        lim = self.robot.torque_limits
-        return PassThroughCommand(
-            tau=np.clip(tau_request, -lim, lim),
-            requested=np.asarray(tau_request, dtype=float).copy(),
-            coarse=None,
-            residual=self._zeros,
-            contact=bool(contact) if contact is not None else False,
-        )
-
-
-def make_controller(scenario: Scenario, robot: Robot) -> ControllerLike:
-    """The arm controller the scenario asks for.
-
-    Raises:
-        ConfigError: The limiter is on but :mod:`steadyarm.controller` is not available.
-    """
-    lim = scenario.limiter
-    if not lim.enabled:
-        return PassThroughController(
-            robot,
-            friction=scenario.friction,
-            min_normal_force=scenario.min_normal_force,
-            friction_sides=lim.friction_sides,
-        )
-    try:
-        from steadyarm.controller import ArmController
-    except ImportError as e:
-        raise ConfigError(
-            "limiter.enabled", True, f"false: steadyarm.controller cannot be imported ({e})"
-        ) from e
-    ctrl: ControllerLike = ArmController(
-        robot,
-        friction=scenario.friction,
-        min_normal_force=scenario.min_normal_force,
-        friction_sides=lim.friction_sides,
-        projection=lim.projection,
-        limit_fraction=lim.limit_fraction,
-        observer=lim.observer,
-    )
-    return ctrl
+def make_controller(scenario: Scenario, robot: Robot) -> ArmController:
+    """The arm controller of the scenario: its stance and limiter parameters (on or off)."""
+    return ArmController(robot, scenario.stance, scenario.limiter)
 
 
 def load_scenario_robot(scenario: Scenario) -> Robot:
-    """Load the scenario's robot."""
+    """Load the scenario's robot, with the rotor inertia of the MuJoCo scene.
+
+    The same armature as the scene (legs :attr:`SceneOptions.leg_armature`, other joints
+    :data:`~steadyarm.sim.scene.ARM_ARMATURE`), so that M(q) of the observers matches.
+    """
     spec = scenario.robot
     if spec.name is not None:
         robot = load_robot(spec.name)
     else:
         assert spec.description is not None
         robot = load_robot(spec.description, spec.config)
-    # the same rotor inertia as the MuJoCo scene, so that M(q) of the observers matches
     armature = np.array(robot.model.armature, dtype=float)
-    legs = set(scene_module.leg_joint_names(robot))
+    legs = leg_joint_names(robot)
+    leg_armature = SceneOptions().leg_armature
     for j in range(2, robot.model.njoints):
-        if str(robot.model.names[j]) not in legs:
-            joint = robot.model.joints[j]
-            armature[joint.idx_v : joint.idx_v + joint.nv] = ARM_ARMATURE
-        else:
-            joint = robot.model.joints[j]
-            armature[joint.idx_v : joint.idx_v + joint.nv] = SceneOptions().leg_armature
+        joint = robot.model.joints[j]
+        leg = str(robot.model.names[j]) in legs
+        armature[joint.idx_v : joint.idx_v + joint.nv] = leg_armature if leg else ARM_ARMATURE
     robot.model.armature = armature
     return robot
 
@@ -347,10 +196,11 @@ class RunResult:
         scene: The scene (model with the task geometry), for pictures.
         robot: The robot.
         notes: Messages from the run (e.g. why it stopped early).
-        contact_threshold: The controller's per-joint contact level [N m], or None.
+        contact_threshold: The controller's per-joint contact level [N m], or None (limiter
+            off: no observer runs).
         controller_faults: Arm-tick faults flagged by the controller, by reason code [-]
-            (``ArmController.diagnostics.faults``; empty for the limiter-off controller).
-        base_faults: Base-tick faults by reason code [-].
+            (``ArmController.diagnostics.faults``; empty with the limiter off).
+        base_faults: Base-tick faults by reason code [-]; empty with the limiter off.
         injected: What the fault injector did (base updates sent, dropped, delivered, the
             oldest on arrival [s]); empty without a base-updates fault.
     """
@@ -387,8 +237,6 @@ class RunResult:
 
     def to_json(self) -> dict[str, Any]:
         """The JSON object of the run (schema ``steadyarm.sim/1``)."""
-        from steadyarm.sim.metrics import SCHEMA
-
         s = self.scenario
         return {
             "schema": SCHEMA,
@@ -426,7 +274,7 @@ class Runner:
 
         Raises:
             ConfigError: Rates that do not divide, bad start pose, a per-joint fault value of
-                the wrong length, or the limiter is on but no controller is available.
+                the wrong length, or a bad controller parameter.
         """
         r = scenario.rates
         self.n_arm, self.n_base = rate_ratios(r.physics_hz, r.arm_hz, r.base_hz)
@@ -438,12 +286,14 @@ class Runner:
         self.scene = build_task_scene(scenario, self.robot, self.task, self.q_start)
         self.controller = make_controller(scenario, self.robot)
         self.faults = FaultInjector(scenario.faults, n_arm=self.robot.n_arm, seed=scenario.seed)
+        self.payload: PayloadForce | None = None
         if self.faults.payload_mass > 0:
+            sc = self.scene
             attach_point_mass(
-                self.scene.model,
-                self.scene.ee_body_id,
-                self.faults.payload_mass,
-                self.scene.ee_point_in_body,
+                sc.model, sc.ee_body_id, self.faults.payload_mass, sc.ee_point_in_body
+            )
+            self.payload = PayloadForce(
+                self.faults.payload_mass, sc.ee_body_id, sc.ee_point_in_body
             )
         imp = scenario.impedance
         self.instructor = ImpedanceInstructor(
@@ -457,223 +307,143 @@ class Runner:
 
     def run(self) -> RunResult:
         """Run the scenario to its duration (or until the base falls) and measure it."""
-        sc, scene, task, robot = self.scenario, self.scene, self.task, self.robot
+        sc, scene, task = self.scenario, self.scene, self.task
         m, d = scene.model, scene.data
-        jm = scene.joints
         dt = m.opt.timestep
-        arm_dt = dt * self.n_arm
-        n_steps = round(sc.duration / dt)
-        n_settle = round(sc.settle_time / dt)
-        n_samples = n_steps // self.n_arm
-        q0 = settle(scene, self.q_start)
-        stance = StanceController(scene, q0, hold_arm=False)
-        gains = StanceGains()
-        other = np.asarray(scene.other_joint_idx)
-        other_dofs = jm.mj_dof_idx[other]
-        damping0 = m.dof_damping[other_dofs].copy()
-        m.dof_damping[other_dofs] = damping0 + gains.arm_kv  # implicit, as the stance legs
-        q_other_ref = d.qpos[jm.mj_qpos_idx[other]].copy()
-        arm_idx = np.asarray(scene.arm_joint_idx)
-        n_arm_j = robot.n_arm
-        feet = np.asarray(scene.foot_geom_ids)
-        n_feet = len(feet)
-        foot_index = {int(g): i for i, g in enumerate(feet)}
-        radius = m.geom_size[feet, 0]
-        down = np.zeros((n_feet, 3))
-        down[:, 2] = -radius
-        foot_bodies = m.geom_bodyid[feet]
-        foot_roots = m.body_rootid[foot_bodies]
-        root = scene.root_body_id
-
-        tr: dict[str, np.ndarray] = {
-            "t": np.full(n_samples, np.nan),
-            "tilt_deg": np.zeros(n_samples),
-            "foot_gap": np.zeros((n_samples, n_feet)),
-            "foot_slip": np.zeros((n_samples, n_feet)),
-            "foot_normal": np.zeros((n_samples, n_feet)),
-            "foot_tangential": np.zeros((n_samples, n_feet)),
-            "ee_force": np.zeros((n_samples, 3)),
-            "limit_along_task": np.full(n_samples, np.nan),
-            "true_contact": np.zeros(n_samples, dtype=bool),
-            "detected_contact": np.zeros(n_samples, dtype=bool),
-            "adjusted": np.zeros(n_samples, dtype=bool),
-            "tau_requested": np.zeros((n_samples, n_arm_j)),
-            "tau_sent": np.zeros((n_samples, n_arm_j)),
-            "tau_coarse": np.full((n_samples, n_arm_j), np.nan),
-            "residual": np.zeros((n_samples, n_arm_j)),
-            "model_margin": np.full(n_samples, np.nan),
-            "com_xy": np.zeros((n_samples, 2)),
-            "ee_xyz": np.zeros((n_samples, 3)),
-            "flagged": np.zeros(n_samples, dtype=bool),
-        }
-        snap_every = max(1, round(1.0 / (SNAPSHOT_HZ * dt)))
-        snaps_t: list[float] = []
-        snaps_q: list[np.ndarray] = []
+        n_steps, n_settle = round(sc.duration / dt), round(sc.settle_time / dt)
+        self._start_episode(settle(scene, self.q_start))
+        rec = Recorder(
+            n_steps // self.n_arm, len(scene.foot_geom_ids), self.robot.n_arm, task.direction, dt
+        )
         notes: list[str] = []
-        z0 = scene.base_rotation()[:, 2]
-        slip_vec = np.zeros((n_feet, 2))
-        tau_sent = np.zeros(n_arm_j)
-        tau_req: np.ndarray | None = None
-        upd: Any = None
-        cmd: Any = None
-        start_model: TorqueLimitModel | None = None
-        limit_cache: tuple[int, float] = (-1, math.nan)
-        ee_rest = scene.ee_point_world().copy()
-        R_rest = robot.evaluate(q0).ee_rotation.copy()
-        direction = task.direction
-        unstable = False
-        f6 = np.zeros(6)
-        faults = self.faults
-        payload = faults.payload_mass
-        gravity = -np.asarray(m.opt.gravity, dtype=float)
-        v_payload: np.ndarray | None = None
-        f_payload = np.zeros(3)
-        bar = None
-        if self.progress:
-            from tqdm import tqdm
-
-            onoff = "on" if sc.limiter.enabled else "off"
-
-            bar = tqdm(
-                total=n_steps,
-                desc=f"{sc.name} ({sc.robot.label}, limiter {onoff})",
-                unit="ms",
-                leave=False,
-            )
         wall0 = time.perf_counter()
-        sample = 0
-        try:
+        with PhysicsStep(scene, self._q0) as physics, self._progress_bar(n_steps) as bar:
             for k in range(n_steps):
                 t_task = (k - n_settle) * dt
                 if k == n_settle:
-                    ee_rest = scene.ee_point_world().copy()
-                    task.initialize(m, d, ee_rest)
-                    z0 = scene.base_rotation()[:, 2]
-                    slip_vec[:] = 0.0
-                    q_now = jm.to_pin_q(d.qpos)
-                    R_rest = robot.evaluate(q_now).ee_rotation.copy()
+                    self._start_task(physics)
                 if k % self.n_arm == 0:
-                    q = jm.to_pin_q(d.qpos)
-                    dq = jm.to_pin_v(d.qpos, d.qvel)
-                    if k % self.n_base == 0:
-                        faults.base_update(float(d.time), t_task, q, tau_req)
-                    for u in faults.arrivals(float(d.time)):
-                        upd = self.controller.base_tick(u.q, u.tau_request, t=u.t)
-                        if k >= n_settle and start_model is None:
-                            start_model = getattr(upd, "model", None)
-                    if k >= n_settle:
-                        target = task.target(t_task)
-                    else:
-                        target = EndEffectorTarget(position=ee_rest.copy())
-                    if target.rotation is None:
-                        target = dataclasses.replace(target, rotation=R_rest)
-                    tau_req = self.instructor.request(q, dq, target)
-                    measured = faults.measured_torque(tau_sent, t_task)
-                    cmd = self.controller.arm_tick(
-                        q, dq, tau_req, measured, t=float(d.time), dt=arm_dt
-                    )
-                    tau_sent = np.asarray(cmd.tau, dtype=float).copy()
+                    self._control_tick(k, k >= n_settle, t_task)
                 task.before_step(m, d, t_task)
-                tau = stance.torques()
-                qo = d.qpos[jm.mj_qpos_idx[other]]
-                tau[other] = gains.arm_kp * (q_other_ref - qo) + d.qfrc_bias[other_dofs]
-                tau[arm_idx] = tau_sent
-                d.ctrl[:] = tau
-                mujoco.mj_step(m, d)
+                physics.step(self._tau_sent)
                 task.after_step(m, d, t_task)
-                if payload > 0:  # the unknown payload's force on the hand, m (g + a)
-                    v = point_velocity(m, d, scene.ee_body_id, scene.ee_point_in_body)
-                    if v_payload is not None:
-                        f_payload = payload * ((v - v_payload) / dt + gravity)
-                    v_payload = v
-                if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
-                    unstable = True
+                if self.payload is not None:
+                    self.payload.update(m, d)
+                if physics.unstable:
                     notes.append(f"MuJoCo reported a bad acceleration at t = {d.time:.3f} s")
                     break
-                # slip of the material point at the bottom of each foot sphere
-                cvel = d.cvel[foot_bodies]
-                rr = d.geom_xpos[feet] + down - d.subtree_com[foot_roots]
-                slip_vec += (cvel[:, 3:5] + np.cross(cvel[:, :3], rr)[:, :2]) * dt
-                if k % snap_every == 0:
-                    snaps_t.append(t_task)
-                    snaps_q.append(d.qpos.copy())
-                if (k + 1) % self.n_arm != 0 or sample >= n_samples:
+                rec.snapshot(k, t_task, d.qpos)
+                if (k + 1) % self.n_arm != 0 or rec.full:
                     continue
-                i = sample
-                sample += 1
-                tr["t"][i] = t_task + dt
-                cz = float(np.clip(d.xmat[root].reshape(3, 3)[:, 2] @ z0, -1.0, 1.0))
-                tilt = math.degrees(math.acos(cz))
-                tr["tilt_deg"][i] = tilt
-                tr["foot_gap"][i] = d.geom_xpos[feet, 2] - radius
-                tr["foot_slip"][i] = np.linalg.norm(slip_vec, axis=1)
-                normal = tr["foot_normal"][i]
-                tangential = tr["foot_tangential"][i]
-                for c_i in range(d.ncon):
-                    c = d.contact[c_i]
-                    foot = foot_index.get(int(c.geom1), foot_index.get(int(c.geom2)))
-                    if foot is None:
-                        continue
-                    mujoco.mj_contactForce(m, d, c_i, f6)
-                    normal[foot] += f6[0]
-                    tangential[foot] += math.hypot(f6[1], f6[2])
-                F = task.ee_force_on_world(m, d) + f_payload
-                tr["ee_force"][i] = F
-                tr["true_contact"][i] = float(np.linalg.norm(F)) > CONTACT_FORCE
-                tr["com_xy"][i] = d.subtree_com[root, :2]
-                tr["ee_xyz"][i] = scene.ee_point_world()
-                tr["tau_requested"][i] = cmd.requested if cmd.requested is not None else tau_req
-                tr["tau_sent"][i] = tau_sent
-                if getattr(cmd, "coarse", None) is not None and cmd.adjusted:
-                    tr["tau_coarse"][i] = cmd.coarse
-                tr["residual"][i] = cmd.residual
-                tr["detected_contact"][i] = bool(cmd.contact)
-                tr["adjusted"][i] = bool(cmd.adjusted)
-                tr["flagged"][i] = getattr(cmd, "fault", None) is not None
-                model = getattr(upd, "model", None)
-                own = float(getattr(cmd, "margin", math.nan))
-                if math.isfinite(own):  # the controller's margin in its model at this pose
-                    tr["model_margin"][i] = own
-                elif model is not None:
-                    tr["model_margin"][i] = model.polytope.margin(tau_sent)
-                if model is not None:
-                    if limit_cache[0] != id(model):
-                        limit_cache = (id(model), model.max_ee_force(direction))
-                    tr["limit_along_task"][i] = limit_cache[1]
+                assert self._cmd is not None  # an arm tick ran at k = 0
+                tilt = rec.sample(t_task + dt, physics, self._ee_force(), self._cmd, self._model)
                 if bar is not None and k % 100 == 0:
                     bar.update(100)
                 if tilt > FALL_TILT_DEG:
                     notes.append(f"stopped at t = {t_task:.3f} s: the base fell ({tilt:.0f} deg)")
                     break
-        finally:
-            stance.release()
-            m.dof_damping[other_dofs] = damping0
-            if bar is not None:
-                bar.close()
         wall = time.perf_counter() - wall0
-        for key in tr:
-            tr[key] = tr[key][:sample]
-        trace = Trace(**tr, unstable=unstable, sim_time=float(d.time), wall_time=wall)
-        limit_along = start_model.max_ee_force if start_model is not None else None
-        metrics = compute_metrics(trace, direction, limit_along)
-        detector = getattr(self.controller, "detector", None)
-        thresholds = getattr(detector, "thresholds", None)
-        level = getattr(thresholds, "contact_on", None)
-        diagnostics = getattr(self.controller, "diagnostics", None)
+        trace = rec.trace(unstable=physics.unstable, sim_time=float(d.time), wall_time=wall)
+        return self._result(trace, rec, notes)
+
+    def _start_episode(self, q0: np.ndarray) -> None:
+        """Reset the loop state; the robot stands at ``q0`` and holds its end effector there."""
+        self._q0 = q0
+        self._tau_sent = np.zeros(self.robot.n_arm)
+        self._tau_req: np.ndarray | None = None
+        self._cmd: ArmCommand | None = None
+        self._model: TorqueLimitModel | None = None
+        self._start_model: TorqueLimitModel | None = None
+        self._t_model = -math.inf
+        self._ee_rest = self.scene.ee_point_world().copy()
+        self._R_rest = self.robot.evaluate(q0).ee_rotation.copy()
+
+    def _start_task(self, physics: PhysicsStep) -> None:
+        """End of settling: the task starts where the end effector is; tilt and slip from here."""
+        scene = self.scene
+        self._ee_rest = scene.ee_point_world().copy()
+        self.task.initialize(scene.model, scene.data, self._ee_rest)
+        physics.mark_reference()
+        q_now = scene.joints.to_pin_q(scene.data.qpos)
+        self._R_rest = self.robot.evaluate(q_now).ee_rotation.copy()
+
+    def _control_tick(self, k: int, started: bool, t_task: float) -> None:
+        """Base updates that arrive, then one arm tick on the impedance request."""
+        d, jm = self.scene.data, self.scene.joints
+        now = float(d.time)
+        q = jm.to_pin_q(d.qpos)
+        dq = jm.to_pin_v(d.qpos, d.qvel)
+        if k % self.n_base == 0:
+            self.faults.base_update(now, t_task, q, self._tau_req)
+        for update in self.faults.arrivals(now):
+            self._base_tick(update)
+            if started and self._start_model is None:
+                self._start_model = self._model
+        if started:
+            target = self.task.target(t_task)
+        else:
+            target = EndEffectorTarget(position=self._ee_rest.copy())
+        if target.rotation is None:
+            target = dataclasses.replace(target, rotation=self._R_rest)
+        self._tau_req = self.instructor.request(q, dq, target)
+        measured = self.faults.measured_torque(self._tau_sent, t_task)
+        arm_dt = self.scene.model.opt.timestep * self.n_arm
+        self._cmd = self.controller.arm_tick(q, dq, self._tau_req, measured, t=now, dt=arm_dt)
+        self._tau_sent = np.asarray(self._cmd.tau, dtype=float).copy()
+
+    def _base_tick(self, update: PendingUpdate) -> None:
+        """Run the base tick of an update that arrived; keep the model it built.
+
+        Limiter off, the model serves the metrics only: rebuilt at :data:`LIMITER_OFF_MODEL_HZ`,
+        and the last one kept when a rebuild fails.
+        """
+        on = self.scenario.limiter.enabled
+        if not on and update.t - self._t_model < 1.0 / LIMITER_OFF_MODEL_HZ - 1e-12:
+            return
+        self._t_model = update.t
+        result = self.controller.base_tick(update.q, update.tau_request, t=update.t)
+        if on or result.model is not None:
+            self._model = result.model
+
+    def _ee_force(self) -> np.ndarray:
+        """Force the end effector exerts on the world: the task's objects and the payload [N]."""
+        F = self.task.ee_force_on_world(self.scene.model, self.scene.data)
+        return F if self.payload is None else F + self.payload.force
+
+    def _progress_bar(self, n_steps: int) -> contextlib.AbstractContextManager[Any]:
+        """A tqdm bar over the physics steps, or a context of None without ``progress``."""
+        if not self.progress:
+            return contextlib.nullcontext(None)
+        from tqdm import tqdm
+
+        sc = self.scenario
+        onoff = "on" if sc.limiter.enabled else "off"
+        desc = f"{sc.name} ({sc.robot.label}, limiter {onoff})"
+        return tqdm(total=n_steps, desc=desc, unit="ms", leave=False)
+
+    def _result(self, trace: Trace, rec: Recorder, notes: list[str]) -> RunResult:
+        """Metrics and the run's evidence; controller counters only with the limiter on."""
+        start = self._start_model
+        limit_along = start.max_ee_force if start is not None else None
+        metrics = compute_metrics(trace, self.task.direction, limit_along)
+        ctrl = self.controller
+        on = self.scenario.limiter.enabled
+        level = ctrl.detector.thresholds.contact_on if on else None
+        snapshot_t, snapshot_qpos = rec.snapshots(self.scene.model.nq)
         return RunResult(
-            controller_faults=dict(getattr(diagnostics, "faults", {})),
-            base_faults=dict(getattr(diagnostics, "base_faults", {})),
-            injected=faults.summary(),
-            contact_threshold=None if level is None else np.asarray(level, dtype=float),
-            scenario=sc,
+            scenario=self.scenario,
             metrics=metrics,
             trace=trace,
-            start_model=start_model,
-            snapshot_t=np.array(snaps_t),
-            snapshot_qpos=np.array(snaps_q).reshape(len(snaps_q), m.nq),
-            scene=scene,
-            robot=robot,
+            start_model=start,
+            snapshot_t=snapshot_t,
+            snapshot_qpos=snapshot_qpos,
+            scene=self.scene,
+            robot=self.robot,
             notes=tuple(notes),
+            contact_threshold=None if level is None else np.asarray(level, dtype=float),
+            controller_faults=dict(ctrl.diagnostics.faults) if on else {},
+            base_faults=dict(ctrl.diagnostics.base_faults) if on else {},
+            injected=self.faults.summary(),
         )
 
 

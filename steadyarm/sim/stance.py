@@ -2,7 +2,8 @@
 
 The legs stand for the real robot's locomotion controller, which steadyarm does not replace: a
 joint PD about the standing pose plus the torques that hold the standing pose in static contact.
-The arm part is a placeholder until the arm controller drives the arm.
+The other non-leg joints (a gripper) are held by a PD plus gravity compensation; the arm too,
+unless another controller drives it (``hold_arm=False``).
 
 Gains (``NOTES.md``): legs kp 5000 N m/rad, kv 150 N m s/rad with 0.05 kg m^2 armature
 (:class:`~steadyarm.sim.scene.SceneOptions`). With these the base fails within a few percent of
@@ -84,8 +85,9 @@ class StanceController:
             q_stand: Standing configuration (Pinocchio ordering); the current state of
                 ``scene.data`` when None (e.g. right after :func:`~steadyarm.sim.settle`).
             gains: PD gains; :class:`StanceGains` defaults when None.
-            hold_arm: Hold the arm and other non-leg joints too; when False they get no torque
-                and keep their damping (another controller drives them).
+            hold_arm: Hold the arm joints too; when False the arm gets no torque and keeps
+                its damping (another controller drives it). The other non-leg joints (a
+                gripper) are held either way.
         """
         self.scene = scene
         self.gains = gains or StanceGains()
@@ -99,10 +101,9 @@ class StanceController:
         kv = np.full(n, self.gains.arm_kv)
         kp[scene.leg_joint_idx] = self.gains.leg_kp
         kv[scene.leg_joint_idx] = self.gains.leg_kv
-        held = np.zeros(n, dtype=bool)
-        held[scene.leg_joint_idx] = True
-        if hold_arm:
-            held[:] = True
+        held = np.ones(n, dtype=bool)
+        if not hold_arm:
+            held[scene.arm_joint_idx] = False
         kp[~held] = 0.0
         kv[~held] = 0.0
         self.kp, self.kv = kp, kv

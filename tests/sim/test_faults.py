@@ -176,7 +176,8 @@ def test_dropped_updates_make_the_model_stale(dropped: RunResult) -> None:
 
 def test_fault_table_in_the_report(dropped: RunResult, tmp_path: Path) -> None:
     """The sim report gets a fault-injection table saying held and naming the stale mode."""
-    from steadyarm.report.sim_report import explain_fault_run, fault_rows, write_sim_report
+    from steadyarm.report.fault_report import explain_fault_run, fault_rows
+    from steadyarm.report.sim_report import write_sim_report
 
     why = explain_fault_run(dropped)
     assert why.startswith("held") and "stale-model" in why
@@ -195,7 +196,7 @@ def test_true_friction_reaches_mujoco() -> None:
     assert np.allclose(m.geom_friction[feet, 0], 0.4)
     floor = [i for i in range(m.ngeom) if m.geom_type[i] == 0]  # mjGEOM_PLANE
     assert floor and np.allclose(m.geom_friction[floor, 0], 0.4)
-    assert runner.controller.base_evaluator.friction == 0.6  # type: ignore[attr-defined]
+    assert runner.controller.stance.friction == 0.6
 
 
 def test_unknown_payload_changes_the_ee_force() -> None:

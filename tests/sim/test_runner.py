@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
-import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from steadyarm.errors import ConfigError
-from steadyarm.sim.cli_commands import run_sim
-from steadyarm.sim.runner import PassThroughController, Runner, rate_ratios, run_scenario
+from steadyarm.params import LimiterParams, StanceParams
+from steadyarm.sim.runner import (
+    LIMITER_OFF_MODEL_HZ,
+    Runner,
+    make_controller,
+    rate_ratios,
+    run_scenario,
+)
 from steadyarm.sim.scenario import Rates, Scenario, load_scenario, scenario_dir, scenario_from_dict
-
-HAS_CONTROLLER = importlib.util.find_spec("steadyarm.controller") is not None
 
 
 def test_rate_ratios_default() -> None:
@@ -51,17 +52,56 @@ def test_runner_checks_rates_when_built() -> None:
     assert info.value.field == "rates.base_hz"
 
 
-def test_pass_through_clips_to_torque_limits() -> None:
-    """Limiter off sends the request, clipped only to the arm's torque limits."""
-    from steadyarm.robot import load_robot
-
-    robot = load_robot("spot-arm")
-    ctrl = PassThroughController(robot, friction=0.6, min_normal_force=15.0)
+def test_limiter_off_clips_to_torque_limits() -> None:
+    """Limiter off sends the request, clipped only to the arm's torque limits, in mode off."""
+    s = scenario_from_dict(
+        {"name": "r", "robot": "spot-arm", "task": {"kind": "fast-swing"}, "limiter": False}
+    )
+    runner = Runner(s)
+    robot = runner.robot
     request = np.array([500.0, -500.0, 1.0, 0.0, 0.0, 0.0])
     q = robot.pose()
-    cmd = ctrl.arm_tick(q, np.zeros(robot.model.nv), request, np.zeros(6))
+    cmd = runner.controller.arm_tick(q, np.zeros(robot.model.nv), request, np.zeros(6), t=0.0)
     assert np.allclose(cmd.tau, np.clip(request, -robot.torque_limits, robot.torque_limits))
-    assert not cmd.adjusted and not cmd.contact
+    assert not cmd.adjusted and not cmd.contact and cmd.fault is None
+    assert cmd.mode == "off"
+
+
+def test_controller_gets_the_scenario_params() -> None:
+    """The controller is built from the scenario's stance and limiter parameters."""
+    s = scenario_from_dict(
+        {
+            "name": "r",
+            "robot": "spot-arm",
+            "task": {"kind": "push-wall"},
+            "friction": 0.5,
+            "min_normal_force": 10.0,
+            "limiter": {"limit_fraction": 0.7, "friction_sides": 6, "projection": "euclidean"},
+        }
+    )
+    ctrl = make_controller(s, Runner(s).robot)
+    assert ctrl.stance == StanceParams(friction=0.5, min_normal_force=10.0, friction_sides=6)
+    assert ctrl.limiter_params == LimiterParams(limit_fraction=0.7, projection="euclidean")
+
+
+def test_limiter_off_builds_the_model_at_its_low_rate() -> None:
+    """Limiter off, the base tick runs at LIMITER_OFF_MODEL_HZ only (the demo's cost)."""
+    s = scenario_from_dict(
+        {
+            "name": "r",
+            "robot": "spot-arm",
+            "task": {"kind": "fast-swing", "amplitude": 0.0},
+            "limiter": False,
+            "duration": 1.2,
+            "settle_time": 0.2,
+        }
+    )
+    runner = Runner(s)
+    r = runner.run()
+    ticks = runner.controller.diagnostics.base_ticks
+    assert ticks == int(s.duration * LIMITER_OFF_MODEL_HZ) + 1
+    assert r.start_model is not None
+    assert np.isfinite(r.trace.model_margin).all()
 
 
 def _heavy_push(limiter: bool) -> Scenario:
@@ -86,7 +126,6 @@ def test_push_wall_without_limiter_upsets_spot() -> None:
     assert r.trace.ee_force[:, 0].max() > 0  # the wall is pushed along +x
 
 
-@pytest.mark.skipif(not HAS_CONTROLLER, reason="steadyarm.controller not available")
 def test_push_wall_with_limiter_holds() -> None:
     """Limiter on, the same push leaves Spot standing and uses most of the margin."""
     r = run_scenario(_heavy_push(True))
@@ -108,28 +147,3 @@ def test_payload_force_is_its_weight() -> None:
     late = r.trace.t > 0.6
     F = r.trace.ee_force[late].mean(axis=0)
     assert np.allclose(F, [0.0, 0.0, 5.0 * 9.81], atol=2.0)
-
-
-def test_run_sim_writes_json_and_report(tmp_path: Path) -> None:
-    """`steadyarm sim` writes the run's JSON and an HTML report; a held run exits 0."""
-    path = tmp_path / "swing.yaml"
-    path.write_text(
-        "name: short-swing\nrobot: spot-arm\ntask: {kind: fast-swing, amplitude: 0.05}\n"
-        "duration: 0.4\nsettle_time: 0.2\n"
-    )
-    out = tmp_path / "run.json"
-    code = run_sim(path, "off", out, tmp_path / "report")
-    assert code == 0
-    data = json.loads(out.read_text())
-    assert data["schema"] == "steadyarm.sim/1"
-    assert data["limiter"] == "off"
-    assert not data["metrics"]["failed"]
-    assert (tmp_path / "report" / "index.html").is_file()
-    assert (tmp_path / "report" / "sim.json").is_file()
-
-
-def test_run_sim_bad_scenario_is_exit_1(tmp_path: Path) -> None:
-    """A scenario with an unknown key exits 1 with the field named on stderr."""
-    path = tmp_path / "bad.yaml"
-    path.write_text("name: b\nrobot: spot-arm\ntask: {kind: push-wall}\ncolour: red\n")
-    assert run_sim(path, None, None, None) == 1

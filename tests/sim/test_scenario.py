@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from steadyarm.errors import ConfigError
+from steadyarm.params import LimiterParams, StanceParams
 from steadyarm.sim.scenario import (
     TASK_KINDS,
     TASK_PARAMETERS,
@@ -114,3 +115,34 @@ def test_unreadable_file(tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as info:
         load_scenario(tmp_path / "missing.yaml")
     assert info.value.field == "scenario"
+
+
+def test_stance_and_limiter_params_are_read() -> None:
+    """Top-level friction keys and limiter.friction_sides make the stance; the rest the limiter."""
+    s = scenario_from_dict(
+        _with(
+            friction=0.5,
+            min_normal_force=10.0,
+            limiter={"enabled": False, "limit_fraction": 0.7, "friction_sides": 6},
+        )
+    )
+    assert s.stance == StanceParams(friction=0.5, min_normal_force=10.0, friction_sides=6)
+    assert s.limiter == LimiterParams(enabled=False, limit_fraction=0.7)
+    assert (s.friction, s.min_normal_force) == (0.5, 10.0)
+    assert s.with_limiter(True).limiter.enabled and s.with_limiter(True).stance == s.stance
+
+
+@pytest.mark.parametrize(
+    ("raw", "field"),
+    [
+        (_with(limiter={"friction_sides": 2}), "limiter.friction_sides"),
+        (_with(limiter={"kind": "ellipsoid"}), "limiter.kind"),
+        (_with(min_normal_force=-1.0), "min_normal_force"),
+        (_with(limiter="maybe"), "limiter"),
+    ],
+)
+def test_params_errors_name_the_yaml_field(raw: dict[str, Any], field: str) -> None:
+    """Errors from the params types name the key as the scenario file spells it."""
+    with pytest.raises(ConfigError) as info:
+        scenario_from_dict(raw)
+    assert info.value.field == field

@@ -1,0 +1,158 @@
+"""One physics step of a scene, and what it did to the base: tilt, foot gap, foot slip, foot forces.
+
+:class:`PhysicsStep` is the one place MuJoCo is stepped with the robot on its legs: the stance
+controller (:class:`~steadyarm.sim.stance.StanceController`) holds the legs and the other
+non-leg joints, the arm gets the torques it is given, then ``mj_step``. The simulation runner,
+the force ramp and the real-time MuJoCo backend all step through it.
+
+Measured from MuJoCo's state, never shown to the controller:
+
+* tilt: the angle between the base's z axis now and at the reference (:meth:`mark_reference`);
+* foot gap: the height of the lowest point of each foot sphere above the floor (negative while it
+  sinks into the soft floor);
+* foot slip: the horizontal travel, since the reference, of the material point at the bottom of
+  each foot sphere (its velocity integrated every step: the sphere's centre also moves when the
+  foot rolls as the base tilts, the contact point does not);
+* foot forces: normal and tangential (friction) contact force on each foot.
+"""
+
+from __future__ import annotations
+
+import math
+from types import TracebackType
+
+import mujoco
+import numpy as np
+
+from steadyarm.sim.scene import Scene
+from steadyarm.sim.stance import StanceController, StanceGains
+
+
+class PhysicsStep:
+    """Step a scene: legs held by the stance controller, the arm by given torques.
+
+    Side effect while it lives: the stance controller adds its damping to
+    ``scene.model.dof_damping`` (implicit damping, see :mod:`steadyarm.sim.stance`);
+    :meth:`release` (or leaving a ``with`` block) restores it.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        q_stand: np.ndarray | None = None,
+        gains: StanceGains | None = None,
+        *,
+        hold_arm: bool = False,
+        track_slip: bool = True,
+    ) -> None:
+        """Hold the stance at ``q_stand``; take the current state as the reference.
+
+        Args:
+            scene: The scene, settled (:func:`~steadyarm.sim.settle`).
+            q_stand: Standing configuration (Pinocchio order); the current state when None.
+            gains: Stance gains; :class:`~steadyarm.sim.stance.StanceGains` defaults when None.
+            hold_arm: Hold the arm by PD + gravity compensation too (the torques given to
+                :meth:`step` are then added on top); False: the arm gets only those torques.
+            track_slip: Integrate the foot slip every step (a few microseconds; the real-time
+                backend does without).
+        """
+        self.scene = scene
+        self.stance = StanceController(scene, q_stand, gains, hold_arm=hold_arm)
+        m = scene.model
+        self.track_slip = track_slip
+        self._feet = np.asarray(scene.foot_geom_ids)
+        self._foot_index = {int(g): i for i, g in enumerate(self._feet)}
+        self._radius = m.geom_size[self._feet, 0]
+        self._down = np.zeros((len(self._feet), 3))
+        self._down[:, 2] = -self._radius  # sphere centre -> lowest point, world axes
+        self._foot_bodies = m.geom_bodyid[self._feet]
+        self._foot_roots = m.body_rootid[self._foot_bodies]
+        self._f6 = np.zeros(6)
+        self._z0 = np.zeros(3)
+        self._slip = np.zeros((len(self._feet), 2))
+        self.mark_reference()
+
+    @property
+    def n_feet(self) -> int:
+        """Number of feet [-]."""
+        return len(self._feet)
+
+    def step(self, arm_torque: np.ndarray | None = None) -> np.ndarray:
+        """Write the actuator torques, step MuJoCo once and integrate the foot slip.
+
+        Args:
+            arm_torque: Arm joint torques, ``robot.arm_joints`` order (n_arm,) [N m], added to
+                the stance controller's (zero on the arm unless ``hold_arm``); None for none.
+
+        Returns:
+            The actuator torques written to ``data.ctrl`` (n_actuators,) [N m].
+        """
+        m, d = self.scene.model, self.scene.data
+        tau = self.stance.apply(arm_torque)
+        mujoco.mj_step(m, d)
+        if self.track_slip:
+            # cvel is [angular; linear] at the subtree centre of mass of the body's root
+            cvel = d.cvel[self._foot_bodies]
+            r = d.geom_xpos[self._feet] + self._down - d.subtree_com[self._foot_roots]
+            self._slip += (cvel[:, 3:5] + np.cross(cvel[:, :3], r)[:, :2]) * m.opt.timestep
+        return tau
+
+    def mark_reference(self) -> None:
+        """Measure tilt and slip from now on (the base's z axis now; slip zero)."""
+        self._z0 = self.scene.base_rotation()[:, 2].copy()
+        self._slip[:] = 0.0
+
+    @property
+    def unstable(self) -> bool:
+        """MuJoCo reported a bad acceleration (the simulation blew up)."""
+        return bool(self.scene.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0)
+
+    def tilt_cos(self) -> float:
+        """Cosine of the base's tilt since the reference [-], in [-1, 1]."""
+        z = self.scene.data.xmat[self.scene.root_body_id].reshape(3, 3)[:, 2]
+        return float(np.clip(z @ self._z0, -1.0, 1.0))
+
+    def tilt_deg(self) -> float:
+        """Base tilt since the reference [deg]."""
+        return math.degrees(math.acos(self.tilt_cos()))
+
+    def foot_gap(self) -> np.ndarray:
+        """Gap under the lowest point of each foot sphere [m], (n_feet,)."""
+        return self.scene.data.geom_xpos[self._feet, 2] - self._radius
+
+    def foot_slip(self) -> np.ndarray:
+        """Horizontal slip of each foot's contact point since the reference [m], (n_feet,)."""
+        return np.linalg.norm(self._slip, axis=1)
+
+    def foot_forces(self) -> tuple[np.ndarray, np.ndarray]:
+        """Normal and tangential contact force on each foot [N], two (n_feet,) arrays."""
+        m, d = self.scene.model, self.scene.data
+        normal = np.zeros(self.n_feet)
+        tangential = np.zeros(self.n_feet)
+        f6 = self._f6
+        for i in range(d.ncon):
+            c = d.contact[i]
+            foot = self._foot_index.get(int(c.geom1), self._foot_index.get(int(c.geom2)))
+            if foot is None:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)  # contact frame: normal first
+            normal[foot] += f6[0]
+            tangential[foot] += math.hypot(f6[1], f6[2])
+        return normal, tangential
+
+    def release(self) -> None:
+        """Restore the joint damping the stance controller added."""
+        self.stance.release()
+
+    def __enter__(self) -> PhysicsStep:
+        """Use as a context manager: :meth:`release` on exit."""
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        """Restore the damping."""
+        self.release()
