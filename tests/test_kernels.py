@@ -253,12 +253,16 @@ def test_euclidean_adjuster_matches_numpy(robot: Robot, base_set: AllowableBaseW
             stored = optimizer.optimize(Polytope(A, b), near, g)
         request = g + rng.normal(size=robot.n_arm) * rng.choice([5.0, 50.0, 500.0])
         a = fast.project(A, b, g, request, stored)
-        r = ref.project(A, b, g, request, stored)
+        r = ref.project(A, b, g, request, stored)  # daqp from the stored face: exact
         scale = 1.0 + np.abs(r.tau).max()
-        assert np.abs(a.tau - r.tau).max() <= 1e-9 * scale
-        assert np.abs(a.coarse - r.coarse).max() <= 1e-9 * scale
-        assert (a.adjusted, a.exact, a.iterations) == (r.adjusted, r.exact, r.iterations)
-        assert a.margin <= 1e-9 and a.margin == pytest.approx(r.margin, abs=1e-9 * scale)
+        assert a.adjusted == r.adjusted and a.margin <= 1e-9 and r.margin <= 1e-9
+        if stored is None or len(stored.active) <= 1:  # the one-row face: both compute it
+            assert np.abs(a.coarse - r.coarse).max() <= 1e-9 * scale
+        if a.exact:
+            assert np.abs(a.tau - r.tau).max() <= 1e-8 * scale
+        else:  # the bounded active set stopped early: inside, and no nearer than the optimum
+            assert r.exact
+            assert np.linalg.norm(a.tau - request) >= np.linalg.norm(r.tau - request) - 1e-9
         kinds["inside" if not a.adjusted else "exact" if a.exact else "inexact"] += 1
     assert kinds["inside"] >= 10 and kinds["exact"] >= 50
 

@@ -12,9 +12,10 @@ against the model the arm is actually in.
 - :class:`EuclideanAdjuster` (``projection="euclidean"``, polytope): coarse = projection onto the
   stored optimum's active face (the hyperplane itself when one row is active), computed with the
   current rows; when its multipliers are >= 0 and it is inside, it *is* the exact projection
-  (KKT). Otherwise the fine step runs a bounded primal active-set method from that face; if it
-  has not converged within ``max_iterations`` the last iterate is pulled into the model along the
-  ray from g (certified inside, flagged as not exact).
+  (KKT). Otherwise the fine step runs, compiled, a bounded primal active-set method from that
+  face (if it has not converged within ``max_iterations`` the last iterate is pulled into the
+  model along the ray from g: certified inside, flagged as not exact); on the NumPy backend, and
+  on the faces the compiled step leaves to it, daqp warm-started from that face.
 - :class:`EllipsoidAdjuster` (``kind="ellipsoid"``): the inscribed ellipsoid of the current
   rows (rebuilt each tick: it depends on the pose), then the task ray or the exact projection.
 """
@@ -24,6 +25,7 @@ from __future__ import annotations
 import abc
 from typing import NamedTuple
 
+import daqp
 import numpy as np
 
 from steadyarm import kernels
@@ -199,6 +201,8 @@ class EuclideanAdjuster(TorqueAdjuster):
         """
         super().__init__(backend)
         self.max_iterations = max_iterations
+        self._eye = np.eye(6)
+        self._lower = np.empty(0)
 
     def project(
         self,
@@ -233,9 +237,9 @@ class EuclideanAdjuster(TorqueAdjuster):
         worst = int(viol.argmax())
         if viol[worst] <= 0.0:
             return Adjustment(request, request, False, True, 0, float(viol[worst]))
-        return self._active_set(A, b, g, request, viol, stored)
+        return self._fine_step(A, b, g, request, viol, stored)
 
-    def _active_set(
+    def _fine_step(
         self,
         A: np.ndarray,
         b: np.ndarray,
@@ -244,46 +248,52 @@ class EuclideanAdjuster(TorqueAdjuster):
         viol: np.ndarray,
         stored: OptimizedTorque | None,
     ) -> Adjustment:
-        n = A.shape[1]
+        """Fine step from the stored optimum's face: daqp warm-started from it.
+
+        The NumPy reference of the compiled active-set step, and its fallback on the ticks it
+        leaves (nearly dependent faces): daqp from the stored active rows solves them exactly;
+        against the NumPy active set it replaced, 1.7x instead of 2.0x a fixed job at the
+        median, 80 us instead of 353 us at the p99, exact instead of 1e-3 off at the p99
+        (``benchmarks/bench_euclidean_fallback.py``). Its answer is certified like any other.
+        """
         m = A.shape[0]
         active = [i for i in (stored.active if stored is not None else ()) if 0 <= i < m]
         if not active:
             active = [int(viol.argmax())]
-        if len(active) == 1:
-            # the common case, inline: projection onto one (unit) row's hyperplane
-            i = active[0]
-            a = A[i]
-            lam1 = float(a @ request - b[i])
-            if lam1 >= -TOL:
-                x = request - lam1 * a
-                v = A @ x
-                v -= b
-                j = int(v.argmax())
-                if v[j] <= TOL:
-                    return Adjustment(x, x, True, True, 0, float(v[j]))
-        x, lam = _face_projection(A, b, request, active)
-        coarse = x
-        for it in range(1, self.max_iterations + 1):
-            if lam.size and np.min(lam) < -TOL:
-                del active[int(np.argmin(lam))]
-                if not active:
-                    active = [int(np.argmax(viol))]
-                x, lam = _face_projection(A, b, request, active)
-                continue
-            v = A @ x - b
-            j = int(np.argmax(v))
-            if v[j] <= TOL:
-                # KKT holds: feasible, multipliers >= 0; x is the exact projection
-                return Adjustment(x, coarse, True, True, it - 1, float(v[j]))
-            if len(active) >= n or j in active:
-                break
-            active.append(j)
-            x, lam = _face_projection(A, b, request, active)
-        # not converged: pull the last iterate into the model along the ray from g
-        s, _row = ray_scale(A, b, g, x - g, 1.0)
+        coarse = None
+        if len(active) == 1:  # the common face: one unit row, its hyperplane in closed form
+            coarse, lam = _face_projection(A, b, request, active)
+            v = A @ coarse
+            v -= b
+            j = int(v.argmax())
+            if lam[0] >= -TOL and v[j] <= TOL:  # KKT on one row: the projection is the answer
+                return Adjustment(coarse, coarse, True, True, 0, float(v[j]))
+        sense = np.zeros(m, dtype=np.int32)
+        sense[active] = 1  # daqp's warm start: these rows start in its working set
+        x, _f, flag, info = daqp.solve(
+            self._identity(A.shape[1]), -request, A, b, self._no_lower(m), sense,
+            primal_tol=1e-12,
+        )  # fmt: skip
+        if flag < 1:  # no answer: the safe pull along the ray from g
+            fallback = request if coarse is None else coarse
+            return _certified(A, b, g, request, fallback, exact=False, iterations=0)
+        tau = np.asarray(x, dtype=float)
+        # on a face of several rows the coarse point is daqp's warm start, not computed apart
+        # (it would cost as much as the fine step): reported as the answer itself
         return _certified(
-            A, b, g, g + s * (x - g), coarse, exact=False, iterations=self.max_iterations
-        )
+            A, b, g, tau, tau if coarse is None else coarse, exact=True,
+            iterations=int(info["iterations"]),
+        )  # fmt: skip
+
+    def _identity(self, n: int) -> np.ndarray:
+        if self._eye.shape[0] != n:
+            self._eye = np.eye(n)
+        return self._eye
+
+    def _no_lower(self, m: int) -> np.ndarray:
+        if self._lower.shape[0] != m:
+            self._lower = np.full(m, -1e30)  # one-sided rows
+        return self._lower
 
 
 class EllipsoidAdjuster(TorqueAdjuster):
