@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 
 from steadyarm.limiter.torque_instructor import EndEffectorTarget
-from steadyarm.sim.tasks.task import GRIPPER_SPHERE_RADIUS, Task, TaskContext, smooth_ramp
+from steadyarm.sim.tasks.task import GRIPPER_SPHERE_RADIUS, Task, TaskContext
 
 
 class PressTable(Task):
@@ -23,9 +23,5 @@ class PressTable(Task):
         self._world_box(spec, "table", centre, half)
 
     def target(self, t: float) -> EndEffectorTarget:  # noqa: D102
-        s = smooth_ramp(t, self.p["ramp_time"])
         travel = self.p["table_distance"] + self.p["target_depth"]
-        d = self.direction
-        return EndEffectorTarget(
-            position=self.ee0 + s * travel * d, force=s * self.p["press_force"] * d
-        )
+        return self._ramped_push(t, travel, self.p["press_force"])

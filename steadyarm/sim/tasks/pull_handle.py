@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 
 from steadyarm.limiter.torque_instructor import EndEffectorTarget
-from steadyarm.sim.tasks.task import TASK_GEOM_PREFIX, Task, TaskContext, smooth_ramp
+from steadyarm.sim.tasks.task import TASK_GEOM_PREFIX, Task, TaskContext
 
 WELD_SOLREF = (0.002, 1.0)
 """Weld time constant [s] and damping ratio [-]; MuJoCo's default is soft on a light wrist."""
@@ -63,12 +63,7 @@ class PullHandle(Task):
         data.eq_active[eq] = 1
 
     def target(self, t: float) -> EndEffectorTarget:  # noqa: D102
-        s = smooth_ramp(t, self.p["ramp_time"])
-        d = self.direction
-        return EndEffectorTarget(
-            position=self.ee0 + s * self.p["pull_distance"] * d,
-            force=s * self.p["pull_force"] * d,
-        )
+        return self._ramped_push(t, self.p["pull_distance"], self.p["pull_force"])
 
     def ee_force_on_world(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """Minus the weld's constraint force on the hand (world axes, the first 3 rows) [N]."""

@@ -11,7 +11,6 @@ from steadyarm.sim.tasks.task import (
     TASK_GEOM_PREFIX,
     Task,
     TaskContext,
-    smooth_ramp,
 )
 
 WALL_THICKNESS = 0.05
@@ -38,12 +37,8 @@ class PushWall(Task):
         spec.geom(TASK_GEOM_PREFIX + "wall").quat = quat
 
     def target(self, t: float) -> EndEffectorTarget:  # noqa: D102
-        s = smooth_ramp(t, self.p["ramp_time"])
         travel = self.p["wall_distance"] + self.p["target_depth"]
-        d = self.direction
-        return EndEffectorTarget(
-            position=self.ee0 + s * travel * d, force=s * self.p["push_force"] * d
-        )
+        return self._ramped_push(t, travel, self.p["push_force"])
 
 
 def frame_with_x(d: np.ndarray) -> np.ndarray:

@@ -127,6 +127,16 @@ class Task:
         """End-effector request at task time ``t`` [s]."""
         return EndEffectorTarget(position=self.ee0.copy())
 
+    def _ramped_push(self, t: float, travel: float, force: float) -> EndEffectorTarget:
+        """Target ``travel`` [m] along :attr:`direction` with a feed-forward ``force`` [N] on it.
+
+        Both ramp in over the ``ramp_time`` parameter (:func:`smooth_ramp`); the impedance pulls
+        the hand towards a target beyond the surface it touches.
+        """
+        s = smooth_ramp(t, self.p["ramp_time"])
+        d = self.direction
+        return EndEffectorTarget(position=self.ee0 + s * travel * d, force=s * force * d)
+
     def before_step(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None:
         """Hook before each physics step (task time ``t`` [s])."""
 
