@@ -1,5 +1,6 @@
 /*
- * Compiled kernels for the 1 kHz arm limiter.
+ * steadyarm._kernels: the CPython/NumPy binding of the 1 kHz arm limiter's compiled kernels
+ * ([0045]-[0058]; the maths is in csrc/, plain C on strided double arrays).
  *
  * Each kernel is the exact arithmetic of a NumPy reference in the package (named in its
  * docstring); tests run both on the same inputs and compare. They exist because the 1 kHz tick
@@ -7,21 +8,29 @@
  * overhead: here one call does the whole step. Arrays are read in place (float64, any strides),
  * so NumPy views and Pinocchio's arrays go in without copies.
  *
- * No kernel allocates on the heap or keeps state: buffers passed as "out" are written in place.
+ * This file only checks the arguments, builds the views csrc/view.h describes and builds the
+ * results. No kernel allocates on the heap or keeps state: buffers passed as "out" are written
+ * in place.
  */
 #define PY_SSIZE_T_CLEAN
 #define NPY_NO_DEPRECATED_API NPY_2_0_API_VERSION
 #include <Python.h>
 #include <numpy/arrayobject.h>
-#include <math.h>
 #include <string.h>
 
-#define MAXN 6       /* the square-Jacobian kernels handle up to 6 arm joints */
+#include "csrc/euclidean.h"
+#include "csrc/free_motion.h"
+#include "csrc/observer.h"
+#include "csrc/ray.h"
+#include "csrc/torque_rows.h"
+#include "csrc/view.h"
+
+#define MAXN SA_MAXN /* the square-Jacobian kernels handle up to 6 arm joints */
 #define MAXROWS 4096 /* rows of a stance's base set the kernels take; more: the NumPy code */
 
 typedef struct {
-    const char *buf;
-    Py_ssize_t n0, n1, s0, s1;
+    char *buf;
+    Py_ssize_t n0, n1, s0, s1; /* strides in bytes, as NumPy's */
 } Arr;
 
 /* Bind `obj` as a float64 (or bool, fmt '?') array of `ndim` dims; n0/n1 < 0: any size. The
@@ -64,9 +73,34 @@ static int bind(PyObject *obj, Arr *a, const char *name, int ndim, Py_ssize_t n0
     return 0;
 }
 
-#define A1(a, i) (*(double *)((a).buf + (i) * (a).s0))
-#define A2(a, i, j) (*(double *)((a).buf + (i) * (a).s0 + (j) * (a).s1))
-#define B1(a, i) (*(unsigned char *)((a).buf + (i) * (a).s0))
+/* Views of a bound array, strides in elements. Aligned arrays have strides that are multiples
+ * of 8 along every axis longer than 1; along the others only index 0 is ever read. */
+static sa_cvec cvec(const Arr *a)
+{
+    return (sa_cvec){(const double *)a->buf, a->n0, a->s0 / (Py_ssize_t)sizeof(double)};
+}
+
+static sa_vec vec(const Arr *a)
+{
+    return (sa_vec){(double *)a->buf, a->n0, a->s0 / (Py_ssize_t)sizeof(double)};
+}
+
+static sa_cmat cmat(const Arr *a)
+{
+    const Py_ssize_t w = sizeof(double);
+    return (sa_cmat){(const double *)a->buf, a->n0, a->n1, a->s0 / w, a->s1 / w};
+}
+
+static sa_mat mat(const Arr *a)
+{
+    const Py_ssize_t w = sizeof(double);
+    return (sa_mat){(double *)a->buf, a->n0, a->n1, a->s0 / w, a->s1 / w};
+}
+
+static sa_bvec bvec(const Arr *a)
+{
+    return (sa_bvec){(unsigned char *)a->buf, a->n0, a->s0};
+}
 
 static int get_double(PyObject *o, double *x, const char *name)
 {
@@ -104,6 +138,7 @@ PyDoc_STRVAR(tick_input_ok_doc,
 
 static PyObject *tick_input_ok(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    (void)self;
     CHECK_NARGS("tick_input_ok", 5);
     Arr a[5];
     const char *names[5] = {"bounds", "q", "dq", "request", "measured"};
@@ -120,71 +155,36 @@ static PyObject *tick_input_ok(PyObject *self, PyObject *const *args, Py_ssize_t
         }
         return NULL;
     }
-    int ok = 1;
-    Py_ssize_t k = 0;
-    for (int i = 1; i < 5 && ok; i++) {
-        for (Py_ssize_t j = 0; j < a[i].n0; j++, k++) {
-            double x = fabs(A1(a[i], j));
-            if (!(x <= A1(a[0], k))) {
-                ok = 0;
-                break;
-            }
-        }
-    }
-    if (ok) {
-        double n2 = 0.0;
-        for (int j = 3; j < 7; j++) {
-            double x = A1(a[1], j);
-            n2 += x * x;
-        }
-        ok = fabs(n2 - 1.0) < 1e-3;
-    }
-    return PyBool_FromLong(ok);
+    const sa_cvec parts[4] = {cvec(&a[1]), cvec(&a[2]), cvec(&a[3]), cvec(&a[4])};
+    return PyBool_FromLong(sa_tick_input_ok(cvec(&a[0]), parts, 4));
 }
 
 /* ---------------------------------------------------------------------------------------- */
 
-/* Arm row i of M (read from the upper triangle, so a crba that fills only that one is fine). */
-static inline double m_at(const Arr *M, Py_ssize_t r, Py_ssize_t j)
-{
-    return j < r ? A2(*M, j, r) : A2(*M, r, j);
-}
-
 /* args: M, n, dq, lo, then the state M_prev (n_arm, nv), n_prev (n_arm,), dq_prev (nv,) at
- * state_at..state_at+2. Binds a[0..2] and a[3..5]; returns n_arm, or -1. */
-static Py_ssize_t bind_momentum(PyObject *const *args, Arr *a, Py_ssize_t *lo, int state_at)
+ * state_at..state_at+2. Binds a[0..2] and a[3..5] and fills *s; returns n_arm, or -1. */
+static Py_ssize_t bind_momentum(PyObject *const *args, Arr *a, int state_at, sa_momentum *s)
 {
+    Py_ssize_t lo;
     if (bind(args[2], &a[2], "dq", 1, -1, -1, 0, 'd') < 0 ||
         bind(args[state_at + 1], &a[4], "n_prev", 1, -1, -1, 1, 'd') < 0) {
         return -1;
     }
     Py_ssize_t nv = a[2].n0, n = a[4].n0;
     if (bind(args[0], &a[0], "M", 2, nv, nv, 0, 'd') < 0 ||
-        bind(args[1], &a[1], "n", 1, nv, -1, 0, 'd') < 0 || get_index(args[3], lo, "lo") < 0 ||
+        bind(args[1], &a[1], "n", 1, nv, -1, 0, 'd') < 0 || get_index(args[3], &lo, "lo") < 0 ||
         bind(args[state_at], &a[3], "M_prev", 2, n, nv, 1, 'd') < 0 ||
         bind(args[state_at + 2], &a[5], "dq_prev", 1, nv, -1, 1, 'd') < 0) {
         return -1;
     }
-    if (*lo < 0 || *lo + n > nv) {
+    if (lo < 0 || lo + n > nv) {
         PyErr_SetString(PyExc_ValueError, "lo: the arm rows lo..lo+n must lie inside nv");
         return -1;
     }
+    *s = (sa_momentum){.M = cmat(&a[0]), .n = cvec(&a[1]), .dq = cvec(&a[2]), .lo = lo,
+                       .n_arm = n, .M_prev = mat(&a[3]), .n_prev = vec(&a[4]),
+                       .dq_prev = vec(&a[5])};
     return n;
-}
-
-/* Keep this sample's arm rows of M and n, and dq, as the previous sample. */
-static void momentum_store(Arr *a, Py_ssize_t lo, Py_ssize_t n)
-{
-    Py_ssize_t nv = a[2].n0;
-    for (Py_ssize_t i = 0; i < n; i++) {
-        for (Py_ssize_t j = 0; j < nv; j++) {
-            A2(a[3], i, j) = m_at(&a[0], lo + i, j);
-        }
-        A1(a[4], i) = A1(a[1], lo + i);
-    }
-    for (Py_ssize_t j = 0; j < nv; j++) {
-        A1(a[5], j) = A1(a[2], j);
-    }
 }
 
 PyDoc_STRVAR(momentum_reset_doc,
@@ -194,16 +194,14 @@ PyDoc_STRVAR(momentum_reset_doc,
 
 static PyObject *momentum_reset(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    (void)self;
     CHECK_NARGS("momentum_reset", 7);
     Arr a[6] = {0};
-    Py_ssize_t lo;
-    Py_ssize_t n = bind_momentum(args, a, &lo, 4);
-    if (n >= 0) {
-        momentum_store(a, lo, n);
-    }
-    if (n < 0) {
+    sa_momentum s;
+    if (bind_momentum(args, a, 4, &s) < 0) {
         return NULL;
     }
+    sa_momentum_store(&s);
     Py_RETURN_NONE;
 }
 
@@ -216,28 +214,18 @@ PyDoc_STRVAR(momentum_step_doc,
 
 static PyObject *momentum_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    (void)self;
     CHECK_NARGS("momentum_step", 11);
     Arr a[9] = {0}; /* M, n, dq, M_prev, n_prev, dq_prev, tau, gain, r */
-    Py_ssize_t lo;
+    sa_momentum s;
     double dt;
-    Py_ssize_t n = bind_momentum(args, a, &lo, 7);
+    Py_ssize_t n = bind_momentum(args, a, 7, &s);
     if (n < 0 || bind(args[4], &a[6], "tau", 1, n, -1, 0, 'd') < 0 ||
         get_double(args[5], &dt, "dt") < 0 || bind(args[6], &a[7], "gain", 1, n, -1, 0, 'd') < 0 ||
         bind(args[10], &a[8], "r", 1, n, -1, 1, 'd') < 0) {
         return NULL;
     }
-    Py_ssize_t nv = a[2].n0;
-    for (Py_ssize_t i = 0; i < n; i++) {
-        double acc = 0.0;
-        for (Py_ssize_t j = 0; j < nv; j++) {
-            acc += (m_at(&a[0], lo + i, j) + A2(a[3], i, j)) * (A1(a[2], j) - A1(a[5], j));
-        }
-        double tau_ext =
-            0.5 * acc / dt + 0.5 * (A1(a[1], lo + i) + A1(a[4], i)) - A1(a[6], i);
-        double alpha = 1.0 - exp(-A1(a[7], i) * dt);
-        A1(a[8], i) += alpha * (tau_ext - A1(a[8], i));
-    }
-    momentum_store(a, lo, n);
+    sa_momentum_step(&s, cvec(&a[6]), dt, cvec(&a[7]), vec(&a[8]));
     Py_RETURN_NONE;
 }
 
@@ -252,6 +240,7 @@ PyDoc_STRVAR(latch_update_doc,
 
 static PyObject *latch_update(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    (void)self;
     CHECK_NARGS("latch_update", 5);
     Arr a[5] = {0};
     if (bind(args[0], &a[0], "tau_fil", 1, -1, -1, 0, 'd') < 0) {
@@ -265,100 +254,22 @@ static PyObject *latch_update(PyObject *self, PyObject *const *args, Py_ssize_t 
         bind(args[4], &a[4], "latched", 1, n, -1, 1, '?') < 0) {
         return NULL;
     }
-    long flags = 4;
-    for (Py_ssize_t i = 0; i < n; i++) {
-        double x = A1(a[0], i);
-        int finite = isfinite(x);
-        double mag = finite ? fabs(x) : INFINITY;
-        if (!finite) {
-            flags &= ~4L;
-        }
-        unsigned char set = B1(a[4], i) ? (mag >= A1(a[2], i)) : (mag > A1(a[1], i));
-        B1(a[4], i) = set;
-        if (set) {
-            flags |= 1;
-        }
-        if (has_collision && finite && mag > A1(a[3], i)) {
-            flags |= 2;
-        }
-    }
-    return PyLong_FromLong(flags);
+    const sa_cvec collision = cvec(&a[3]);
+    return PyLong_FromLong(sa_latch_update(cvec(&a[0]), cvec(&a[1]), cvec(&a[2]),
+                                           has_collision ? &collision : NULL, bvec(&a[4])));
 }
 
 /* ---------------------------------------------------------------------------------------- */
 
-/* Inverse of the n x n matrix T (row-major, T[i*n+j]) by LU with partial pivoting.
- * Returns 0, or -1 when a pivot is exactly zero. */
-static int invert(double *T, int n, double *Tinv)
-{
-    int piv[MAXN];
-    for (int i = 0; i < n; i++) {
-        piv[i] = i;
-    }
-    for (int k = 0; k < n; k++) {
-        int best = k;
-        double big = fabs(T[k * n + k]);
-        for (int i = k + 1; i < n; i++) {
-            if (fabs(T[i * n + k]) > big) {
-                big = fabs(T[i * n + k]);
-                best = i;
-            }
-        }
-        if (big == 0.0) {
-            return -1;
-        }
-        if (best != k) {
-            for (int j = 0; j < n; j++) {
-                double t = T[k * n + j];
-                T[k * n + j] = T[best * n + j];
-                T[best * n + j] = t;
-            }
-            int t = piv[k];
-            piv[k] = piv[best];
-            piv[best] = t;
-        }
-        for (int i = k + 1; i < n; i++) {
-            double f = T[i * n + k] / T[k * n + k];
-            T[i * n + k] = f;
-            for (int j = k + 1; j < n; j++) {
-                T[i * n + j] -= f * T[k * n + j];
-            }
-        }
-    }
-    for (int c = 0; c < n; c++) { /* column c of the inverse: solve T x = e_c */
-        double x[MAXN];
-        for (int i = 0; i < n; i++) {
-            double s = piv[i] == c ? 1.0 : 0.0;
-            for (int j = 0; j < i; j++) {
-                s -= T[i * n + j] * x[j];
-            }
-            x[i] = s;
-        }
-        for (int i = n - 1; i >= 0; i--) {
-            double s = x[i];
-            for (int j = i + 1; j < n; j++) {
-                s -= T[i * n + j] * x[j];
-            }
-            x[i] = s / T[i * n + i];
-        }
-        for (int i = 0; i < n; i++) {
-            Tinv[i * n + c] = x[i];
-        }
-    }
-    return 0;
-}
-
-/* The pose-dependent part of the model rows, shared by task_limit and torque_rows. */
+/* The stance and pose arguments of task_limit and torque_rows. */
 typedef struct {
     Arr H, h, sign, J, ee, com, ref, mg, g;
-    Py_ssize_t m, n;
-    double SN[6 * MAXN]; /* S(p_e - o) N, (6, n) row-major */
-    double wg[6];        /* gravity wrench about the reference [N, N m] */
-} Pose;
+    Py_ssize_t m;
+} PoseArgs;
 
-/* args: H, h, sign, J, ee_point, com, reference, mg, g. Returns 1 ok, 0 when J^T is
- * singular or its inverse exceeds 1e6 (the NumPy path's pseudo-inverse takes over), -1 error. */
-static int pose_bind(PyObject *const *args, Pose *P, int transposed)
+/* args: H (transposed: H^T, C-contiguous), h, sign, J, ee_point, com, reference, mg, g.
+ * Returns 0, or -1 with the error set. */
+static int pose_bind(PyObject *const *args, PoseArgs *P, int transposed)
 {
     if (transposed) { /* H^T, (6, m): rows in the inner loops vectorise */
         if (bind(args[0], &P->H, "Ht", 2, 6, -1, 0, 'd') < 0) {
@@ -379,8 +290,7 @@ static int pose_bind(PyObject *const *args, Pose *P, int transposed)
     if (bind(args[8], &P->g, "g", 1, -1, -1, 0, 'd') < 0) {
         return -1;
     }
-    P->n = P->g.n0;
-    if (P->n != 6) {
+    if (P->g.n0 != 6) {
         PyErr_SetString(PyExc_ValueError, "g: the compiled rows need exactly 6 arm joints");
         return -1;
     }
@@ -395,76 +305,19 @@ static int pose_bind(PyObject *const *args, Pose *P, int transposed)
         bind(args[7], &P->mg, "mg", 1, 3, -1, 0, 'd') < 0) {
         return -1;
     }
-    int n = (int)P->n;
-    double T[6 * MAXN], N[6 * MAXN];
-    for (int i = 0; i < n; i++) { /* T = J^T, arm columns */
-        for (int j = 0; j < 6; j++) {
-            T[i * 6 + j] = A2(P->J, j, i);
-        }
-    }
-    if (invert(T, 6, N) < 0) {
-        return 0;
-    }
-    double big = 0.0;
-    for (int k = 0; k < 36; k++) {
-        big = fmax(big, fabs(N[k]));
-    }
-    if (!(big < 1e6)) {
-        return 0;
-    }
-    double r[3], c[3], mg[3];
-    for (int k = 0; k < 3; k++) {
-        r[k] = A1(P->ee, k) - A1(P->ref, k);
-        c[k] = A1(P->com, k) - A1(P->ref, k);
-        mg[k] = A1(P->mg, k);
-    }
-    /* S(r) [f; n] = [f; n + r x f] applied to each column of N */
-    for (int j = 0; j < n; j++) {
-        double f0 = N[0 * 6 + j], f1 = N[1 * 6 + j], f2 = N[2 * 6 + j];
-        P->SN[0 * 6 + j] = f0;
-        P->SN[1 * 6 + j] = f1;
-        P->SN[2 * 6 + j] = f2;
-        P->SN[3 * 6 + j] = N[3 * 6 + j] + r[1] * f2 - r[2] * f1;
-        P->SN[4 * 6 + j] = N[4 * 6 + j] + r[2] * f0 - r[0] * f2;
-        P->SN[5 * 6 + j] = N[5 * 6 + j] + r[0] * f1 - r[1] * f0;
-    }
-    P->wg[0] = mg[0];
-    P->wg[1] = mg[1];
-    P->wg[2] = mg[2];
-    P->wg[3] = c[1] * mg[2] - c[2] * mg[1];
-    P->wg[4] = c[2] * mg[0] - c[0] * mg[2];
-    P->wg[5] = c[0] * mg[1] - c[1] * mg[0];
-    return 1;
+    return 0;
 }
 
-/* Per row of the model: its value along d (ad), its slack at g and its squared norm
- * |H_i S N|^2. The loop runs over the rows of H^T's six columns, independent iterations that
- * the compiler vectorises; built twice, for AVX2 with FMA and for any x86-64, the loader picks
- * the one this CPU runs (GCC function multiversioning). */
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
-__attribute__((target_clones("arch=haswell", "default")))
-#endif
-static void task_rows(const double *Ht, const double *hoff, const double *sign, Py_ssize_t m,
-                      const double *SN, const double *u, const double *wg, double fraction,
-                      double *restrict ad, double *restrict slack, double *restrict norm)
+static sa_pose pose_view(const PoseArgs *P)
 {
-    const double *restrict H0 = Ht, *restrict H1 = Ht + m, *restrict H2 = Ht + 2 * m,
-                           *restrict H3 = Ht + 3 * m, *restrict H4 = Ht + 4 * m,
-                           *restrict H5 = Ht + 5 * m;
-    for (Py_ssize_t i = 0; i < m; i++) {
-        const double x0 = H0[i], x1 = H1[i], x2 = H2[i], x3 = H3[i], x4 = H4[i], x5 = H5[i];
-        double nn = 0.0;
-        for (int j = 0; j < 6; j++) {
-            const double c = x0 * SN[j] + x1 * SN[6 + j] + x2 * SN[12 + j] + x3 * SN[18 + j] +
-                             x4 * SN[24 + j] + x5 * SN[30 + j];
-            nn += c * c;
-        }
-        ad[i] = x0 * u[0] + x1 * u[1] + x2 * u[2] + x3 * u[3] + x4 * u[4] + x5 * u[5];
-        const double pg =
-            x0 * wg[0] + x1 * wg[1] + x2 * wg[2] + x3 * wg[3] + x4 * wg[4] + x5 * wg[5];
-        slack[i] = fraction * (hoff[i] + sign[i] * pg);
-        norm[i] = nn;
-    }
+    return (sa_pose){.J = cmat(&P->J), .ee = cvec(&P->ee), .com = cvec(&P->com),
+                     .ref = cvec(&P->ref), .mg = cvec(&P->mg), .g = cvec(&P->g)};
+}
+
+static sa_base_rows rows_view(const PoseArgs *P, double fraction)
+{
+    return (sa_base_rows){
+        .H = cmat(&P->H), .h = cvec(&P->h), .sign = cvec(&P->sign), .fraction = fraction};
 }
 
 PyDoc_STRVAR(task_limit_doc,
@@ -478,70 +331,27 @@ PyDoc_STRVAR(task_limit_doc,
 
 static PyObject *task_limit(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    (void)self;
     CHECK_NARGS("task_limit", 13);
-    Pose P;
+    PoseArgs P;
     memset(&P, 0, sizeof P);
     Arr x[3] = {0}; /* request, limits, tau */
     double fraction;
-    int st = pose_bind(args, &P, 1);
-    if (st < 0 || bind(args[9], &x[0], "request", 1, 6, -1, 0, 'd') < 0 ||
+    if (pose_bind(args, &P, 1) < 0 || bind(args[9], &x[0], "request", 1, 6, -1, 0, 'd') < 0 ||
         bind(args[10], &x[1], "limits", 1, 6, -1, 0, 'd') < 0 ||
         get_double(args[11], &fraction, "fraction") < 0 ||
         bind(args[12], &x[2], "tau", 1, 6, -1, 1, 'd') < 0) {
         return NULL;
     }
-    if (st == 0) {
+    /* the rows' pass, 3 m doubles: static, not on the stack (96 kB); the GIL serialises calls */
+    static double scratch[3 * MAXROWS];
+    const sa_pose pose = pose_view(&P);
+    const sa_base_rows rows = rows_view(&P, fraction);
+    sa_task_result res;
+    if (!sa_task_limit(&pose, &rows, cvec(&x[0]), cvec(&x[1]), vec(&x[2]), scratch, &res)) {
         Py_RETURN_NONE;
     }
-    const int n = 6;
-    double d[6], u[6];
-    for (int j = 0; j < n; j++) {
-        d[j] = A1(x[0], j) - A1(P.g, j);
-    }
-    for (int i = 0; i < 6; i++) {
-        double s = 0.0;
-        for (int j = 0; j < n; j++) {
-            s += P.SN[i * 6 + j] * d[j];
-        }
-        u[i] = s;
-    }
-    static double ad[MAXROWS], slack[MAXROWS], norm[MAXROWS];
-    const Py_ssize_t m = P.m;
-    task_rows((const double *)P.H.buf, (const double *)P.h.buf, (const double *)P.sign.buf, m,
-              P.SN, u, P.wg, fraction, ad, slack, norm);
-    double s = 1.0, min_slack = INFINITY;
-    for (Py_ssize_t i = 0; i < m; i++) {
-        const double sl = slack[i], a = ad[i];
-        min_slack = sl < min_slack ? sl : min_slack;
-        if (a > 1e-15 && sl < s * a) {
-            s = sl / a;
-        }
-    }
-    int g_inside = min_slack >= 0.0;
-    for (int j = 0; j < n; j++) {
-        double lim = A1(x[1], j), g = A1(P.g, j);
-        if (!(fabs(g) <= lim)) {
-            g_inside = 0;
-        }
-        if (d[j] > 1e-15) {
-            s = fmin(s, (lim - g) / d[j]);
-        } else if (d[j] < -1e-15) {
-            s = fmin(s, (-lim - g) / d[j]);
-        }
-    }
-    s = fmax(0.0, s);
-    double margin = -INFINITY;
-    for (int j = 0; j < n; j++) {
-        double t = A1(P.g, j) + s * d[j];
-        A1(x[2], j) = t;
-        margin = fmax(margin, fabs(t) - A1(x[1], j));
-    }
-    for (Py_ssize_t i = 0; i < m; i++) {
-        const double q = norm[i];
-        const double v = (s * ad[i] - slack[i]) / (q > 1e-24 ? sqrt(q) : 1e-12);
-        margin = v > margin ? v : margin;
-    }
-    return Py_BuildValue("(ddO)", s, margin, g_inside ? Py_True : Py_False);
+    return Py_BuildValue("(ddO)", res.s, res.margin, res.g_inside ? Py_True : Py_False);
 }
 
 PyDoc_STRVAR(torque_rows_doc,
@@ -553,13 +363,13 @@ PyDoc_STRVAR(torque_rows_doc,
 
 static PyObject *torque_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    (void)self;
     CHECK_NARGS("torque_rows", 13);
-    Pose P;
+    PoseArgs P;
     memset(&P, 0, sizeof P);
     Arr x[3] = {0}; /* A, b, N */
     double fraction;
-    int st = pose_bind(args, &P, 0);
-    if (st < 0 || get_double(args[9], &fraction, "fraction") < 0 ||
+    if (pose_bind(args, &P, 0) < 0 || get_double(args[9], &fraction, "fraction") < 0 ||
         bind(args[10], &x[0], "A", 2, -1, 6, 1, 'd') < 0 ||
         bind(args[11], &x[1], "b", 1, x[0].n0, -1, 1, 'd') < 0 ||
         bind(args[12], &x[2], "N", 2, 6, 6, 1, 'd') < 0) {
@@ -569,53 +379,11 @@ static PyObject *torque_rows(PyObject *self, PyObject *const *args, Py_ssize_t n
         PyErr_SetString(PyExc_ValueError, "A: fewer rows than H");
         return NULL;
     }
-    if (st == 0) {
+    const sa_pose pose = pose_view(&P);
+    const sa_base_rows rows = rows_view(&P, fraction);
+    double g_margin;
+    if (!sa_torque_rows(&pose, &rows, mat(&x[0]), vec(&x[1]), mat(&x[2]), &g_margin)) {
         Py_RETURN_NONE;
-    }
-    double g_margin = -INFINITY;
-    for (Py_ssize_t i = 0; i < P.m; i++) {
-        double row[6], pg = 0.0, ag = 0.0, nn = 0.0;
-        for (int j = 0; j < 6; j++) {
-            double s = 0.0;
-            for (int k = 0; k < 6; k++) {
-                s += A2(P.H, i, k) * P.SN[k * 6 + j];
-            }
-            row[j] = s;
-            nn += s * s;
-            ag += s * A1(P.g, j);
-        }
-        for (int k = 0; k < 6; k++) {
-            pg += A2(P.H, i, k) * P.wg[k];
-        }
-        double norm = sqrt(nn);
-        double inv = norm < 1e-12 ? 1.0 : 1.0 / norm;
-        for (int j = 0; j < 6; j++) {
-            A2(x[0], i, j) = row[j] * inv;
-        }
-        double slack = fraction * (A1(P.h, i) + A1(P.sign, i) * pg);
-        A1(x[1], i) = (ag + slack) * inv;
-        g_margin = fmax(g_margin, -slack * inv); /* (A g - b)_i */
-    }
-    for (Py_ssize_t i = P.m; i < x[0].n0; i++) { /* the actuator rows, as given */
-        double v = -A1(x[1], i);
-        for (int j = 0; j < 6; j++) {
-            v += A2(x[0], i, j) * A1(P.g, j);
-        }
-        g_margin = fmax(g_margin, v);
-    }
-    /* N itself: undo S on the moment rows */
-    double r[3];
-    for (int k = 0; k < 3; k++) {
-        r[k] = A1(P.ee, k) - A1(P.ref, k);
-    }
-    for (int j = 0; j < 6; j++) {
-        double f0 = P.SN[0 * 6 + j], f1 = P.SN[1 * 6 + j], f2 = P.SN[2 * 6 + j];
-        A2(x[2], 0, j) = f0;
-        A2(x[2], 1, j) = f1;
-        A2(x[2], 2, j) = f2;
-        A2(x[2], 3, j) = P.SN[3 * 6 + j] - (r[1] * f2 - r[2] * f1);
-        A2(x[2], 4, j) = P.SN[4 * 6 + j] - (r[2] * f0 - r[0] * f2);
-        A2(x[2], 5, j) = P.SN[5 * 6 + j] - (r[0] * f1 - r[1] * f0);
     }
     return PyFloat_FromDouble(g_margin);
 }
@@ -635,6 +403,7 @@ PyDoc_STRVAR(free_motion_limit_doc,
 
 static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    (void)self;
     CHECK_NARGS("free_motion_limit", 14);
     Arr a[13] = {0};
     Py_ssize_t lo;
@@ -666,187 +435,51 @@ static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssi
         PyErr_SetString(PyExc_ValueError, "lo: the arm rows lo..lo+n must lie inside nv");
         return NULL;
     }
-    int nn = (int)n;
-    double T[MAXN * MAXN], Tinv[MAXN * MAXN], b[MAXN], d[MAXN], x[MAXN];
-    for (int i = 0; i < nn; i++) {
-        for (int j = 0; j < nn; j++) {
-            T[i * nn + j] = m_at(&a[0], lo + i, lo + j);
-        }
-        b[i] = A1(a[1], lo + i);
-        d[i] = A1(a[10], i) - b[i];
-    }
-    if (invert(T, nn, Tinv) < 0) {
+    const sa_free_motion in = {.M = cmat(&a[0]), .n = cvec(&a[1]), .Ag = cmat(&a[2]),
+                               .dAg = cmat(&a[3]), .dq = cvec(&a[4]), .lo = lo,
+                               .com = cvec(&a[5]), .ref = cvec(&a[6]), .mg = cvec(&a[7]),
+                               .Hc = cmat(&a[8]), .hc = cvec(&a[9]), .request = cvec(&a[10])};
+    sa_free_motion_result res;
+    if (sa_free_motion_limit(&in, fraction, vec(&a[11]), &res) < 0) {
         Py_RETURN_NONE;
     }
-    for (int i = 0; i < nn; i++) { /* the arm's accelerations */
-        double acc = 0.0;
-        for (int j = 0; j < nn; j++) {
-            acc += Tinv[i * nn + j] * d[j];
-        }
-        x[i] = acc;
-    }
-    double w0[6], w1[6]; /* contact wrench about the CoM at b_a, and its change along d */
-    for (int r = 0; r < 6; r++) {
-        double s0 = 0.0, s1 = 0.0;
-        for (Py_ssize_t j = 0; j < nv; j++) {
-            s0 += A2(a[3], r, j) * A1(a[4], j);
-        }
-        for (int j = 0; j < nn; j++) {
-            s1 += A2(a[2], r, lo + j) * x[j];
-        }
-        w0[r] = s0 - (r < 3 ? A1(a[7], r) : 0.0);
-        w1[r] = s1;
-    }
-    double c[3], u0[6], u1[6];
-    for (int k = 0; k < 3; k++) {
-        c[k] = A1(a[5], k) - A1(a[6], k);
-    }
-    double *ws[2] = {w0, w1}, *us[2] = {u0, u1};
-    for (int t = 0; t < 2; t++) { /* S(c - o) w = [f; n + (c - o) x f] */
-        double *w = ws[t], *u = us[t];
-        u[0] = w[0];
-        u[1] = w[1];
-        u[2] = w[2];
-        u[3] = w[3] + c[1] * w[2] - c[2] * w[1];
-        u[4] = w[4] + c[2] * w[0] - c[0] * w[2];
-        u[5] = w[5] + c[0] * w[1] - c[1] * w[0];
-    }
-    double s = 1.0;
-    int feasible = 1;
-    for (Py_ssize_t i = 0; i < a[8].n0; i++) {
-        double r0 = 0.0, r1 = 0.0;
-        for (int k = 0; k < 6; k++) {
-            double h = A2(a[8], i, k);
-            r0 += h * u0[k];
-            r1 += h * u1[k];
-        }
-        double slack = A1(a[9], i) - r0;
-        if (slack < 0.0) {
-            feasible = 0;
-        }
-        if (r1 > 1e-12 && fraction * slack < s * r1) {
-            s = fraction * slack / r1;
-        }
-    }
-    if (!feasible) {
-        for (int j = 0; j < nn; j++) {
-            A1(a[11], j) = b[j];
-        }
-        return Py_BuildValue("(dO)", 0.0, Py_False);
-    }
-    for (int j = 0; j < nn; j++) {
-        A1(a[11], j) = s >= 1.0 ? A1(a[10], j) : b[j] + s * d[j];
-    }
-    return Py_BuildValue("(dO)", s < 1.0 ? s : 1.0, Py_True);
+    return Py_BuildValue("(dO)", res.scale, res.feasible ? Py_True : Py_False);
 }
 
 /* ---------------------------------------------------------------------------------------- */
 
-#define ADJ_TOL 1e-9 /* the adjuster's feasibility and multiplier tolerance */
-
-typedef struct {
-    const char *A, *b; /* (m, n) rows and (m,) offsets, C-contiguous */
-    Py_ssize_t m;
-    int n;
-} Rows;
-
-#define ROW(R, i) ((const double *)((R)->A) + (i) * (R)->n)
-#define OFF(R, i) (((const double *)((R)->b))[i])
-
-/* max_i (A x - b)_i and its row */
-static double worst_row(const Rows *R, const double *x, Py_ssize_t *arg)
+/* The active rows: in-range indices of `obj` (others skipped) into S. Returns their count, -1
+ * with the error set, or -2 for a degenerate face (more rows than n: least squares). */
+static int parse_active(PyObject *obj, Py_ssize_t m, int n, ptrdiff_t *S)
 {
-    double best = -INFINITY;
-    *arg = 0;
-    for (Py_ssize_t i = 0; i < R->m; i++) {
-        const double *a = ROW(R, i);
-        double v = -OFF(R, i);
-        for (int j = 0; j < R->n; j++) {
-            v += a[j] * x[j];
+    PyObject *seq = PySequence_Fast(obj, "active: expected a sequence of row indices");
+    if (seq == NULL) {
+        return -1;
+    }
+    int k = 0;
+    for (Py_ssize_t p = 0; p < PySequence_Fast_GET_SIZE(seq); p++) {
+        Py_ssize_t i = PyNumber_AsSsize_t(PySequence_Fast_GET_ITEM(seq, p), PyExc_OverflowError);
+        if (i == -1 && PyErr_Occurred()) {
+            k = -1;
+            break;
         }
-        if (v > best) {
-            best = v;
-            *arg = i;
+        if (i >= 0 && i < m) {
+            if (k == n) {
+                k = -2;
+                break;
+            }
+            S[k++] = i;
         }
     }
-    return best;
+    Py_DECREF(seq);
+    return k;
 }
 
-/* Projection of r onto {x : A_S x = b_S}: x = r - A_S^T lam, (A_S A_S^T) lam = A_S r - b_S.
- * Returns 0, or -1 when the Gram matrix is (nearly) singular: the NumPy code takes over. */
-static int face_projection(const Rows *R, const double *r, const Py_ssize_t *S, int k, double *x,
-                           double *lam)
+static void store(const Arr *out, const double *x, int n)
 {
-    int n = R->n;
-    double G[MAXN * MAXN], Ginv[MAXN * MAXN], rhs[MAXN];
-    for (int p = 0; p < k; p++) {
-        const double *ap = ROW(R, S[p]);
-        double y = -OFF(R, S[p]);
-        for (int j = 0; j < n; j++) {
-            y += ap[j] * r[j];
-        }
-        rhs[p] = y;
-        for (int q = p; q < k; q++) {
-            const double *aq = ROW(R, S[q]);
-            double g = 0.0;
-            for (int j = 0; j < n; j++) {
-                g += ap[j] * aq[j];
-            }
-            G[p * k + q] = g;
-            G[q * k + p] = g;
-        }
+    for (int q = 0; q < n; q++) {
+        *(double *)(out->buf + q * out->s0) = x[q];
     }
-    if (k == 1) { /* unit rows: the hyperplane projection in closed form */
-        lam[0] = rhs[0];
-    } else {
-        if (invert(G, k, Ginv) < 0) {
-            return -1;
-        }
-        /* unit rows: a pivot this small means nearly dependent rows, where the face's point
-         * depends on rounding; the NumPy code is the reference there */
-        for (int p = 0; p < k; p++) {
-            if (!(fabs(G[p * k + p]) > 1e-12)) {
-                return -1;
-            }
-        }
-        for (int p = 0; p < k; p++) {
-            double l = 0.0;
-            for (int q = 0; q < k; q++) {
-                l += Ginv[p * k + q] * rhs[q];
-            }
-            lam[p] = l;
-        }
-    }
-    for (int j = 0; j < n; j++) {
-        double v = r[j];
-        for (int p = 0; p < k; p++) {
-            v -= ROW(R, S[p])[j] * lam[p];
-        }
-        x[j] = v;
-    }
-    return 0;
-}
-
-/* Largest s in [0, 1] with A (g + s d) <= b (g inside). Reference: task_scale. */
-static double ray_scale(const Rows *R, const double *g, const double *d)
-{
-    double best = INFINITY;
-    for (Py_ssize_t i = 0; i < R->m; i++) {
-        const double *a = ROW(R, i);
-        double ad = 0.0, ag = 0.0;
-        for (int j = 0; j < R->n; j++) {
-            ad += a[j] * d[j];
-            ag += a[j] * g[j];
-        }
-        if (ad > 1e-15) {
-            double ratio = (OFF(R, i) - ag) / ad;
-            best = ratio < best ? ratio : best;
-        }
-    }
-    if (best == INFINITY) {
-        return 1.0;
-    }
-    return best < 0.0 ? 0.0 : (best > 1.0 ? 1.0 : best);
 }
 
 PyDoc_STRVAR(euclidean_adjust_doc,
@@ -861,6 +494,7 @@ PyDoc_STRVAR(euclidean_adjust_doc,
 
 static PyObject *euclidean_adjust(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    (void)self;
     CHECK_NARGS("euclidean_adjust", 8);
     Arr a[6] = {0}; /* A, b, g, request, tau, coarse */
     Py_ssize_t max_it;
@@ -884,145 +518,33 @@ static PyObject *euclidean_adjust(PyObject *self, PyObject *const *args, Py_ssiz
         PyErr_SetString(PyExc_ValueError, "b: expected a contiguous array");
         return NULL;
     }
-    Rows R = {a[0].buf, a[1].buf, m, (int)n};
-    double r[MAXN], g[MAXN], x[MAXN], lam[MAXN], coarse[MAXN];
+    const sa_rows R = {(const double *)a[0].buf, (const double *)a[1].buf, m, (int)n};
+    double r[MAXN], g[MAXN], x[MAXN], coarse[MAXN];
+    const sa_cvec rv = cvec(&a[3]), gv = cvec(&a[2]);
     for (int j = 0; j < n; j++) {
-        r[j] = A1(a[3], j);
-        g[j] = A1(a[2], j);
+        r[j] = SA_AT(rv, j);
+        g[j] = SA_AT(gv, j);
     }
-    Py_ssize_t worst;
-    double v0 = worst_row(&R, r, &worst);
-    if (v0 <= 0.0) {
-        for (int j = 0; j < n; j++) {
-            A1(a[4], j) = r[j];
-            A1(a[5], j) = r[j];
-        }
+    ptrdiff_t worst;
+    const double v0 = sa_worst_row(&R, r, &worst);
+    if (v0 <= 0.0) { /* inside already: the request stands (the active rows are not read) */
+        store(&a[4], r, (int)n);
+        store(&a[5], r, (int)n);
         return Py_BuildValue("(OOnd)", Py_False, Py_True, (Py_ssize_t)0, v0);
     }
-    Py_ssize_t S[MAXN + 1];
-    int k = 0;
-    PyObject *seq = PySequence_Fast(args[4], "active: expected a sequence of row indices");
-    if (seq == NULL) {
+    ptrdiff_t S[MAXN + 1];
+    const int k = parse_active(args[4], m, (int)n, S);
+    if (k == -1) {
         return NULL;
     }
-    for (Py_ssize_t p = 0; p < PySequence_Fast_GET_SIZE(seq); p++) {
-        PyObject *item = PySequence_Fast_GET_ITEM(seq, p);
-        Py_ssize_t i = PyNumber_AsSsize_t(item, PyExc_OverflowError);
-        if (i == -1 && PyErr_Occurred()) {
-            Py_DECREF(seq);
-            return NULL;
-        }
-        if (i >= 0 && i < m) {
-            if (k == n) { /* a degenerate face, more rows than dimensions: least squares */
-                Py_DECREF(seq);
-                Py_RETURN_NONE;
-            }
-            S[k++] = i;
-        }
-    }
-    Py_DECREF(seq);
-    if (k == 0) {
-        S[k++] = worst;
-    }
-    double margin;
-    Py_ssize_t j;
-    if (k == 1) { /* the common case: one row's hyperplane */
-        const double *ai = ROW(&R, S[0]);
-        double l1 = -OFF(&R, S[0]);
-        for (int q = 0; q < n; q++) {
-            l1 += ai[q] * r[q];
-        }
-        if (l1 >= -ADJ_TOL) {
-            for (int q = 0; q < n; q++) {
-                x[q] = r[q] - l1 * ai[q];
-            }
-            margin = worst_row(&R, x, &j);
-            if (margin <= ADJ_TOL) {
-                for (int q = 0; q < n; q++) {
-                    A1(a[4], q) = x[q];
-                    A1(a[5], q) = x[q];
-                }
-                return Py_BuildValue("(OOnd)", Py_True, Py_True, (Py_ssize_t)0, margin);
-            }
-        }
-    }
-    if (face_projection(&R, r, S, k, x, lam) < 0) {
+    sa_euclidean_result res;
+    if (k == -2 || sa_euclidean_adjust(&R, g, r, S, k, worst, max_it, x, coarse, &res) < 0) {
         Py_RETURN_NONE;
     }
-    memcpy(coarse, x, sizeof(double) * n);
-    int converged = 0;
-    Py_ssize_t iterations = max_it;
-    for (Py_ssize_t it = 1; it <= max_it; it++) {
-        int low = 0;
-        for (int p = 1; p < k; p++) {
-            if (lam[p] < lam[low]) {
-                low = p;
-            }
-        }
-        if (k > 0 && lam[low] < -ADJ_TOL) { /* drop the row with the most negative multiplier */
-            for (int p = low; p + 1 < k; p++) {
-                S[p] = S[p + 1];
-            }
-            k--;
-            if (k == 0) {
-                S[k++] = worst;
-            }
-            if (face_projection(&R, r, S, k, x, lam) < 0) {
-                Py_RETURN_NONE;
-            }
-            continue;
-        }
-        margin = worst_row(&R, x, &j);
-        if (margin <= ADJ_TOL) { /* KKT: feasible with multipliers >= 0, the exact projection */
-            converged = 1;
-            iterations = it - 1;
-            break;
-        }
-        int in_face = 0;
-        for (int p = 0; p < k; p++) {
-            in_face |= S[p] == j;
-        }
-        if (k >= n || in_face) {
-            break;
-        }
-        S[k++] = j;
-        if (face_projection(&R, r, S, k, x, lam) < 0) {
-            Py_RETURN_NONE;
-        }
-    }
-    int exact = converged;
-    if (!converged) { /* pull the last iterate into the model along the ray from g */
-        double d[MAXN];
-        for (int q = 0; q < n; q++) {
-            d[q] = x[q] - g[q];
-        }
-        double s = ray_scale(&R, g, d);
-        for (int q = 0; q < n; q++) {
-            x[q] = g[q] + s * d[q];
-        }
-        margin = worst_row(&R, x, &j);
-    }
-    if (margin > ADJ_TOL) { /* certify: back off along the ray from g, then g itself */
-        double d[MAXN];
-        for (int q = 0; q < n; q++) {
-            d[q] = x[q] - g[q];
-        }
-        double s = ray_scale(&R, g, d);
-        for (int q = 0; q < n; q++) {
-            x[q] = g[q] + s * d[q];
-        }
-        margin = worst_row(&R, x, &j);
-        exact = 0;
-        if (margin > ADJ_TOL) {
-            memcpy(x, g, sizeof(double) * n);
-            margin = worst_row(&R, x, &j);
-        }
-    }
-    for (int q = 0; q < n; q++) {
-        A1(a[4], q) = x[q];
-        A1(a[5], q) = coarse[q];
-    }
-    return Py_BuildValue("(OOnd)", Py_True, exact ? Py_True : Py_False, iterations, margin);
+    store(&a[4], x, (int)n);
+    store(&a[5], coarse, (int)n);
+    return Py_BuildValue("(OOnd)", Py_True, res.exact ? Py_True : Py_False,
+                         (Py_ssize_t)res.iterations, res.margin);
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -1035,6 +557,7 @@ PyDoc_STRVAR(segment_point_doc,
 
 static PyObject *segment_point(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    (void)self;
     CHECK_NARGS("segment_point", 5);
     Arr a[4] = {0}; /* normal, start, end, out */
     double offset;
@@ -1045,23 +568,8 @@ static PyObject *segment_point(PyObject *self, PyObject *const *args, Py_ssize_t
         bind(args[4], &a[3], "out", 1, a[0].n0, -1, 1, 'd') < 0) {
         return NULL;
     }
-    Py_ssize_t n = a[0].n0;
-    double nd = 0.0, ns = 0.0;
-    for (Py_ssize_t i = 0; i < n; i++) {
-        double ni = A1(a[0], i), si = A1(a[1], i);
-        nd += ni * (A1(a[2], i) - si);
-        ns += ni * si;
-    }
-    int ok = nd > 1e-15;
-    if (ok) {
-        double s = (offset - ns) / nd;
-        s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-        for (Py_ssize_t i = 0; i < n; i++) {
-            double si = A1(a[1], i);
-            A1(a[3], i) = si + s * (A1(a[2], i) - si);
-        }
-    }
-    return PyBool_FromLong(ok);
+    return PyBool_FromLong(
+        sa_segment_point(cvec(&a[0]), offset, cvec(&a[1]), cvec(&a[2]), vec(&a[3])));
 }
 
 /* ---------------------------------------------------------------------------------------- */
