@@ -6,6 +6,7 @@
 #include <math.h>
 
 #include "linalg.h"
+#include "ray.h"
 #include "spatial.h"
 
 /* The arm's accelerations x = M_aa^-1 d, d = request - b_a; b gets b_a. Returns -1 when M_aa is
@@ -57,12 +58,12 @@ static void contact_wrenches(const sa_free_motion *in, int n, const double *x, d
     sa_shift_wrench(c, w1, 1, u1, 1);
 }
 
-/* The scale s in [0, 1] of u1 that the contact rows allow about u0, with `fraction` of each
- * slack; *feasible = 0 when u0 itself is outside. */
+/* The ray test of u0 + s u1 on the contact rows with `fraction` of each slack, unclamped;
+ * *feasible = 0 when u0 itself is outside. */
 static double contact_ray(const sa_free_motion *in, const double *u0, const double *u1,
                           double fraction, int *feasible)
 {
-    double s = 1.0;
+    double best = INFINITY;
     *feasible = 1;
     for (ptrdiff_t i = 0; i < in->Hc.n0; i++) {
         double r0 = 0.0, r1 = 0.0;
@@ -75,11 +76,9 @@ static double contact_ray(const sa_free_motion *in, const double *u0, const doub
         if (slack < 0.0) {
             *feasible = 0;
         }
-        if (r1 > 1e-12 && fraction * slack < s * r1) {
-            s = fraction * slack / r1;
-        }
+        best = sa_ray_step(r1, fraction * slack, best);
     }
-    return s;
+    return best;
 }
 
 int sa_free_motion_limit(const sa_free_motion *in, double fraction, sa_vec tau,
@@ -91,7 +90,7 @@ int sa_free_motion_limit(const sa_free_motion *in, double fraction, sa_vec tau,
         return -1;
     }
     contact_wrenches(in, n, x, u0, u1);
-    const double s = contact_ray(in, u0, u1, fraction, &res->feasible);
+    const double s = sa_ray_clamp(contact_ray(in, u0, u1, fraction, &res->feasible), 1.0);
     if (!res->feasible) {
         for (int j = 0; j < n; j++) {
             SA_AT(tau, j) = b[j];
@@ -102,6 +101,6 @@ int sa_free_motion_limit(const sa_free_motion *in, double fraction, sa_vec tau,
     for (int j = 0; j < n; j++) { /* s = 1: the request itself, not b_a + (request - b_a) */
         SA_AT(tau, j) = s >= 1.0 ? SA_AT(in->request, j) : b[j] + s * d[j];
     }
-    res->scale = s < 1.0 ? s : 1.0;
+    res->scale = s;
     return 0;
 }

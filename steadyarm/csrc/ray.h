@@ -1,5 +1,6 @@
 /*
- * The ray test: the largest s in [0, s_max] with A (o + s d) <= b, o inside. The Euclidean
+ * The ray test, one copy for the kernels: the largest s in [0, s_max] with A (o + s d) <= b, o
+ * inside. The task limit's fine step [0056]-[0057], the free-motion scale [0054], the Euclidean
  * adjuster's pull back into the model [0057]; and the coarse step's ray to one plane [0056].
  * steadyarm/sets/ray.py is the NumPy side's copy, with the same tolerance.
  */

@@ -7,6 +7,7 @@
 #include <math.h>
 
 #include "linalg.h"
+#include "ray.h"
 #include "spatial.h"
 
 int sa_pose_map_at(const sa_pose *pose, sa_pose_map *map)
@@ -73,32 +74,27 @@ static void task_rows(const double *Ht, const double *hoff, const double *sign, 
     }
 }
 
-/* The scale s of d, in [0, 1], that the model rows and the actuator box |tau_j| <= lim_j allow;
- * whether g itself is inside both goes to *g_inside. */
+/* The ray test over the model rows and the actuator box |tau_j| <= lim_j, unclamped; whether g
+ * itself is inside both goes to *g_inside. */
 static double task_ray(const double *ad, const double *slack, ptrdiff_t m, const sa_pose *pose,
                        const double *d, sa_cvec limits, int *g_inside)
 {
-    double s = 1.0, min_slack = INFINITY;
+    double best = INFINITY, min_slack = INFINITY;
     for (ptrdiff_t i = 0; i < m; i++) {
-        const double sl = slack[i], a = ad[i];
+        const double sl = slack[i];
         min_slack = sl < min_slack ? sl : min_slack;
-        if (a > 1e-15 && sl < s * a) {
-            s = sl / a;
-        }
+        best = sa_ray_step(ad[i], sl, best);
     }
     *g_inside = min_slack >= 0.0;
-    for (int j = 0; j < 6; j++) {
+    for (int j = 0; j < 6; j++) { /* the box as rows +-e_j <= lim_j */
         const double lim = SA_AT(limits, j), g = SA_AT(pose->g, j);
         if (!(fabs(g) <= lim)) {
             *g_inside = 0;
         }
-        if (d[j] > 1e-15) {
-            s = fmin(s, (lim - g) / d[j]);
-        } else if (d[j] < -1e-15) {
-            s = fmin(s, (-lim - g) / d[j]);
-        }
+        best = sa_ray_step(d[j], lim - g, best);
+        best = sa_ray_step(-d[j], lim + g, best);
     }
-    return fmax(0.0, s);
+    return best;
 }
 
 /* Writes tau = g + s d; returns the largest violation, actuator rows and unit model rows. */
@@ -142,7 +138,7 @@ int sa_task_limit(const sa_pose *pose, const sa_base_rows *rows, sa_cvec request
     double *ad = scratch, *slack = scratch + m, *norm = scratch + 2 * m;
     task_rows(rows->H.p, rows->h.p, rows->sign.p, m, map.SN, u, map.wg, rows->fraction, ad,
               slack, norm);
-    const double s = task_ray(ad, slack, m, pose, d, limits, &res->g_inside);
+    const double s = sa_ray_clamp(task_ray(ad, slack, m, pose, d, limits, &res->g_inside), 1.0);
     res->s = s;
     res->margin = task_margin(ad, slack, norm, m, pose, d, s, limits, tau);
     return 1;
