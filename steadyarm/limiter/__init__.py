@@ -13,26 +13,7 @@ from their modules.
 
 from __future__ import annotations
 
-from steadyarm.limiter.observers import (
-    OBSERVERS,
-    ContactDetector,
-    ContactThresholds,
-    ExpectedTorqueObserver,
-    MomentumObserver,
-    TorqueHistory,
-    TorqueObserver,
-    make_observer,
-    register_observer,
-)
+from steadyarm.limiter import observers
+from steadyarm.limiter.observers import *  # noqa: F403
 
-__all__ = [
-    "OBSERVERS",
-    "ContactDetector",
-    "ContactThresholds",
-    "ExpectedTorqueObserver",
-    "MomentumObserver",
-    "TorqueHistory",
-    "TorqueObserver",
-    "make_observer",
-    "register_observer",
-]
+__all__ = list(observers.__all__)

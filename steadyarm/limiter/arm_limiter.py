@@ -176,51 +176,42 @@ class ArmLimiter:
         try:
             if not self.params.enabled:
                 return self._off(tau_request, contact)
-            return self._tick(q, dq, tau_request, tau_measured, contact, now, dt)
+            q = np.asarray(q, dtype=float)
+            dq = np.asarray(dq, dtype=float)
+            request = np.asarray(tau_request, dtype=float)
+            measured = np.asarray(tau_measured, dtype=float)
+            if not (self._input_ok(q, dq, request, measured) and math.isfinite(dt) and dt > 0):
+                return self._safe(request, "input_invalid", "bad tick input")
+            residual = self._observe(q, dq, measured, dt)
+            selection = self.selector.select(self.detector.update(residual), contact)
+            entry = self.storage.latest()
+            if self.base_fault is not None or entry is None:
+                reason, detail = (
+                    ("no_allowable_set", "last base tick had no allowable set")
+                    if self.base_fault is not None
+                    else ("no_model", "no base tick yet")
+                )
+                return self._safe(request, reason, detail, q=q, residual=residual,
+                                  contact=selection.contact)  # fmt: skip
+            stale = now - entry.time > self.params.stale_after
+            if not (selection.adjust or stale):
+                return self._free(q, dq, request, residual, entry)
+            return self._limit(q, request, residual, entry, selection.contact, stale)
         except Exception as e:  # a bug or an odd input must not stop the 1 kHz loop
-            try:
-                request = np.asarray(tau_request, dtype=float)
-            except Exception:  # the safe path must not raise
-                request = np.full(self._n, np.nan)
-            return self._safe(request, "internal_error", f"{type(e).__name__}: {e}")
+            return self._internal_error(tau_request, e)
 
     def reset_episode(self) -> None:
         """Start a new episode: the observer restarts and the detector returns to free."""
         self._observer_ready = False
         self.detector.reset()
 
-    def _tick(
-        self,
-        q: np.ndarray,
-        dq: np.ndarray,
-        tau_request: np.ndarray,
-        tau_measured: np.ndarray,
-        contact: bool | None,
-        now: float,
-        dt: float,
-    ) -> ArmCommand:
-        """The body of :meth:`tick`; it may raise only on a bug or an unusable input."""
-        q = np.asarray(q, dtype=float)
-        dq = np.asarray(dq, dtype=float)
-        request = np.asarray(tau_request, dtype=float)
-        measured = np.asarray(tau_measured, dtype=float)
-        if not (self._input_ok(q, dq, request, measured) and math.isfinite(dt) and dt > 0):
-            return self._safe(request, "input_invalid", "bad tick input")
-        residual = self._observe(q, dq, measured, dt)
-        selection = self.selector.select(self.detector.update(residual), contact)
-        entry = self.storage.latest()
-        if self.base_fault is not None or entry is None:
-            reason, detail = (
-                ("no_allowable_set", "last base tick had no allowable set")
-                if self.base_fault is not None
-                else ("no_model", "no base tick yet")
-            )
-            return self._safe(request, reason, detail, q=q, residual=residual,
-                              contact=selection.contact)  # fmt: skip
-        stale = now - entry.time > self.params.stale_after
-        if not (selection.adjust or stale):
-            return self._free(q, dq, request, residual, entry)
-        return self._limit(q, request, residual, entry, selection.contact, stale)
+    def _internal_error(self, tau_request: np.ndarray, e: Exception) -> ArmCommand:
+        """The safe torque for anything raised inside a tick; the exception is logged."""
+        try:
+            request = np.asarray(tau_request, dtype=float)
+        except Exception:  # the safe path must not raise
+            request = np.full(self._n, np.nan)
+        return self._safe(request, "internal_error", f"{type(e).__name__}: {e}")
 
     def _input_ok(
         self, q: np.ndarray, dq: np.ndarray, request: np.ndarray, measured: np.ndarray

@@ -115,6 +115,9 @@ class TorqueAdjuster(abc.ABC):
         Returns:
             The adjustment, or None when g(q) itself is outside the model at this pose.
         """
+        fast = self._without_rows(rows, terms, request, fraction, entry)
+        if fast is not None:
+            return fast
         g = terms.gravity_torques
         A, b = rows.update(terms.ee_point, terms.com, terms.ee_jacobian, g, fraction)
         if rows.g_margin > 0.0:
@@ -122,6 +125,17 @@ class TorqueAdjuster(abc.ABC):
         # only optima of this stance: their active rows index these rows
         stored = storage.nearest_optimum(request, base_set=entry.base_set)
         return self.project(A, b, g, request, stored)
+
+    def _without_rows(
+        self,
+        rows: TorqueRows,
+        terms: ArmTerms,
+        request: np.ndarray,
+        fraction: float,
+        entry: StoredModel,
+    ) -> Adjustment | None:
+        """An answer found without building the rows, or None (the default: never)."""
+        return None
 
     def _coarse_step(
         self, tangent: HalfSpace | None, g: np.ndarray, request: np.ndarray
@@ -139,26 +153,26 @@ class TorqueAdjuster(abc.ABC):
 class TaskAdjuster(TorqueAdjuster):
     """The task projection: the interaction torque scaled until it meets the model."""
 
-    def adjust(
+    def _without_rows(
         self,
         rows: TorqueRows,
         terms: ArmTerms,
         request: np.ndarray,
         fraction: float,
         entry: StoredModel,
-        storage: TorqueStorage,
     ) -> Adjustment | None:
-        """As :meth:`TorqueAdjuster.adjust`, without building the rows on the common path.
+        """The task limit at this pose without building the rows (the common path).
 
-        The rows are built when g(q) itself is not allowable (the safe fallback is decided
-        there) or when rounding leaves the answer a hair outside (the certified back-off).
+        None sends the tick through the rows: when g(q) itself is not allowable (the safe
+        fallback is decided there) or when rounding leaves the answer a hair outside (the
+        certified back-off).
         """
         g = terms.gravity_torques
         tau, s, margin, g_inside = rows.task_limit(
             terms.ee_point, terms.com, terms.ee_jacobian, g, request, fraction
         )
         if not g_inside or margin > TOL:
-            return super().adjust(rows, terms, request, fraction, entry, storage)
+            return None
         if s >= 1.0:
             return Adjustment(request, request, False, True, 0, margin)
         opt = entry.optimized

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
@@ -74,3 +75,26 @@ class ConvexSet(ABC):
     def contains(self, x: np.ndarray, tol: float = 1e-9) -> bool:
         """True when ``margin(x) <= tol``."""
         return bool(self.margin(x) <= tol)
+
+    def _moved(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        margin: float,
+        t0: float,
+        solver: str,
+        active: tuple[int, ...] = (),
+        extras: dict[str, float] | None = None,
+    ) -> Projection:
+        """The :class:`Projection` of an outside query ``x`` onto ``y``, with its evidence."""
+        return Projection(
+            point=y,
+            moved=True,
+            distance=float(np.linalg.norm(y - x)),
+            margin=margin,
+            active=active,
+            tangent=self.tangent_at(y, toward=x),
+            solve_time=time.perf_counter() - t0,
+            solver=solver,
+            extras=extras or {},
+        )

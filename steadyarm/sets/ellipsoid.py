@@ -100,13 +100,6 @@ class Ellipsoid(ConvexSet):
             # pull onto the surface along the ray from the centre; still optimal to rounding
             y = self.center + (y - self.center) / (1.0 + m)
             m = self.margin(y)
-        return Projection(
-            point=y,
-            moved=True,
-            distance=float(np.linalg.norm(y - x)),
-            margin=m,
-            tangent=self.tangent_at(y),
-            solve_time=time.perf_counter() - t0,
-            solver="newton",
-            extras={"iterations": float(_it), "multiplier": lam},
+        return self._moved(
+            x, y, m, t0, "newton", extras={"iterations": float(_it), "multiplier": lam}
         )

@@ -107,17 +107,7 @@ class Polytope(ConvexSet):
             m = self.margin(y)
         if m > tol:
             raise NoSolutionFound("polytope projection", f"daqp point has margin {m:.3g}", y)
-        dt = time.perf_counter() - t0
-        return Projection(
-            point=y,
-            moved=True,
-            distance=float(np.linalg.norm(y - x)),
-            margin=m,
-            active=self.active_rows(y),
-            tangent=self.tangent_at(y, toward=x),
-            solve_time=dt,
-            solver="daqp",
-        )
+        return self._moved(x, y, m, t0, "daqp", self.active_rows(y))
 
     def _polish(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Re-solve the KKT system on the rows active at y: exact if the active set is right."""
