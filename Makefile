@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test lint typecheck pytest bench clean
 
-$(STAMP): pyproject.toml setup.py steadyarm/_kernels.c
+$(STAMP): pyproject.toml setup.py steadyarm/_kernels.c $(wildcard steadyarm/csrc/*.c steadyarm/csrc/*.h)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e ".[sim,dev]"
