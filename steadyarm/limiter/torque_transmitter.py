@@ -1,11 +1,15 @@
 """Torque transmitter [0058]: sends the selected joint torque set to the arm.
 
-The arm is anything with the small :class:`ArmInterface` protocol; a recording backend is here,
-the MuJoCo backend lives with the simulation (:mod:`steadyarm.sim.mujoco_arm`).
+The arm is anything with the small :class:`ArmInterface` protocol: :class:`HeldArm` (a torque
+held over the physics steps of a simulation, :mod:`steadyarm.sim.runner`), :class:`RecordingArm`
+(tests), the real-time MuJoCo backend (:mod:`steadyarm.realtime.mujoco_backend`) or a recorded
+log (:mod:`steadyarm.realtime.log_backend`). Both runners send through
+:class:`TorqueTransmitter`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -58,6 +62,30 @@ class RecordingArm:
     def read_state(self) -> ArmState:
         """The fixed state."""
         return self.state
+
+
+class HeldArm:
+    """An :class:`ArmInterface` whose state is read from a callable; the last torque is held.
+
+    The simulation runner steps physics several times per arm tick with the torque it was sent
+    (a zero-order hold), and reads the robot's state from the simulator.
+
+    Attributes:
+        torque: The torque being applied (n_arm,) [N m]; zeros before the first send.
+    """
+
+    def __init__(self, n_arm: int, read: Callable[[np.ndarray], ArmState]) -> None:
+        """Hold zeros on ``n_arm`` joints; ``read(torque)`` builds the state."""
+        self.torque = np.zeros(n_arm)
+        self._read = read
+
+    def send(self, tau: np.ndarray) -> None:
+        """Hold ``tau`` until the next send."""
+        self.torque = np.array(tau, dtype=float)
+
+    def read_state(self) -> ArmState:
+        """The state now, with the held torque as the one that acted."""
+        return self._read(self.torque)
 
 
 class TorqueTransmitter:

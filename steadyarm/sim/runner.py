@@ -39,6 +39,7 @@ import numpy as np
 from steadyarm.controller import ArmCommand, ArmController
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.torque_instructor import EndEffectorTarget, ImpedanceInstructor
+from steadyarm.limiter.torque_transmitter import ArmState, HeldArm, TorqueTransmitter
 from steadyarm.robot import Robot, load_robot
 from steadyarm.sim.faults import FaultInjector, PendingUpdate, physics_friction
 from steadyarm.sim.metrics import SCHEMA, RunMetrics, Trace, compute_metrics
@@ -325,7 +326,7 @@ class Runner:
                 if k % self.n_arm == 0:
                     self._control_tick(k, k >= n_settle, t_task)
                 task.before_step(m, d, t_task)
-                physics.step(self._tau_sent)
+                physics.step(self._arm.torque)
                 task.after_step(m, d, t_task)
                 if self.payload is not None:
                     self.payload.update(m, d)
@@ -349,7 +350,8 @@ class Runner:
     def _start_episode(self, q0: np.ndarray) -> None:
         """Reset the loop state; the robot stands at ``q0`` and holds its end effector there."""
         self._q0 = q0
-        self._tau_sent = np.zeros(self.robot.n_arm)
+        self._arm = HeldArm(self.robot.n_arm, self._arm_state)
+        self._transmitter = TorqueTransmitter(self._arm)
         self._tau_req: np.ndarray | None = None
         self._cmd: ArmCommand | None = None
         self._model: TorqueLimitModel | None = None
@@ -369,10 +371,8 @@ class Runner:
 
     def _control_tick(self, k: int, started: bool, t_task: float) -> None:
         """Base updates that arrive, then one arm tick on the impedance request."""
-        d, jm = self.scene.data, self.scene.joints
-        now = float(d.time)
-        q = jm.to_pin_q(d.qpos)
-        dq = jm.to_pin_v(d.qpos, d.qvel)
+        state = self._arm.read_state()
+        now, q, dq = state.time, state.q, state.dq
         if k % self.n_base == 0:
             self.faults.base_update(now, t_task, q, self._tau_req)
         for update in self.faults.arrivals(now):
@@ -386,10 +386,15 @@ class Runner:
         if target.rotation is None:
             target = dataclasses.replace(target, rotation=self._R_rest)
         self._tau_req = self.instructor.request(q, dq, target)
-        measured = self.faults.measured_torque(self._tau_sent, t_task)
+        measured = self.faults.measured_torque(state.tau_measured, t_task)
         arm_dt = self.scene.model.opt.timestep * self.n_arm
         self._cmd = self.controller.arm_tick(q, dq, self._tau_req, measured, t=now, dt=arm_dt)
-        self._tau_sent = np.asarray(self._cmd.tau, dtype=float).copy()
+        self._transmitter.transmit(self._cmd.tau)  # [0058]
+
+    def _arm_state(self, torque: np.ndarray) -> ArmState:
+        """Configuration and velocity from the simulator (Pinocchio order), the held torque."""
+        d, jm = self.scene.data, self.scene.joints
+        return ArmState(jm.to_pin_q(d.qpos), jm.to_pin_v(d.qpos, d.qvel), torque, float(d.time))
 
     def _base_tick(self, update: PendingUpdate) -> None:
         """Run the base tick of an update that arrived; keep the model it built.
