@@ -1,4 +1,4 @@
-"""The commands layer: the model command, one scenario, and the demo's scenario lists."""
+"""The simulation commands: one scenario, and the demo's scenario lists."""
 
 from __future__ import annotations
 
@@ -8,29 +8,6 @@ from pathlib import Path
 import pytest
 
 from steadyarm.commands.exit_codes import ERROR, OK
-from steadyarm.commands.model import run_model
-from steadyarm.params import StanceParams
-
-
-def test_run_model_uses_the_given_stance(capsys: pytest.CaptureFixture[str]) -> None:
-    """run_model builds the model with the StanceParams it is given and prints it as JSON."""
-    stance = StanceParams(friction=0.4, min_normal_force=5.0, friction_sides=4)
-    assert run_model("spot-arm", stance=stance, kind="ellipsoid", as_json=True) == OK
-    data = json.loads(capsys.readouterr().out)
-    assert data["parameters"] == {
-        "friction": 0.4,
-        "min_normal_force_N": 5.0,
-        "friction_sides": 4,
-        "kind": "ellipsoid",
-    }
-
-
-def test_run_model_error_is_exit_1(capsys: pytest.CaptureFixture[str]) -> None:
-    """A pose the robot does not have: one line naming it on stderr, exit 1, no traceback."""
-    assert run_model("spot-arm", pose="handstand") == ERROR
-    err = capsys.readouterr().err
-    assert err.startswith("steadyarm: ConfigError: pose") and err.count("\n") == 1
-
 
 sim = pytest.importorskip("steadyarm.commands.simulation", reason="needs the sim extra")
 
