@@ -12,22 +12,31 @@
 
 #define ROW(R, i) ((R)->A + (i) * (R)->n)
 
-double sa_worst_row(const sa_rows *R, const double *x, ptrdiff_t *arg)
+SA_INLINE double worst_row(const double *A, const double *b, ptrdiff_t m, int n,
+                           const double *x, ptrdiff_t *arg)
 {
     double best = -INFINITY;
-    *arg = 0;
-    for (ptrdiff_t i = 0; i < R->m; i++) {
-        const double *a = ROW(R, i);
-        double v = -R->b[i];
-        for (int j = 0; j < R->n; j++) {
+    ptrdiff_t at = 0; /* a local: a store through arg could alias m and force a reload a row */
+    for (ptrdiff_t i = 0; i < m; i++) {
+        const double *a = A + i * n;
+        double v = -b[i];
+        for (int j = 0; j < n; j++) {
             v += a[j] * x[j];
         }
         if (v > best) {
             best = v;
-            *arg = i;
+            at = i;
         }
     }
+    *arg = at;
     return best;
+}
+
+double sa_worst_row(const sa_rows *R, const double *x, ptrdiff_t *arg)
+{
+    /* the hot loop of the adjuster: its n = 6 copy is unrolled (SA_INLINE) */
+    return R->n == 6 ? worst_row(R->A, R->b, R->m, 6, x, arg)
+                     : worst_row(R->A, R->b, R->m, R->n, x, arg);
 }
 
 /* The Gram matrix G = A_S A_S^T of the face's k rows and rhs = A_S r - b_S. */

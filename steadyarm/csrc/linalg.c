@@ -8,8 +8,11 @@
 
 #include "view.h"
 
+/* The LU is written once, as inline functions; sa_invert instantiates them for n = 6 (the
+ * Jacobian, the arm block) and for any n (SA_INLINE). */
+
 /* Row k's pivot: the largest |T_ik|, i >= k (the first one on ties, as LAPACK). */
-static int pivot_row(const double *T, int n, int k, double *big)
+SA_INLINE int pivot_row(const double *T, int n, int k, double *big)
 {
     int best = k;
     *big = fabs(T[k * n + k]);
@@ -22,7 +25,7 @@ static int pivot_row(const double *T, int n, int k, double *big)
     return best;
 }
 
-int sa_lu_factor(double *T, int n, int *piv)
+SA_INLINE int lu_factor(double *T, int n, int *piv)
 {
     for (int i = 0; i < n; i++) {
         piv[i] = i;
@@ -54,7 +57,7 @@ int sa_lu_factor(double *T, int n, int *piv)
     return 0;
 }
 
-void sa_lu_solve(const double *LU, int n, const int *piv, const double *b, double *x)
+SA_INLINE void lu_solve(const double *LU, int n, const int *piv, const double *b, double *x)
 {
     for (int i = 0; i < n; i++) { /* L y = P b */
         double s = b[piv[i]];
@@ -72,19 +75,34 @@ void sa_lu_solve(const double *LU, int n, const int *piv, const double *b, doubl
     }
 }
 
-int sa_invert(double *T, int n, double *Tinv)
+SA_INLINE int invert(double *T, int n, double *Tinv)
 {
     int piv[SA_MAXN];
-    if (sa_lu_factor(T, n, piv) < 0) {
+    if (lu_factor(T, n, piv) < 0) {
         return -1;
     }
     for (int c = 0; c < n; c++) {
         double e[SA_MAXN] = {0.0}, x[SA_MAXN];
         e[c] = 1.0;
-        sa_lu_solve(T, n, piv, e, x);
+        lu_solve(T, n, piv, e, x);
         for (int i = 0; i < n; i++) {
             Tinv[i * n + c] = x[i];
         }
     }
     return 0;
+}
+
+int sa_lu_factor(double *T, int n, int *piv)
+{
+    return lu_factor(T, n, piv);
+}
+
+void sa_lu_solve(const double *LU, int n, const int *piv, const double *b, double *x)
+{
+    lu_solve(LU, n, piv, b, x);
+}
+
+int sa_invert(double *T, int n, double *Tinv)
+{
+    return n == 6 ? invert(T, 6, Tinv) : invert(T, n, Tinv);
 }

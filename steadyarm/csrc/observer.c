@@ -25,8 +25,9 @@ int sa_tick_input_ok(sa_cvec bounds, const sa_cvec *parts, int nparts)
     return fabs(n2 - 1.0) < 1e-3;
 }
 
-void sa_momentum_store(const sa_momentum *s)
+void sa_momentum_store(const sa_momentum *sp)
 {
+    const sa_momentum s_ = *sp, *s = &s_; /* a local copy: its views stay in registers */
     const ptrdiff_t nv = s->dq.n;
     for (ptrdiff_t i = 0; i < s->n_arm; i++) {
         for (ptrdiff_t j = 0; j < nv; j++) {
@@ -39,8 +40,9 @@ void sa_momentum_store(const sa_momentum *s)
     }
 }
 
-void sa_momentum_step(const sa_momentum *s, sa_cvec tau, double dt, sa_cvec gain, sa_vec r)
+void sa_momentum_step(const sa_momentum *sp, sa_cvec tau, double dt, sa_cvec gain, sa_vec r)
 {
+    const sa_momentum s_ = *sp, *s = &s_; /* a local copy: its views stay in registers */
     const ptrdiff_t nv = s->dq.n;
     for (ptrdiff_t i = 0; i < s->n_arm; i++) {
         double acc = 0.0; /* (M + M_prev)(dq - dq_prev): the trapezoid of p's change */
@@ -53,7 +55,7 @@ void sa_momentum_step(const sa_momentum *s, sa_cvec tau, double dt, sa_cvec gain
         const double alpha = 1.0 - exp(-SA_AT(gain, i) * dt);
         SA_AT(r, i) += alpha * (tau_ext - SA_AT(r, i));
     }
-    sa_momentum_store(s);
+    sa_momentum_store(sp);
 }
 
 long sa_latch_update(sa_cvec tau_fil, sa_cvec contact_on, sa_cvec contact_off,

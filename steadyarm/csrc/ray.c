@@ -6,8 +6,8 @@
 
 #include <math.h>
 
-double sa_ray_scale(const double *A, const double *b, ptrdiff_t m, int n, const double *o,
-                    const double *d, double s_max)
+SA_INLINE double ray_scale(const double *A, const double *b, ptrdiff_t m, int n,
+                           const double *o, const double *d, double s_max)
 {
     double best = INFINITY;
     for (ptrdiff_t i = 0; i < m; i++) {
@@ -20,6 +20,13 @@ double sa_ray_scale(const double *A, const double *b, ptrdiff_t m, int n, const 
         best = sa_ray_step(ad, b[i] - ao, best);
     }
     return sa_ray_clamp(best, s_max);
+}
+
+double sa_ray_scale(const double *A, const double *b, ptrdiff_t m, int n, const double *o,
+                    const double *d, double s_max)
+{
+    /* n = 6, the arm: an unrolled copy (SA_INLINE) */
+    return n == 6 ? ray_scale(A, b, m, 6, o, d, s_max) : ray_scale(A, b, m, n, o, d, s_max);
 }
 
 int sa_segment_point(sa_cvec normal, double offset, sa_cvec start, sa_cvec end, sa_vec out)

@@ -37,6 +37,14 @@ typedef struct {
     ptrdiff_t n, s;
 } sa_bvec;
 
+/* For a routine written once and instantiated by its caller for n = 6 (the arm's joints) as
+ * well as for any n: the n = 6 copy is unrolled, same operations in the same order. */
+#if defined(__GNUC__)
+#define SA_INLINE static inline __attribute__((always_inline))
+#else
+#define SA_INLINE static inline
+#endif
+
 #define SA_AT(v, i) ((v).p[(i) * (v).s])
 #define SA_AT2(a, i, j) ((a).p[(i) * (a).s0 + (j) * (a).s1])
 
