@@ -171,7 +171,7 @@ def joint_torque_rows(
         ``(A, b, N)``: unit rows (m, n_arm), offsets (m,) [N m], and N = pinv(J^T), all owned by
         the caller.
     """
-    rows = TorqueRows(base, torque_limits, backend="numpy")  # once per base tick: no kernel
+    rows = TorqueRows(base, torque_limits)
     A, b = rows.update(ee_point, com, J, g, base_fraction)
     return A, b, rows.N
 
