@@ -164,8 +164,9 @@ def _slsqp_project(model: ConvexSet, request: np.ndarray, g: np.ndarray) -> np.n
         cons = {"type": "ineq", "fun": lambda x: np.array([-model.margin(x)])}
     # the objective scaled to O(1) at the start, so that ftol means the same for any request
     scale = max(float((g - request) @ (g - request)), 1e-12)
-    # started at the task projection (feasible, and nearer than g): from g itself SLSQP ran out
-    # of iterations on a spot-arm ellipsoid
+    # started at the task projection (feasible, and nearer than g), ftol 1e-12 on the objective
+    # scaled to 1: from g, or at 1e-14, SLSQP ran out of iterations (up to 1,585) on spot-arm
+    # ellipsoid requests that it now solves in under 75
     start = g + min(1.0, model.ray_limit(g, request - g)) * (request - g)
     res = minimize(
         lambda x: 0.5 * float((x - request) @ (x - request)) / scale,
@@ -173,7 +174,7 @@ def _slsqp_project(model: ConvexSet, request: np.ndarray, g: np.ndarray) -> np.n
         jac=lambda x: (x - request) / scale,
         constraints=[cons],
         method="SLSQP",
-        options={"ftol": 1e-14, "maxiter": 500},
+        options={"ftol": 1e-12, "maxiter": 1000},
     )
     # status 8 (line search could not improve) is SLSQP's way of stopping at its precision
     if not (res.success or res.status == 8):
