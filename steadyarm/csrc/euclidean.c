@@ -1,6 +1,6 @@
 /*
- * The Euclidean fine step of the high-speed adjuster [0057] (see euclidean.h). Reference:
- * HighSpeedTorqueAdjuster.adjust with projection='euclidean'.
+ * The Euclidean fine step of the high-speed adjuster [0057] (see euclidean.h), for
+ * EuclideanAdjuster.project.
  */
 #include "euclidean.h"
 

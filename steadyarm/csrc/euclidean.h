@@ -2,8 +2,8 @@
  * The Euclidean fine step of the high-speed adjuster [0057] on unit rows A tau <= b, g inside: a
  * primal active-set method started from the stored optimum's active rows (the coarse step,
  * [0056]), exact when it stops on the KKT conditions; otherwise its last iterate is pulled into
- * the model along the ray from g and certified. Reference: HighSpeedTorqueAdjuster.adjust with
- * projection='euclidean'.
+ * the model along the ray from g and certified. Serves EuclideanAdjuster.project (its NumPy
+ * fine step takes over where this returns -1).
  */
 #ifndef STEADYARM_EUCLIDEAN_H
 #define STEADYARM_EUCLIDEAN_H

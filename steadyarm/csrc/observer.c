@@ -1,6 +1,6 @@
 /*
  * The arm limiter's per-tick bookkeeping (see observer.h): input check [0045], momentum observer
- * [0046]-[0050], contact latches [0050], [0052]. References: ArmController's input check,
+ * [0046]-[0050], contact latches [0050], [0052]. References: ArmLimiter._input_ok,
  * MomentumObserver._reset/_update, ContactDetector.update.
  */
 #include "observer.h"
