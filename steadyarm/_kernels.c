@@ -133,7 +133,7 @@ static int get_index(PyObject *o, Py_ssize_t *x, const char *name)
 PyDoc_STRVAR(tick_input_ok_doc,
 "tick_input_ok(bounds, q, dq, request, measured) -> bool\n\n"
 "True iff every |x| <= bound over the concatenation (q, dq, request, measured) (NaN fails)\n"
-"and the base quaternion q[3:7] has |q|^2 within 1e-3 of 1. Reference: ArmController's\n"
+"and the base quaternion q[3:7] has |q|^2 within 1e-3 of 1. Reference: ArmLimiter's\n"
 "NumPy input check.");
 
 static PyObject *tick_input_ok(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -489,8 +489,8 @@ PyDoc_STRVAR(euclidean_adjust_doc,
 "g inside: a primal active-set method started from the stored optimum's active rows (a tuple\n"
 "of row indices), exact when it stops on the KKT conditions; otherwise its last iterate is\n"
 "pulled into the model along the ray from g and certified. Writes tau and coarse. None when a\n"
-"face's rows are linearly dependent (the NumPy code's least squares takes over).\n"
-"Reference: HighSpeedTorqueAdjuster.adjust with projection='euclidean'.");
+"face's rows are linearly dependent (the NumPy code takes over).\n"
+"Reference: EuclideanAdjuster.project (the NumPy backend's fine step, daqp warm-started).");
 
 static PyObject *euclidean_adjust(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {

@@ -230,11 +230,7 @@ class RunResult:
         if model is None:
             return None
         d = np.asarray(self.metrics.ee_force_direction, dtype=float)
-        F = np.concatenate([d, np.zeros(3)])
-        ad = model.arm_set.A @ F
-        pos = ad > 1e-12
-        base = float(np.min(model.arm_set.b[pos] / ad[pos])) if pos.any() else math.inf
-        return "base" if base <= model.max_ee_force(d) + 1e-9 else "actuators"
+        return "base" if model.max_base_force(d) <= model.max_ee_force(d) + 1e-9 else "actuators"
 
     def to_json(self) -> dict[str, Any]:
         """The JSON object of the run (schema ``steadyarm.sim/1``)."""

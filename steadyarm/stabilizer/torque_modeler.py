@@ -109,6 +109,16 @@ class TorqueLimitModel:
         """End-effector wrench on the world implied by ``tau``: N (tau - g) [N, N m]."""
         return np.asarray(self.wrench_map @ (tau - self.gravity_torques))
 
+    def max_base_force(self, direction: np.ndarray) -> float:
+        """Largest force along a world direction the base allows at the end effector [N].
+
+        Pure force at the end-effector point within the allowable set alone (the actuators not
+        counted): where it is below :meth:`max_ee_force`'s, the base binds.
+        """
+        d = np.asarray(direction, dtype=float)
+        F = np.concatenate([d / np.linalg.norm(d), np.zeros(3)])
+        return _ratio(self.arm_set.A @ F, self.arm_set.b)
+
     def max_ee_force(self, direction: np.ndarray) -> float:
         """Largest force along a world direction the end effector may exert on the world [N].
 
@@ -117,9 +127,8 @@ class TorqueLimitModel:
         ``kind`` is.
         """
         d = np.asarray(direction, dtype=float)
-        d = d / np.linalg.norm(d)
-        F = np.concatenate([d, np.zeros(3)])
-        s_base = _ratio(self.arm_set.A @ F, self.arm_set.b)
+        F = np.concatenate([d / np.linalg.norm(d), np.zeros(3)])
+        s_base = self.max_base_force(d)
         dtau = self.state.ee_jacobian.T @ F
         g = self.gravity_torques
         lim = self.torque_limits
@@ -130,8 +139,7 @@ class TorqueLimitModel:
         """Largest force along each world axis, and what binds it ("base" or "actuators")."""
         out: dict[str, dict[str, float | str]] = {}
         for name, d in AXES.items():
-            F = np.concatenate([d, np.zeros(3)])
-            s_base = _ratio(self.arm_set.A @ F, self.arm_set.b)
+            s_base = self.max_base_force(d)
             total = self.max_ee_force(d)
             out[name] = {
                 "force_N": total,
