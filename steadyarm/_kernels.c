@@ -130,17 +130,19 @@ static int get_index(PyObject *o, Py_ssize_t *x, const char *name)
 
 /* ---------------------------------------------------------------------------------------- */
 
-PyDoc_STRVAR(tick_input_ok_doc,
-"tick_input_ok(bounds, q, dq, request, measured) -> bool\n\n"
-"True iff every |x| <= bound over the concatenation (q, dq, request, measured) (NaN fails)\n"
-"and the base quaternion q[3:7] has |q|^2 within 1e-3 of 1. Reference: ArmLimiter's\n"
-"NumPy input check.");
+PyDoc_STRVAR(tick_input_check_doc,
+"tick_input_check(bounds, q, dq, request, measured, contacts) -> int\n\n"
+"1 (invalid) unless every |x| <= bound over the concatenation (q, dq, request, measured)\n"
+"(NaN fails) and the base quaternion q[3:7] has |q|^2 within 1e-3 of 1; else 2 (implausible)\n"
+"when R(q) puts a contact (rows of contacts (k, 3): offsets from the centre of gravity in the\n"
+"base frame [m]) at or above the centre of gravity; else 0. Reference: ArmLimiter's NumPy\n"
+"input check.");
 
-static PyObject *tick_input_ok(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *tick_input_check(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    CHECK_NARGS("tick_input_ok", 5);
-    Arr a[5];
+    CHECK_NARGS("tick_input_check", 6);
+    Arr a[6];
     const char *names[5] = {"bounds", "q", "dq", "request", "measured"};
     Py_ssize_t total = 0;
     for (int i = 1; i < 5; i++) {
@@ -155,8 +157,11 @@ static PyObject *tick_input_ok(PyObject *self, PyObject *const *args, Py_ssize_t
         }
         return NULL;
     }
+    if (bind(args[5], &a[5], "contacts", 2, -1, 3, 0, 'd') < 0) {
+        return NULL;
+    }
     const sa_cvec parts[4] = {cvec(&a[1]), cvec(&a[2]), cvec(&a[3]), cvec(&a[4])};
-    return PyBool_FromLong(sa_tick_input_ok(cvec(&a[0]), parts, 4));
+    return PyLong_FromLong(sa_tick_input_check(cvec(&a[0]), parts, 4, cmat(&a[5])));
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -575,8 +580,8 @@ static PyObject *segment_point(PyObject *self, PyObject *const *args, Py_ssize_t
 /* ---------------------------------------------------------------------------------------- */
 
 static PyMethodDef methods[] = {
-    {"tick_input_ok", (PyCFunction)(void (*)(void))tick_input_ok, METH_FASTCALL,
-     tick_input_ok_doc},
+    {"tick_input_check", (PyCFunction)(void (*)(void))tick_input_check, METH_FASTCALL,
+     tick_input_check_doc},
     {"momentum_reset", (PyCFunction)(void (*)(void))momentum_reset, METH_FASTCALL,
      momentum_reset_doc},
     {"momentum_step", (PyCFunction)(void (*)(void))momentum_step, METH_FASTCALL,

@@ -1,8 +1,13 @@
 import numpy as np
 
-def tick_input_ok(
-    bounds: np.ndarray, q: np.ndarray, dq: np.ndarray, request: np.ndarray, measured: np.ndarray
-) -> bool: ...
+def tick_input_check(
+    bounds: np.ndarray,
+    q: np.ndarray,
+    dq: np.ndarray,
+    request: np.ndarray,
+    measured: np.ndarray,
+    contacts: np.ndarray,
+) -> int: ...
 def momentum_reset(
     M: np.ndarray,
     n: np.ndarray,

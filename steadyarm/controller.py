@@ -150,6 +150,17 @@ class ArmController:
         now = time.monotonic() - self._clock0 if t is None else t
         return self.limiter.tick(q, dq, tau_request, tau_measured, contact, now, dt)
 
+    def hold_at(self, q: np.ndarray) -> None:
+        """The safe torque before any good arm tick: g(q) clipped (else zero, a limp arm).
+
+        Call it once at start-up with a configuration the arm is known to be near, so that a
+        first tick with bad input holds the arm against gravity.
+
+        Raises:
+            ConfigError: ``q`` is not a valid configuration.
+        """
+        self.limiter.hold_at(q)
+
     def reset_episode(self) -> None:
         """Start a new episode: observer, detector and the once-per-episode log are reset."""
         self.limiter.reset_episode()

@@ -168,23 +168,25 @@ def test_latches_match_numpy_with_nan_and_collision() -> None:
 
 
 @needs_kernels
-def test_tick_input_check_matches_numpy() -> None:
-    assert K is not None
+def test_tick_input_check_matches_numpy(robot: Robot) -> None:
+    fast = ArmController(robot, friction=0.6, min_normal_force=15.0, backend="compiled").limiter
+    ref = ArmController(robot, friction=0.6, min_normal_force=15.0, backend="numpy").limiter
     rng = np.random.default_rng(3)
-    nq, nv, n = 26, 25, 6
-    bounds = np.concatenate([np.full(nq, 1e4), np.full(nv, 1e3), np.full(2 * n, 1e6)])
+    nq, nv, n = robot.model.nq, robot.model.nv, robot.n_arm
+    codes = {0: 0, 1: 0, 2: 0}
     for _ in range(2000):
-        q = rng.normal(size=nq)
-        quat = rng.normal(size=4)
+        q = robot.pose() + np.concatenate([np.zeros(7), rng.normal(size=nq - 7) * 0.1])
+        quat = rng.normal(size=4) if rng.uniform() < 0.5 else np.array([0, 0, 0, 1.0])
         q[3:7] = quat / np.linalg.norm(quat) * rng.choice([1.0, 1.0, 1.0004, 1.01])
         dq, req, meas = rng.normal(size=nv), rng.normal(size=n), rng.normal(size=n)
         arrays = [q, dq, req, meas]
-        if rng.uniform() < 0.5:
+        if rng.uniform() < 0.3:
             a = arrays[rng.integers(4)]
             a[rng.integers(a.size)] = rng.choice([np.nan, np.inf, -np.inf, 2e3, -2e6])
-        x = np.abs(np.concatenate(arrays))
-        expected = bool((x <= bounds).all()) and abs(float(q[3:7] @ q[3:7]) - 1.0) < 1e-3
-        assert K.tick_input_ok(bounds, q, dq, req, meas) == expected
+        code = fast._input_check(q, dq, req, meas)
+        assert code == ref._input_check(q, dq, req, meas)
+        codes[code] += 1
+    assert min(codes.values()) >= 100, codes  # every answer was compared
 
 
 @needs_kernels

@@ -7,7 +7,7 @@
 
 #include <math.h>
 
-int sa_tick_input_ok(sa_cvec bounds, const sa_cvec *parts, int nparts)
+static int input_finite(sa_cvec bounds, const sa_cvec *parts, int nparts)
 {
     ptrdiff_t k = 0;
     for (int i = 0; i < nparts; i++) {
@@ -23,6 +23,26 @@ int sa_tick_input_ok(sa_cvec bounds, const sa_cvec *parts, int nparts)
         n2 += x * x;
     }
     return fabs(n2 - 1.0) < 1e-3;
+}
+
+int sa_tick_input_check(sa_cvec bounds, const sa_cvec *parts, int nparts, sa_cmat contacts)
+{
+    if (!input_finite(bounds, parts, nparts)) {
+        return SA_INPUT_INVALID;
+    }
+    const double x = SA_AT(parts[0], 3), y = SA_AT(parts[0], 4), z = SA_AT(parts[0], 5),
+                 w = SA_AT(parts[0], 6);
+    /* the third row of R(q): the world height of a base-frame vector */
+    const double r0 = 2.0 * (x * z - w * y), r1 = 2.0 * (y * z + w * x),
+                 r2 = 1.0 - 2.0 * (x * x + y * y);
+    for (ptrdiff_t i = 0; i < contacts.n0; i++) {
+        const double h = r0 * SA_AT2(contacts, i, 0) + r1 * SA_AT2(contacts, i, 1) +
+                         r2 * SA_AT2(contacts, i, 2);
+        if (!(h < 0.0)) {
+            return SA_INPUT_IMPLAUSIBLE;
+        }
+    }
+    return SA_INPUT_OK;
 }
 
 void sa_momentum_store(const sa_momentum *sp)

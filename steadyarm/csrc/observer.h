@@ -8,10 +8,15 @@
 
 #include "view.h"
 
-/* 1 iff every |x| <= bound over the concatenation of parts[0..nparts) (NaN fails) and the base
- * quaternion parts[0][3:7] (q, at least 7 entries) has |q|^2 within 1e-3 of 1. bounds has the
- * total length. */
-int sa_tick_input_ok(sa_cvec bounds, const sa_cvec *parts, int nparts);
+/* The tick's input check. SA_INPUT_INVALID unless every |x| <= bound over the concatenation of
+ * parts[0..nparts) (NaN fails) and the base quaternion parts[0][3:7] (q, at least 7 entries,
+ * x y z w) has |q|^2 within 1e-3 of 1; then SA_INPUT_IMPLAUSIBLE when the base orientation puts
+ * a contact at or above the centre of gravity: contacts (k, 3) holds each contact's offset from
+ * the centre of gravity in the base frame at the robot's reference pose [m], and the check is
+ * max_i (R(q) c_i)_z >= 0 (a swapped quaternion order, a capsized base). bounds has the total
+ * length. */
+enum { SA_INPUT_OK = 0, SA_INPUT_INVALID = 1, SA_INPUT_IMPLAUSIBLE = 2 };
+int sa_tick_input_check(sa_cvec bounds, const sa_cvec *parts, int nparts, sa_cmat contacts);
 
 /* The observer's sample and its stored previous one, on the arm rows lo..lo+n_arm. */
 typedef struct {

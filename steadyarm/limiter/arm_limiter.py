@@ -27,6 +27,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 from steadyarm import kernels
 from steadyarm.diagnostics import FaultLog
@@ -47,6 +48,12 @@ MAX_TORQUE = 1e6
 """Largest |torque| entry accepted per tick [N m]."""
 MAX_POSITION = 1e4
 """Largest |q| entry accepted per tick [m, rad, -]."""
+INPUT_OK, INPUT_INVALID, INPUT_IMPLAUSIBLE = 0, 1, 2
+"""The input check's answers (the compiled check returns the same codes)."""
+IMPLAUSIBLE_DETAIL = (
+    "the base orientation puts a contact at or above the centre of gravity: a quaternion in "
+    "(w, x, y, z) order instead of Pinocchio's (x, y, z, w), or a capsized base"
+)
 
 
 class ArmCommand(NamedTuple):
@@ -146,6 +153,7 @@ class ArmLimiter:
             np.full(2 * self._n, MAX_TORQUE),
         )
         self._input_bounds = np.concatenate(bounds)
+        self._contacts = contact_offsets(robot)
         self._safe_tau = np.zeros(self._n)
         self._zeros = np.zeros(self._n)
         self._zeros.setflags(write=False)
@@ -180,7 +188,10 @@ class ArmLimiter:
             dq = np.asarray(dq, dtype=float)
             request = np.asarray(tau_request, dtype=float)
             measured = np.asarray(tau_measured, dtype=float)
-            if not (self._input_ok(q, dq, request, measured) and math.isfinite(dt) and dt > 0):
+            check = self._input_check(q, dq, request, measured)
+            if check or not (math.isfinite(dt) and dt > 0):
+                if check == INPUT_IMPLAUSIBLE:
+                    return self._safe(request, "input_implausible", IMPLAUSIBLE_DETAIL)
                 return self._safe(request, "input_invalid", "bad tick input")
             residual = self._observe(q, dq, measured, dt)
             selection = self.selector.select(self.detector.update(residual), contact)
@@ -200,6 +211,20 @@ class ArmLimiter:
         except Exception as e:  # a bug or an odd input must not stop the 1 kHz loop
             return self._internal_error(tau_request, e)
 
+    def hold_at(self, q: np.ndarray) -> None:
+        """Make g(q), clipped to the actuator limits, the safe torque until a good tick.
+
+        Before any good tick the safe torque is zero (nothing is known of the arm's pose): a
+        first tick with an invalid q would let the arm go limp. Call this once at start-up with
+        a configuration the arm is known to be near.
+
+        Raises:
+            ConfigError: ``q`` is not a valid configuration.
+        """
+        q = self.robot.check_configuration(q)
+        g = self.robot.arm_terms(q).gravity_torques
+        self._safe_tau = np.clip(g, -self._limits, self._limits)
+
     def reset_episode(self) -> None:
         """Start a new episode: the observer restarts and the detector returns to free."""
         self._observer_ready = False
@@ -213,10 +238,14 @@ class ArmLimiter:
             request = np.full(self._n, np.nan)
         return self._safe(request, "internal_error", f"{type(e).__name__}: {e}")
 
-    def _input_ok(
+    def _input_check(
         self, q: np.ndarray, dq: np.ndarray, request: np.ndarray, measured: np.ndarray
-    ) -> bool:
-        """Shapes, NaN/Inf, absurd magnitudes and a unit quaternion, in one pass."""
+    ) -> int:
+        """The input check in one pass: INPUT_OK, INPUT_INVALID or INPUT_IMPLAUSIBLE.
+
+        Invalid: wrong shapes, NaN/Inf, absurd magnitudes, a non-unit quaternion. Implausible:
+        the base orientation puts a contact at or above the centre of gravity.
+        """
         shape_q, shape_v, shape_arm = self._shapes
         if not (
             q.shape == shape_q
@@ -224,13 +253,21 @@ class ArmLimiter:
             and request.shape == shape_arm
             and measured.shape == shape_arm
         ):
-            return False
+            return INPUT_INVALID
         if self._kernel is not None:
-            return bool(self._kernel.tick_input_ok(self._input_bounds, q, dq, request, measured))
+            return int(
+                self._kernel.tick_input_check(
+                    self._input_bounds, q, dq, request, measured, self._contacts
+                )
+            )
         # every comparison with NaN is False
         x = np.concatenate((q, dq, request, measured))
         np.abs(x, out=x)
-        return bool((x <= self._input_bounds).all()) and abs(float(q[3:7] @ q[3:7]) - 1.0) < 1e-3
+        if not (bool((x <= self._input_bounds).all()) and abs(float(q[3:7] @ q[3:7]) - 1.0) < 1e-3):
+            return INPUT_INVALID
+        if not bool((self._contacts @ world_height_row(q[3:7]) < 0.0).all()):
+            return INPUT_IMPLAUSIBLE
+        return INPUT_OK
 
     def _observe(
         self, q: np.ndarray, dq: np.ndarray, measured: np.ndarray, dt: float
@@ -362,3 +399,24 @@ class ArmLimiter:
         return ArmCommand(
             tau.copy(), contact, True, reason, req, tau.copy(), res, math.nan, False, "safe"
         )
+
+
+def contact_offsets(robot: Robot) -> np.ndarray:
+    """Each contact's offset from the centre of gravity in the base frame [m], shape (k, 3).
+
+    At the robot's default pose with the base level: the plausibility check rotates these by
+    the tick's base orientation, and the legs' own motion changes them little next to the
+    height of the centre of gravity over the feet.
+    """
+    q = robot.pose()
+    state = robot.evaluate(q)
+    rotation = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()  # w, x, y, z
+    offsets = (state.foot_points - state.com) @ rotation  # R^T (p - c), row by row
+    offsets.setflags(write=False)
+    return np.ascontiguousarray(offsets)
+
+
+def world_height_row(quaternion: np.ndarray) -> np.ndarray:
+    """Third row of the rotation of a unit quaternion (x, y, z, w): world z of R v = row @ v."""
+    x, y, z, w = (float(v) for v in quaternion)
+    return np.array([2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)])

@@ -1,8 +1,9 @@
-"""Arm limiter modes that the end-to-end controller tests do not cover: limiter off."""
+"""Arm limiter cases the end-to-end controller tests do not cover: limiter off, plausibility."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from steadyarm import ArmController, LimiterParams, StanceParams, load_robot
 
@@ -41,3 +42,50 @@ def test_params_objects_and_fields_build_the_same_controller() -> None:
     a = ArmController(ROBOT, STANCE, LimiterParams(projection="euclidean"))
     b = ArmController(ROBOT, friction=0.6, min_normal_force=15.0, projection="euclidean")
     assert a.stance == b.stance and a.limiter_params == b.limiter_params
+
+
+def quaternion_xyzw(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """Pinocchio's (x, y, z, w) of a roll-pitch-yaw rotation [rad]."""
+    import pinocchio as pin
+
+    return np.asarray(pin.Quaternion(pin.rpy.rpyToMatrix(roll, pitch, yaw)).coeffs())
+
+
+@pytest.mark.parametrize("yaw_deg", [0.0, 45.0, -90.0])
+def test_a_quaternion_in_mujoco_order_is_flagged_on_the_first_tick(
+    yaw_deg: float, backend: str
+) -> None:
+    """(w, x, y, z) read as (x, y, z, w) turns the robot over: input_implausible, safe torque."""
+    ctrl = ArmController(ROBOT, STANCE, LimiterParams(backend=backend))
+    q = Q0.copy()
+    xyzw = quaternion_xyzw(0.0, 0.0, np.radians(yaw_deg))
+    q[3:7] = [xyzw[3], xyzw[0], xyzw[1], xyzw[2]]  # MuJoCo's order
+    cmd = ctrl.arm_tick(q, DQ0, np.zeros(6), np.zeros(6), t=0.0)
+    assert cmd.fault == "input_implausible" and cmd.mode == "safe"
+    assert np.all(np.isfinite(cmd.tau)) and ctrl.diagnostics.faults == {"input_implausible": 1}
+    q[3:7] = xyzw
+    ctrl.base_tick(q, None, t=0.0)
+    assert ctrl.arm_tick(q, DQ0, np.zeros(6), np.zeros(6), t=0.001).fault is None
+
+
+@pytest.mark.parametrize(("roll", "pitch"), [(0.5, 0.0), (0.0, 0.5), (-0.6, 0.3)])
+def test_a_tilted_base_is_plausible(roll: float, pitch: float, backend: str) -> None:
+    """A base tilted by up to 30-35 deg (a slope, a stumble) is not flagged."""
+    ctrl = ArmController(ROBOT, STANCE, LimiterParams(backend=backend))
+    q = Q0.copy()
+    q[3:7] = quaternion_xyzw(roll, pitch, 1.0)
+    assert ctrl.arm_tick(q, DQ0, np.zeros(6), np.zeros(6), t=0.0).fault != "input_implausible"
+
+
+def test_hold_at_gives_a_safe_torque_before_any_good_tick() -> None:
+    """Without hold_at a first invalid tick sends zero; with it, g(q0) clipped."""
+    bad_q = np.full(ROBOT.model.nq, np.nan)
+    limp = ArmController(ROBOT, STANCE).arm_tick(bad_q, DQ0, np.zeros(6), np.zeros(6), t=0.0)
+    assert limp.fault == "input_invalid" and np.array_equal(limp.tau, np.zeros(6))
+    ctrl = ArmController(ROBOT, STANCE)
+    ctrl.hold_at(Q0)
+    held = ctrl.arm_tick(bad_q, DQ0, np.zeros(6), np.zeros(6), t=0.0)
+    g = ROBOT.evaluate(Q0).gravity_torques
+    lim = ROBOT.torque_limits
+    assert held.fault == "input_invalid" and np.allclose(held.tau, np.clip(g, -lim, lim))
+    assert np.abs(held.tau).max() > 1.0  # the arm is held, not limp
