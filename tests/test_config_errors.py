@@ -248,6 +248,8 @@ YAML_CASES = [
     (with_(end_effector={"offset": [0, 0, 0]}), "end_effector.frame"),
     (with_(end_effector={"frame": ["ee"]}), "end_effector.frame"),
     (with_(end_effector={"frame": "ee", "offset": [0, 0, math.inf]}), "end_effector.offset[2]"),
+    (with_(end_effector={"frame": "ee", "frame_type": "link"}), "end_effector.frame_type"),
+    (with_(feet=[{"frame": "fl_lleg", "frame_type": ["body"]}]), "feet[0].frame_type"),
     (with_(torque_limits=[90.0] * 6), "torque_limits"),
     (with_(torque_limits={j: 90.0 for j in ARM[:5]}), "torque_limits"),
     (with_(torque_limits={**dict.fromkeys(ARM, 90.0), "arm_wr1": 0.0}), "torque_limits.arm_wr1"),
@@ -302,6 +304,17 @@ def test_duplicate_yaml_key(tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as info:
         RobotConfig.from_yaml(path)
     assert_names(info.value, "config.default_pose")
+
+
+def test_duplicate_key_beside_a_merge(tmp_path: Path) -> None:
+    """A key written twice in a mapping that also merges an anchor is still refused."""
+    text = "anchors: {arm: &arm {arm_sh0: 0.1}}\n" + SPOT_YAML.read_text()
+    text = text.replace("joints: {fl_hy: 1.04,", "joints: {<<: *arm, fl_hy: 1.04, fl_hy: 1.0,", 1)
+    path = tmp_path / "dup.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as info:
+        RobotConfig.from_yaml(path)
+    assert_names(info.value, "config.fl_hy")
 
 
 def test_yaml_error_names_the_file(tmp_path: Path) -> None:

@@ -22,7 +22,8 @@ def load_robot(
             built-in robot (its shipped configuration is the default).
 
     Returns:
-        The robot, with every frame and joint name checked.
+        The robot, with every frame and joint name checked; :attr:`Robot.description` is the
+        file it was built from (the built-in's own file for a built-in name).
 
     Raises:
         RobotDescriptionError: The description cannot be found or parsed.
@@ -42,7 +43,7 @@ def load_robot(
         assert default_config is not None
         config = default_config
     cfg = config if isinstance(config, RobotConfig) else RobotConfig.from_yaml(config)
-    return Robot(build_model(path), cfg, name=name)
+    return Robot(build_model(path), cfg, name=name, description=path)
 
 
 __all__ = [

@@ -26,10 +26,13 @@ TOP_LEVEL_KEYS = (
     "poses",
     "default_pose",
     "leg_stiffness",
+    "anchors",
 )
-FOOT_KEYS = ("frame", "offset", "radius")
-END_EFFECTOR_KEYS = ("frame", "offset")
+FOOT_KEYS = ("frame", "frame_type", "offset", "radius")
+END_EFFECTOR_KEYS = ("frame", "frame_type", "offset")
 POSE_KEYS = ("base", "joints")
+FRAME_TYPES = ("body", "joint", "fixed_joint", "op_frame", "sensor")
+"""Values of ``frame_type``: Pinocchio's frame types, to pick one of several frames of one name."""
 
 
 @dataclass(frozen=True)
@@ -41,11 +44,14 @@ class FootConfig:
         offset: Foot point in that frame [m]; the centre of the sphere for a sphere foot.
         radius: Sphere radius [m]; 0 for a point foot. A sphere foot touches flat ground at its
             lowest point in the world, not at a point fixed in the leg.
+        frame_type: One of :data:`FRAME_TYPES`, needed only when several frames share the name
+            (a URDF link and the joint above it, say); None accepts a name that is unique.
     """
 
     frame: str
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     radius: float = 0.0
+    frame_type: str | None = None
 
 
 @dataclass(frozen=True)
@@ -55,10 +61,12 @@ class EndEffectorConfig:
     Attributes:
         frame: Frame or body name.
         offset: The point in that frame [m] where the end-effector wrench is taken.
+        frame_type: As for :class:`FootConfig`.
     """
 
     frame: str
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    frame_type: str | None = None
 
 
 @dataclass(frozen=True)
@@ -89,6 +97,9 @@ class RobotConfig:
         default_pose: Name of the pose used when none is given.
         leg_stiffness: Stiffness of each leg at its foot along world x, y, z [N/m], for the
             base-displacement metric (claim 2); None when unknown.
+
+    The YAML key ``anchors`` is read and ignored: it holds YAML anchors for merge keys
+    (``<<: *legs``) elsewhere in the file.
     """
 
     feet: tuple[FootConfig, ...]
@@ -109,17 +120,7 @@ class RobotConfig:
         """
         if not isinstance(path, str | Path):
             raise ConfigError("config", path, "a YAML file path or a RobotConfig")
-        path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as e:
-            raise ConfigError("config", str(path), "a readable YAML file") from e
-        try:
-            data = yaml.load(text, Loader=_UniqueKeyLoader)  # safe_load, duplicate keys refused
-        except _DuplicateKey as e:
-            raise ConfigError(e.field, e.value, f"each key once in {path}") from None
-        except yaml.YAMLError as e:
-            raise ConfigError("config", str(path), f"valid YAML ({e})") from e
+        data = read_yaml(path, "config")
         return cls.from_dict(data)
 
     @classmethod
@@ -188,55 +189,133 @@ class RobotConfig:
         )
 
 
+def read_yaml(path: str | Path, field: str) -> Any:
+    """Parse a YAML file safely, refusing repeated keys, with YAML's merge keys (``<<``).
+
+    Args:
+        path: The file.
+        field: The name errors give the file (``"config"``); a repeated key is ``<field>.<key>``.
+
+    Returns:
+        The parsed document (plain mappings, lists and scalars, as ``yaml.safe_load``).
+
+    Raises:
+        ConfigError: The file is unreadable, not YAML, or repeats a key in one mapping.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ConfigError(field, str(path), "a readable YAML file") from e
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # safe_load, duplicate keys refused
+    except _DuplicateKey as e:
+        raise ConfigError(f"{field}.{e.key}", e.line, f"each key once in {path}") from None
+    except yaml.YAMLError as e:
+        raise ConfigError(field, str(path), f"valid YAML ({e})") from e
+
+
 class _DuplicateKey(Exception):
     """A mapping key given twice in a YAML file (raised inside the loader)."""
 
-    def __init__(self, field: str, value: Any) -> None:
-        self.field = field
-        self.value = value
-        super().__init__(field)
+    def __init__(self, key: str, line: str) -> None:
+        self.key = key
+        self.line = line
+        super().__init__(key)
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses a key given twice in one mapping (YAML lets it win)."""
+    """``yaml.SafeLoader`` that refuses a key written twice in one mapping (YAML lets it win).
 
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+    Merge keys (``<<: *anchor`` or ``<<: [*a, *b]``) follow the YAML merge spec: the mapping's
+    own keys override merged ones, and an earlier mapping in a merge list overrides a later one.
+    Only keys written in one mapping itself count as repeats.
+    """
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._flat: set[int] = set()
+
+    def flatten_mapping(self, node: yaml.MappingNode) -> None:
+        """Replace the merge key of ``node`` by the pairs it brings in, lowest precedence first.
+
+        Our own version, not PyYAML's: PyYAML 6.0.4 drops merged pairs by the identity of the key
+        string, so the winner of a clash depends on whether Python interned the key
+        (yaml/pyyaml#953). Here the constructor's last-wins does the overriding.
+        """
+        if id(node) in self._flat:  # a mapping merged or built before: done, and now flat
+            return
+        self._flat.add(id(node))
+        self._refuse_repeats(node)  # before the merged pairs hide which keys were written here
+        merged: list[tuple[yaml.Node, yaml.Node]] = []
+        own: list[tuple[yaml.Node, yaml.Node]] = []
+        for key_node, value_node in node.value:
+            if key_node.tag != _MERGE_TAG:
+                own.append((key_node, value_node))
+                continue
+            sources = (
+                value_node.value if isinstance(value_node, yaml.SequenceNode) else [value_node]
+            )
+            for source in reversed(sources):  # the first in a merge list wins: it goes last
+                if not isinstance(source, yaml.MappingNode):
+                    raise yaml.constructor.ConstructorError(
+                        "while merging", node.start_mark, "expected a mapping", source.start_mark
+                    )
+                self.flatten_mapping(source)
+                merged.extend(source.value)
+        # One pair per key node, its last place kept: an anchor merged along several paths
+        # neither changes the winner nor grows the list exponentially.
+        last = {id(k): i for i, (k, _) in enumerate(merged)}
+        node.value = [p for i, p in enumerate(merged) if last[id(p[0])] == i] + own
+
+    def _refuse_repeats(self, node: yaml.MappingNode) -> None:
         seen: set[Any] = set()
         for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
+            if key_node.tag == _MERGE_TAG:
+                key: Any = "<<"  # two merge keys in one mapping are a repeat too
+            else:
+                key = self.construct_object(key_node)
             try:
                 duplicate = key in seen
             except TypeError:  # unhashable: the base class reports it
-                break
+                return
             if duplicate:
-                raise _DuplicateKey(f"config.{key}", f"line {key_node.start_mark.line + 1}")
+                raise _DuplicateKey(str(key), f"line {key_node.start_mark.line + 1}")
             seen.add(key)
-        return super().construct_mapping(node, deep=deep)
+
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
 def _foot(where: str, raw: Any) -> FootConfig:
     if isinstance(raw, str):
         return FootConfig(frame=raw)
-    if not isinstance(raw, Mapping):
-        raise ConfigError(where, raw, "a frame name or a mapping with keys frame, offset, radius")
-    check_keys(where, raw, FOOT_KEYS, required=("frame",))
-    if not isinstance(raw["frame"], str):
-        raise ConfigError(f"{where}.frame", raw["frame"], "a frame or body name")
-    offset = vector3(f"{where}.offset", raw.get("offset", [0.0, 0.0, 0.0]))
+    frame, frame_type, offset = _frame_point(where, raw, FOOT_KEYS)
     radius = finite_float(f"{where}.radius", raw.get("radius", 0.0), nonneg=True)
-    return FootConfig(frame=raw["frame"], offset=offset, radius=radius)
+    return FootConfig(frame=frame, offset=offset, radius=radius, frame_type=frame_type)
 
 
 def _end_effector(raw: Any) -> EndEffectorConfig:
     if isinstance(raw, str):
         return EndEffectorConfig(frame=raw)
+    frame, frame_type, offset = _frame_point("end_effector", raw, END_EFFECTOR_KEYS)
+    return EndEffectorConfig(frame=frame, offset=offset, frame_type=frame_type)
+
+
+def _frame_point(
+    where: str, raw: Any, keys: Sequence[str]
+) -> tuple[str, str | None, tuple[float, float, float]]:
+    """Frame name, frame type and offset [m] of a foot or end-effector mapping."""
     if not isinstance(raw, Mapping):
-        raise ConfigError("end_effector", raw, "a frame name or a mapping with keys frame, offset")
-    check_keys("end_effector", raw, END_EFFECTOR_KEYS, required=("frame",))
+        raise ConfigError(where, raw, f"a frame name or a mapping with keys {', '.join(keys)}")
+    check_keys(where, raw, keys, required=("frame",))
     if not isinstance(raw["frame"], str):
-        raise ConfigError("end_effector.frame", raw["frame"], "a frame or body name")
-    offset = vector3("end_effector.offset", raw.get("offset", [0.0, 0.0, 0.0]))
-    return EndEffectorConfig(frame=raw["frame"], offset=offset)
+        raise ConfigError(f"{where}.frame", raw["frame"], "a frame or body name")
+    frame_type = raw.get("frame_type")
+    if frame_type is not None and frame_type not in FRAME_TYPES:
+        raise ConfigError(f"{where}.frame_type", frame_type, f"one of {', '.join(FRAME_TYPES)}")
+    offset = vector3(f"{where}.offset", raw.get("offset", [0.0, 0.0, 0.0]))
+    return raw["frame"], frame_type, offset
 
 
 def _name_to_float(where: str, raw: Any, *, positive: bool = False) -> dict[str, float]:

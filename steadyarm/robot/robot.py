@@ -77,32 +77,44 @@ class Robot:
     name fails at load time with the list of valid names.
     """
 
-    def __init__(self, model: pin.Model, config: RobotConfig, name: str = "robot") -> None:
+    def __init__(
+        self,
+        model: pin.Model,
+        config: RobotConfig,
+        name: str = "robot",
+        description: str | Path | None = None,
+    ) -> None:
         """Resolve ``config`` against ``model``.
 
         Args:
             model: Pinocchio model with a free-flyer root joint.
             config: The validated configuration.
             name: A label for messages and reports.
+            description: The URDF/MJCF file ``model`` was built from, kept (absolute) in
+                :attr:`description` for whoever reads it again (the MuJoCo scene); None when
+                the model was built otherwise.
 
         Raises:
-            InvalidFrame: A foot or end-effector frame does not exist.
+            InvalidFrame: A foot or end-effector frame does not exist, or several frames have
+                its name and its ``frame_type`` does not pick one.
             InvalidJoint: An arm or locked joint does not exist or is not a 1-DOF joint.
         """
         model = _reduced_model(model, config, name)
         self.model = model
         self.config = config
         self.name = name
+        self.description = None if description is None else Path(description).absolute()
         self.feet = tuple(
             Foot(
                 name=f.frame,
-                frame_id=_frame_id(model, f"feet[{i}].frame", f.frame),
+                frame_id=_frame_id(model, f"feet[{i}]", f.frame, f.frame_type),
                 offset=_readonly(np.array(f.offset, dtype=float)),
                 radius=f.radius,
             )
             for i, f in enumerate(config.feet)
         )
-        self.ee_frame_id = _frame_id(model, "end_effector.frame", config.end_effector.frame)
+        ee = config.end_effector
+        self.ee_frame_id = _frame_id(model, "end_effector", ee.frame, ee.frame_type)
         self.ee_offset = _readonly(np.array(config.end_effector.offset, dtype=float))
         self.ee_point_frame_id = _add_point_frame(model, self.ee_frame_id, self.ee_offset)
         self.data = model.createData()
@@ -264,10 +276,47 @@ def _reduced_model(model: pin.Model, config: RobotConfig, name: str) -> pin.Mode
     return model
 
 
-def _frame_id(model: pin.Model, field: str, name: str) -> int:
-    if not model.existFrame(name):
-        raise InvalidFrame(field, name, f"a frame of the model: {[f.name for f in model.frames]}")
-    return int(model.getFrameId(name))
+def _frame_id(model: pin.Model, where: str, name: str, frame_type: str | None) -> int:
+    """The one frame called ``name`` (of ``frame_type`` when given); every lookup comes here.
+
+    Args:
+        model: The model whose frames are searched.
+        where: The configuration entry, e.g. ``"end_effector"``; errors name ``<where>.frame``
+            or ``<where>.frame_type``.
+        name: The frame name from the configuration.
+        frame_type: One of :data:`~steadyarm.robot.config.FRAME_TYPES`, or None.
+
+    Raises:
+        InvalidFrame: No frame has the name (the message lists the frames), or several do and
+            ``frame_type`` does not single one out (the message lists them with their types).
+    """
+    matches = [i for i, f in enumerate(model.frames) if f.name == name]
+    if not matches:
+        frames = [f.name for f in model.frames]
+        raise InvalidFrame(f"{where}.frame", name, f"a frame of the model: {frames}")
+    typed = [i for i in matches if frame_type is None or _type_name(model, i) == frame_type]
+    if len(typed) == 1:
+        return typed[0]
+    found = ", ".join(
+        f"{_type_name(model, i)} (frame {i}, on joint {model.names[model.frames[i].parentJoint]!r})"
+        for i in matches
+    )
+    types = " or ".join(sorted({_type_name(model, i) for i in matches}))
+    if frame_type is None:
+        raise InvalidFrame(
+            f"{where}.frame",
+            name,
+            f"a name that picks one frame; {len(matches)} frames match: {found}; "
+            f"choose one with {where}.frame_type: {types}",
+        )
+    raise InvalidFrame(
+        f"{where}.frame_type", frame_type, f"the type of one frame named {name!r}: {found}"
+    )
+
+
+def _type_name(model: pin.Model, frame_id: int) -> str:
+    """``"body"``, ``"fixed_joint"``, ...: the frame's Pinocchio type as the YAML writes it."""
+    return str(model.frames[frame_id].type.name).lower()
 
 
 def _add_point_frame(model: pin.Model, frame_id: int, offset: np.ndarray) -> int:

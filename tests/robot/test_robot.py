@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import shutil
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from steadyarm import load_robot
+from steadyarm.robot.builtin import builtin_paths
 from steadyarm.robot.robot import Robot
 
 ROBOTS = ["spot-arm", "b1-z1", "anymal-kinova"]
@@ -87,3 +91,15 @@ def test_locked_joint_removes_it_from_the_model() -> None:
 
     model = torque_limit_model(robot5, robot5.pose(), friction=0.6, min_normal_force=10.0)
     assert model.polytope.dim == 5 and model.contains(model.gravity_torques)
+
+
+def test_robot_remembers_its_description(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A robot loaded from a file keeps that file (absolute); a built-in keeps the shipped file."""
+    xml, cfg = builtin_paths("spot-arm")
+    copy = tmp_path / "my_spot.xml"
+    shutil.copy(xml, copy)
+    monkeypatch.chdir(tmp_path)
+    robot = load_robot("my_spot.xml", cfg)
+    monkeypatch.undo()  # the path stays valid from elsewhere
+    assert robot.description == copy and robot.description.is_file()
+    assert load_robot("spot-arm").description == xml
