@@ -15,6 +15,7 @@ real-time factor. Needs the ``sim`` extra (``mujoco``).
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,7 +36,7 @@ class MujocoBackend:
         q: np.ndarray | None = None,
         *,
         options: SceneOptions | None = None,
-        description: str | None = None,
+        description: str | Path | None = None,
         realtime: bool = True,
         max_catch_up: int = 2,
     ) -> None:
@@ -46,7 +47,8 @@ class MujocoBackend:
                 instance when another loop runs on a different thread).
             q: Start configuration (Pinocchio order); the robot's default pose when None.
             options: Scene options; default: 1 kHz, arm armature :data:`ARM_ARMATURE`.
-            description: Description file for a robot that is not built in.
+            description: Description file to build the scene from; default:
+                ``robot.description``, the file the robot was loaded from.
             realtime: Catch up with the wall clock; False steps exactly once per send.
             max_catch_up: Most physics steps per send [-], >= 1. Small on purpose: the steps
                 run in the caller's loop, so catching up after a late tick makes the next one
@@ -58,7 +60,9 @@ class MujocoBackend:
         if isinstance(max_catch_up, bool) or not isinstance(max_catch_up, int) or max_catch_up < 1:
             raise ConfigError("max_catch_up", max_catch_up, "an int >= 1")
         self.scene: Scene = build_scene(
-            robot, options or SceneOptions(arm_armature=ARM_ARMATURE), description
+            robot,
+            options or SceneOptions(arm_armature=ARM_ARMATURE),
+            robot.description if description is None else description,
         )
         self.q_start = settle(self.scene, q)
         self.physics = PhysicsStep(self.scene, self.q_start, track_slip=False)
