@@ -55,8 +55,6 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-import yaml
-
 from steadyarm.errors import ConfigError
 from steadyarm.params import LimiterParams, StanceParams
 from steadyarm.sim.faults import FAULT_KINDS as FAULT_KINDS  # the schema's fault kinds
@@ -70,6 +68,7 @@ from steadyarm.validation import (
     unit_vector3,
     vector3,
 )
+from steadyarm.yaml_file import read_yaml
 
 TASK_KINDS = (
     "push-wall",
@@ -319,13 +318,7 @@ def load_scenario(path: str | Path) -> Scenario:
             names the field).
     """
     path = Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise ConfigError("scenario", str(path), f"a readable YAML file ({e})") from e
-    except yaml.YAMLError as e:
-        raise ConfigError("scenario", str(path), f"valid YAML ({e})") from e
-    return scenario_from_dict(raw, base_dir=path.parent, source=path)
+    return scenario_from_dict(read_yaml(path, "scenario"), base_dir=path.parent, source=path)
 
 
 def scenario_from_dict(
