@@ -42,6 +42,7 @@ import numpy as np
 import steadyarm
 from steadyarm.limiter.observers import ContactThresholds
 from steadyarm.limiter.torque_instructor import EndEffectorTarget, ImpedanceInstructor
+from steadyarm.sim.scene import leg_joint_names
 
 DT = 0.001
 """Physics step and arm-tick period [s] (1 kHz)."""
@@ -123,7 +124,7 @@ def build_sim(urdf: Path, robot: steadyarm.Robot, wall: tuple[float, float, floa
     for g in (floor, box):
         g.contype, g.conaffinity, g.friction = 1, 2, [FRICTION, 0.005, 0.0001]
     names = [str(n) for n in robot.model.names[2:]]
-    legs = _leg_joint_names(robot)
+    legs = leg_joint_names(robot)  # the joints between the trunk and a foot
     for name in names:
         j = spec.joint(name)
         j.armature = LEG_ARMATURE if name in legs else ARM_ARMATURE
@@ -174,17 +175,6 @@ def _contact_settings(spec: mujoco.MjSpec) -> None:
 
 def _free_joint(m: mujoco.MjModel) -> int:
     return int(np.flatnonzero(m.jnt_type == mujoco.mjtJoint.mjJNT_FREE)[0])
-
-
-def _leg_joint_names(robot: steadyarm.Robot) -> set[str]:
-    """Joints between the trunk and a foot."""
-    model, out = robot.model, set()
-    for foot in robot.feet:
-        j = model.frames[foot.frame_id].parentJoint
-        while j > 1:
-            out.add(str(model.names[j]))
-            j = model.parents[j]
-    return out
 
 
 def pinocchio_state(sim: Sim) -> tuple[np.ndarray, np.ndarray]:
