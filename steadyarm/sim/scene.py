@@ -10,8 +10,10 @@ Conventions (see ``NOTES.md``):
 * Pinocchio's free-flyer quaternion is (x, y, z, w); MuJoCo's is (w, x, y, z).
 * Pinocchio's free-flyer linear velocity is in the base frame, MuJoCo's in the world frame
   (``v_pin = R^T v_mj``); the angular velocity is in the base frame in both.
-* Joints are matched by name; actuator ``k`` drives Pinocchio velocity index ``6 + k``, so a
-  Pinocchio joint-torque vector ``tau[6:]`` can be written to ``data.ctrl`` as it is.
+* Joints are matched by name (:func:`~steadyarm.sim.mujoco_state.joint_map`; the maps, the one
+  conversion in the package, are :class:`~steadyarm.sim.mujoco_state.JointMap`); actuator ``k``
+  drives Pinocchio velocity index ``6 + k``, so a Pinocchio joint-torque vector ``tau[6:]`` can
+  be written to ``data.ctrl`` as it is.
 """
 
 from __future__ import annotations
@@ -28,8 +30,8 @@ import pinocchio as pin
 from steadyarm.errors import ConfigError, RobotDescriptionError
 from steadyarm.robot import Robot
 from steadyarm.robot.builtin import BUILTIN_ROBOTS, builtin_paths
-
-_ONE_DOF = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+from steadyarm.sim.contact_settings import NOSLIP_ITERATIONS, apply_recommended
+from steadyarm.sim.mujoco_state import JointMap, joint_map, quat_wxyz_to_matrix
 
 MIN_FOOT_RADIUS = 1e-3
 """Radius given to the sphere of a point foot (radius 0 in the configuration) [m]."""
@@ -49,7 +51,8 @@ class SceneOptions:
         friction: Sliding friction coefficient of the floor and the feet [-]. The feet win MuJoCo's
             friction mixing (priority 1), so both are set.
         noslip_iterations: MuJoCo noslip solver iterations; about 10 removes the creep of soft
-            contacts under sustained tangential load [-].
+            contacts under sustained tangential load [-]. The other contact options are the
+            recommended ones (:mod:`~steadyarm.sim.contact_settings`).
         foot_condim: Contact dimensionality of the feet; 3 is a point contact with Coulomb
             friction, what the quasi-static model assumes [-].
         leg_armature: Reflected rotor inertia added to every leg joint [kg m^2]; 0.05 lets the stiff
@@ -64,7 +67,7 @@ class SceneOptions:
 
     timestep: float = 0.001
     friction: float = 0.6
-    noslip_iterations: int = 10
+    noslip_iterations: int = NOSLIP_ITERATIONS
     foot_condim: int = 3
     leg_armature: float = 0.05
     arm_armature: float = 0.0
@@ -82,81 +85,6 @@ class SceneOptions:
             raise ConfigError("foot_condim", self.foot_condim, "one of 1, 3, 4, 6")
         if self.leg_armature < 0 or self.arm_armature < 0:
             raise ConfigError("armature", (self.leg_armature, self.arm_armature), "values >= 0")
-
-
-@dataclass(frozen=True)
-class JointMap:
-    """Index maps between MuJoCo ``qpos``/``qvel`` and Pinocchio ``q``/``v`` for one robot.
-
-    Attributes:
-        free_qpos_adr: First ``qpos`` index of MuJoCo's free joint [-].
-        free_dof_adr: First ``qvel`` index of MuJoCo's free joint [-].
-        pin_q_idx: Pinocchio ``q`` index of each 1-DOF joint, in Pinocchio order, shape (n_j,).
-        pin_v_idx: Pinocchio ``v`` index of each 1-DOF joint, shape (n_j,).
-        mj_qpos_idx: MuJoCo ``qpos`` index of the same joints, shape (n_j,).
-        mj_dof_idx: MuJoCo ``qvel`` index of the same joints, shape (n_j,).
-        names: Joint names in Pinocchio order.
-        nq_pin: Size of Pinocchio's ``q`` [-].
-        nv_pin: Size of Pinocchio's ``v`` [-].
-        nq_mj: Size of MuJoCo's ``qpos`` [-].
-        nv_mj: Size of MuJoCo's ``qvel`` [-].
-    """
-
-    free_qpos_adr: int
-    free_dof_adr: int
-    pin_q_idx: np.ndarray
-    pin_v_idx: np.ndarray
-    mj_qpos_idx: np.ndarray
-    mj_dof_idx: np.ndarray
-    names: tuple[str, ...]
-    nq_pin: int
-    nv_pin: int
-    nq_mj: int
-    nv_mj: int
-
-    def to_pin_q(self, qpos: np.ndarray) -> np.ndarray:
-        """Pinocchio configuration from MuJoCo's ``qpos`` (quaternion reordered)."""
-        a = self.free_qpos_adr
-        q = np.empty(self.nq_pin)
-        q[:3] = qpos[a : a + 3]
-        q[3:6] = qpos[a + 4 : a + 7]  # x, y, z
-        q[6] = qpos[a + 3]  # w
-        q[self.pin_q_idx] = qpos[self.mj_qpos_idx]
-        return q
-
-    def to_mj_q(self, q: np.ndarray) -> np.ndarray:
-        """MuJoCo ``qpos`` from a Pinocchio configuration (quaternion reordered)."""
-        a = self.free_qpos_adr
-        qpos = np.zeros(self.nq_mj)
-        qpos[a : a + 3] = q[:3]
-        qpos[a + 3] = q[6]  # w
-        qpos[a + 4 : a + 7] = q[3:6]
-        qpos[self.mj_qpos_idx] = q[self.pin_q_idx]
-        return qpos
-
-    def to_pin_v(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        """Pinocchio velocity from MuJoCo's state.
-
-        The free-flyer linear velocity goes from world axes (MuJoCo) to base axes (Pinocchio):
-        ``v_lin = R^T v_world`` with ``R`` the base orientation in ``qpos``.
-        """
-        a, d = self.free_qpos_adr, self.free_dof_adr
-        R = _quat_wxyz_to_matrix(qpos[a + 3 : a + 7])
-        v = np.empty(self.nv_pin)
-        v[:3] = R.T @ qvel[d : d + 3]
-        v[3:6] = qvel[d + 3 : d + 6]  # body-frame angular velocity in both
-        v[self.pin_v_idx] = qvel[self.mj_dof_idx]
-        return v
-
-    def to_mj_v(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """MuJoCo ``qvel`` from a Pinocchio state (``v_world = R v_lin``)."""
-        d = self.free_dof_adr
-        R = _quat_wxyz_to_matrix(np.array([q[6], q[3], q[4], q[5]]))
-        qvel = np.zeros(self.nv_mj)
-        qvel[d : d + 3] = R @ v[:3]
-        qvel[d + 3 : d + 6] = v[3:6]
-        qvel[self.mj_dof_idx] = v[self.pin_v_idx]
-        return qvel
 
 
 @dataclass(frozen=True)
@@ -303,7 +231,10 @@ def build_scene(
     names = tuple(str(model_pin.names[i]) for i in range(2, model_pin.njoints))
     _add_motors(spec, names)
     mj_model = _compile(spec, path)
-    joints = _joint_map(robot, mj_model, names)
+    try:
+        joints = joint_map(robot, mj_model, exact=True)
+    except ConfigError as e:
+        raise RobotDescriptionError(f"{robot.name}: joints of MuJoCo and Pinocchio: {e}") from e
     root_id = int(mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, root.name))
     locate = _FrameLocator(robot, mj_model, joints, root_id)
     foot_names = _add_feet(spec, robot, options, locate)
@@ -346,7 +277,7 @@ def build_scene(
 
 
 def _set_physics(spec: mujoco.MjSpec, options: SceneOptions, leg_names: set[str]) -> None:
-    """Armature, actuator limits, solver options, a floor when there is none, its friction."""
+    """Armature, actuator limits, solver and contact options, a floor when there is none."""
     for j in spec.joints:
         if j.type == mujoco.mjtJoint.mjJNT_FREE:
             continue
@@ -355,9 +286,8 @@ def _set_physics(spec: mujoco.MjSpec, options: SceneOptions, leg_names: set[str]
             j.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
     opt = spec.option
     opt.timestep = options.timestep
-    opt.noslip_iterations = options.noslip_iterations
-    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST  # the stance's implicit damping
+    apply_recommended(spec, noslip_iterations=options.noslip_iterations)
     if not _has_floor(spec):
         floor = spec.worldbody.add_geom()
         floor.name = "floor"
@@ -453,12 +383,6 @@ def description_path(robot: Robot, description: str | Path | None = None) -> Pat
     return path
 
 
-def _quat_wxyz_to_matrix(quat: np.ndarray) -> np.ndarray:
-    R = np.empty(9)
-    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float) / np.linalg.norm(quat))
-    return R.reshape(3, 3)
-
-
 def _load_spec(path: Path) -> mujoco.MjSpec:
     suffix = path.suffix.lower()
     try:
@@ -468,7 +392,6 @@ def _load_spec(path: Path) -> mujoco.MjSpec:
             # masses from <inertial> only, as Pinocchio reads them
             spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
             spec.compiler.balanceinertia = True
-            spec.option.impratio = 100.0  # as the Spot MJCF: stiffer elliptic friction
             spec.modelname = path.stem
         else:
             spec = mujoco.MjSpec.from_file(str(path))
@@ -536,11 +459,11 @@ def _lock_joints(spec: mujoco.MjSpec, robot: Robot) -> None:
         pos = np.asarray(j.pos, dtype=float)
         bquat = np.asarray(body.quat, dtype=float)
         bpos = np.asarray(body.pos, dtype=float)
-        Rb = _quat_wxyz_to_matrix(bquat)
+        Rb = quat_wxyz_to_matrix(bquat)
         if j.type == mujoco.mjtJoint.mjJNT_HINGE:
             dq = np.empty(4)
             mujoco.mju_axisAngle2Quat(dq, axis, value)
-            Rj = _quat_wxyz_to_matrix(dq)
+            Rj = quat_wxyz_to_matrix(dq)
             # parent <- body: T_b * T(pos) * R * T(-pos)
             new_pos = bpos + Rb @ (pos - Rj @ pos)
             new_quat = np.empty(4)
@@ -577,52 +500,6 @@ def _compile(spec: mujoco.MjSpec, path: Path) -> mujoco.MjModel:
         return spec.compile()
     except ValueError as e:
         raise RobotDescriptionError(f"description {str(path)!r}: MuJoCo: {e}") from e
-
-
-def _joint_map(robot: Robot, m: mujoco.MjModel, names: tuple[str, ...]) -> JointMap:
-    model = robot.model
-    free = [i for i in range(m.njnt) if m.jnt_type[i] == mujoco.mjtJoint.mjJNT_FREE]
-    if len(free) != 1:
-        raise RobotDescriptionError(f"{robot.name}: MuJoCo model has {len(free)} free joints")
-    mj_names = {
-        m.joint(i).name: i for i in range(m.njnt) if m.jnt_type[i] != mujoco.mjtJoint.mjJNT_FREE
-    }
-    missing = sorted(set(names) - set(mj_names))
-    extra = sorted(set(mj_names) - set(names))
-    if missing or extra:
-        raise RobotDescriptionError(
-            f"{robot.name}: joints differ between Pinocchio and MuJoCo: only in Pinocchio "
-            f"{missing}, only in MuJoCo {extra}"
-        )
-    pin_q, pin_v, mj_q, mj_v = [], [], [], []
-    for name in names:
-        jm = model.joints[model.getJointId(name)]
-        i = mj_names[name]
-        if jm.nq != 1 or jm.nv != 1 or int(m.jnt_type[i]) not in _ONE_DOF:
-            raise RobotDescriptionError(
-                f"{robot.name}: joint {name!r} must be a 1-DOF hinge or slide in both models "
-                f"(Pinocchio {jm.shortname()}, nq {jm.nq})"
-            )
-        pin_q.append(jm.idx_q)
-        pin_v.append(jm.idx_v)
-        mj_q.append(int(m.jnt_qposadr[i]))
-        mj_v.append(int(m.jnt_dofadr[i]))
-    arrays = [np.array(a, dtype=int) for a in (pin_q, pin_v, mj_q, mj_v)]
-    for a in arrays:
-        a.setflags(write=False)
-    return JointMap(
-        free_qpos_adr=int(m.jnt_qposadr[free[0]]),
-        free_dof_adr=int(m.jnt_dofadr[free[0]]),
-        pin_q_idx=arrays[0],
-        pin_v_idx=arrays[1],
-        mj_qpos_idx=arrays[2],
-        mj_dof_idx=arrays[3],
-        names=names,
-        nq_pin=model.nq,
-        nv_pin=model.nv,
-        nq_mj=m.nq,
-        nv_mj=m.nv,
-    )
 
 
 def _body_of_frame(
