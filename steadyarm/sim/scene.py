@@ -365,11 +365,13 @@ def _add_feet(
 
 
 def description_path(robot: Robot, description: str | Path | None = None) -> Path:
-    """Description file of ``robot``: ``description`` if given, else the built-in's file.
+    """Description file of ``robot``: ``description`` if given, else the file it was loaded from.
 
     Raises:
         RobotDescriptionError: No file given for a robot that is not built in, or no such file.
     """
+    if description is None and robot.description is not None:
+        description = robot.description  # a user's spot-arm.xml is not the built-in's
     if description is None:
         if robot.name not in BUILTIN_ROBOTS:
             raise RobotDescriptionError(
