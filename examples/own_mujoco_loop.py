@@ -9,7 +9,11 @@ target lies behind the wall, and the loop calls
 * ``ctrl.arm_tick(q, dq, tau_request, tau_measured, t=t)`` every step (1 kHz),
 
 sending ``cmd.tau`` to the arm. With ``--limiter off`` the request goes to the arm as it is
-(clipped to the actuators). Run::
+(clipped to the actuators). Two library helpers do what is easy to get wrong:
+:class:`steadyarm.sim.MujocoState` reads ``q``, ``dq`` in Pinocchio's conventions from MuJoCo's
+``data`` (quaternion order, base velocity frame, joints by name), and
+:func:`steadyarm.sim.apply_recommended` sets the contact options under which feet do not creep.
+Run::
 
     python examples/own_mujoco_loop.py --limiter on --duration 4
     python examples/own_mujoco_loop.py --limiter off --duration 4
@@ -42,6 +46,7 @@ import numpy as np
 import steadyarm
 from steadyarm.limiter.observers import ContactThresholds
 from steadyarm.limiter.torque_instructor import EndEffectorTarget, ImpedanceInstructor
+from steadyarm.sim import MujocoState, apply_recommended
 from steadyarm.sim.scene import leg_joint_names
 
 DT = 0.001
@@ -84,10 +89,7 @@ class Sim:
     Attributes:
         model: The compiled model.
         data: Its data.
-        free_qpos: First ``qpos`` index of the base's free joint.
-        free_dof: First ``qvel`` index of the free joint.
-        qpos_idx: ``qpos`` index of each 1-DOF joint, in Pinocchio's joint order.
-        dof_idx: ``qvel`` index of the same joints.
+        state: Reads Pinocchio's ``q``, ``dq`` from ``data`` (and writes them).
         arm_act: Actuator index of each arm joint, in ``robot.arm_joints`` order.
         leg_act: Actuator index of each leg joint.
         foot_geoms: Foot sphere geoms, in the YAML's foot order.
@@ -97,10 +99,7 @@ class Sim:
 
     model: mujoco.MjModel
     data: mujoco.MjData
-    free_qpos: int
-    free_dof: int
-    qpos_idx: np.ndarray
-    dof_idx: np.ndarray
+    state: MujocoState
     arm_act: np.ndarray
     leg_act: np.ndarray
     foot_geoms: np.ndarray
@@ -141,73 +140,24 @@ def build_sim(urdf: Path, robot: steadyarm.Robot, wall: tuple[float, float, floa
                 g.friction = [FRICTION, 0.005, 0.0001]
             elif body.name == "gripperMover" and g.type == mujoco.mjtGeom.mjGEOM_SPHERE:
                 g.name = "hand"
-    _contact_settings(spec)
+    spec.option.timestep = DT
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # noslip solver, elliptic cones, impratio 100. With MuJoCo's defaults the feet crept
+    # 11.2 cm during the 4 s push with the limiter on, at 47 N: well inside friction.
+    apply_recommended(spec)
     m = spec.compile()
-    jid = [m.joint(n).id for n in names]
-    free = _free_joint(m)
     return Sim(
         model=m,
         data=mujoco.MjData(m),
-        free_qpos=int(m.jnt_qposadr[free]),
-        free_dof=int(m.jnt_dofadr[free]),
-        qpos_idx=m.jnt_qposadr[jid].copy(),
-        dof_idx=m.jnt_dofadr[jid].copy(),
+        # joints matched by name, quaternion and base velocity converted; the two models'
+        # kinematics are compared once here, so a wrong joint axis or description is refused
+        state=MujocoState(robot, m),
         arm_act=np.array([names.index(n) for n in robot.arm_joints]),
         leg_act=np.array([k for k, n in enumerate(names) if n in legs]),
         foot_geoms=np.array([m.geom(f).id for f in feet]),
         wall_geom=m.geom("wall").id,
         base_body=m.body("base").id,
     )
-
-
-def _contact_settings(spec: mujoco.MjSpec) -> None:
-    """Contacts that hold a sustained side load.
-
-    With MuJoCo's defaults (pyramidal cones, no noslip solver, impratio 1) the feet crept
-    11.2 cm during the 4 s push with the limiter on, at 47 N: well inside friction.
-    """
-    spec.option.timestep = DT
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.impratio = 100.0
-    spec.option.noslip_iterations = 10
-
-
-def _free_joint(m: mujoco.MjModel) -> int:
-    return int(np.flatnonzero(m.jnt_type == mujoco.mjtJoint.mjJNT_FREE)[0])
-
-
-def pinocchio_state(sim: Sim) -> tuple[np.ndarray, np.ndarray]:
-    """Pinocchio ``q`` and ``dq`` from MuJoCo's ``qpos`` and ``qvel``.
-
-    MuJoCo's free-joint quaternion is (w, x, y, z), Pinocchio's (x, y, z, w); MuJoCo's linear
-    velocity of the base is in world axes, Pinocchio's in the base frame; the angular velocity
-    is in the base frame in both. A swapped quaternion shows the controller the robot upside
-    down and raises no error: get this right.
-    """
-    qpos, qvel = sim.data.qpos, sim.data.qvel
-    a, d = sim.free_qpos, sim.free_dof
-    n = len(sim.qpos_idx)
-    q, dq = np.empty(7 + n), np.empty(6 + n)
-    q[:3], q[3:6], q[6] = qpos[a : a + 3], qpos[a + 4 : a + 7], qpos[a + 3]
-    q[7:] = qpos[sim.qpos_idx]
-    R = np.empty(9)  # base orientation, world axes, from qpos (xmat lags a step after mj_step)
-    mujoco.mju_quat2Mat(R, qpos[a + 3 : a + 7])
-    dq[:3], dq[3:6] = R.reshape(3, 3).T @ qvel[d : d + 3], qvel[d + 3 : d + 6]
-    dq[6:] = qvel[sim.dof_idx]
-    return q, dq
-
-
-def place(sim: Sim, q: np.ndarray) -> None:
-    """Set the robot at Pinocchio configuration ``q``, lowered until its feet touch z = 0."""
-    m, d = sim.model, sim.data
-    a = sim.free_qpos
-    d.qpos[a : a + 3], d.qpos[a + 3], d.qpos[a + 4 : a + 7] = q[:3], q[6], q[3:6]
-    d.qpos[sim.qpos_idx] = q[7:]
-    mujoco.mj_kinematics(m, d)
-    lowest = d.geom_xpos[sim.foot_geoms, 2] - m.geom_size[sim.foot_geoms, 0]
-    d.qpos[a + 2] -= lowest.min()
-    mujoco.mj_forward(m, d)
 
 
 def wall_force(sim: Sim) -> np.ndarray:
@@ -327,7 +277,7 @@ def push(
             outcome = Outcome(sim)
         s = float(np.clip((t - SETTLE) / RAMP, 0.0, 1.0))
         target = EndEffectorTarget(position=(1 - s) * p0 + s * p_end, rotation=R0)
-        q, dq = pinocchio_state(sim)
+        q, dq = sim.state.q(sim.data), sim.state.dq(sim.data)
         tau_request = impedance.request(q, dq, target)
         if k % BASE_EVERY == 0:
             ctrl.base_tick(q, tau_request, t)
@@ -351,7 +301,8 @@ def run(limiter: bool, duration: float, folder: Path) -> dict[str, Any]:
     p0 = robot.arm_terms(q0).ee_point.copy()
     wall_x = float(p0[0]) + go2_z1.HAND_RADIUS + GAP
     sim = build_sim(urdf, robot, (wall_x, float(p0[1]), float(p0[2])))
-    place(sim, q0)
+    sim.state.write(sim.data, q0)
+    mujoco.mj_forward(sim.model, sim.data)
     stance = steadyarm.StanceParams(friction=FRICTION, min_normal_force=MIN_NORMAL_FORCE)
     # steadyarm's default contact levels (8 N m on, 4 off) suit a 90 N m arm: on the 30 N m Z1
     # they saw the wall 221 ms late, at 28 N. At 3 N m: 3 ms, no false detection; at 2 N m the

@@ -66,21 +66,22 @@ def test_limiter_off_tips_the_base(loop: ModuleType, capsys: pytest.CaptureFixtu
 
 
 def test_state_matches_mujoco_while_moving(loop: ModuleType, tmp_path: Path) -> None:
-    """Pinocchio at the converted q, dq puts the feet and hand where MuJoCo has them, as fast."""
+    """MujocoState's q, dq put the composed robot's feet and hand where MuJoCo has them, as fast."""
     urdf, config = loop.go2_z1.compose(tmp_path)
     robot = steadyarm.load_robot(urdf, config)
     q0 = loop.standing(robot)
     sim = loop.build_sim(urdf, robot, (2.0, 0.0, 0.5))  # the wall out of reach
     assert sim.model.body_subtreemass[0] == pytest.approx(robot.mass, rel=1e-12)
-    loop.place(sim, q0)
+    sim.state.write(sim.data, q0)
     rng = np.random.default_rng(3)
     sim.data.qvel[:] = rng.normal(0.0, 0.5, sim.model.nv)  # tumbling, every joint moving
     tilted = pin.Quaternion(pin.exp3(np.array([0.3, -0.2, 0.5]))).coeffs()  # x, y, z, w
-    sim.data.qpos[sim.free_qpos + 3 : sim.free_qpos + 7] = tilted[[3, 0, 1, 2]]
+    a = sim.state.joints.free_qpos_adr
+    sim.data.qpos[a + 3 : a + 7] = tilted[[3, 0, 1, 2]]
     for _ in range(50):
         mujoco.mj_step(sim.model, sim.data)
     mujoco.mj_forward(sim.model, sim.data)  # positions and velocities of the same instant
-    q, dq = loop.pinocchio_state(sim)
+    q, dq = sim.state.q(sim.data), sim.state.dq(sim.data)
     model, data = robot.model, robot.data
     pin.forwardKinematics(model, data, q, dq)
     pin.updateFramePlacements(model, data)
