@@ -310,6 +310,7 @@ def run(limiter: bool, duration: float, folder: Path) -> dict[str, Any]:
     levels = ContactThresholds(contact_on=np.full(6, 3.0), contact_off=np.full(6, 1.5))
     limiter_params = steadyarm.LimiterParams(enabled=limiter, thresholds=levels)
     ctrl = steadyarm.ArmController(robot, stance, limiter_params)
+    ctrl.hold_at(q0)  # a bad first tick then holds the arm against gravity, not limp
     limit = steadyarm.torque_limit_model(robot, q0, stance).max_ee_force(np.array([1.0, 0, 0]))
     started = time.perf_counter()
     outcome, modes = push(sim, ctrl, q0, wall_x, duration)
