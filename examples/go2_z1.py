@@ -8,7 +8,8 @@ Run ``python examples/go2_z1.py OUT_DIR`` to write ``OUT_DIR/go2_z1.urdf`` and
 Both descriptions come from the installed example-robot-data package
 (``go2_description/urdf/go2.urdf``, ``z1_description/urdf/z1.urdf``). Their folders' README.md
 give both as MPL-2.0 (Unitree's ``unitree_ros``). This script only reads them and writes the
-composed file where the caller asks; it copies none of their files into this repository.
+composed file where the caller asks; it copies none of their files into this repository. The
+composed URDF is a modified copy of those files: whoever passes it on keeps it under MPL-2.0.
 
 What the composition changes, and why:
 
