@@ -1,4 +1,4 @@
-"""Command line: ``steadyarm model``, ``sim``, ``demo`` and ``faults``.
+"""Command line: ``steadyarm model``, ``sim``, ``demo``, ``faults`` and ``serve-base``.
 
 This module only parses: each command is a function of :mod:`steadyarm.commands`. Exit codes:
 0 ok, 1 a steadyarm error, 2 a bad command line, 3 a run the limiter should have held failed.
@@ -43,16 +43,14 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--no-faults", action="store_true", help="skip the fault-injection runs")
     f = sub.add_parser("faults", help="the fault-injection scenarios on spot-arm, as a report")
     f.add_argument("--report", default="report/faults", help="output folder")
+    _serve_parser(sub.add_parser("serve-base", help="the base stabilizer serving models on Zenoh"))
     return p
 
 
-def _model_parser(m: argparse.ArgumentParser) -> None:
+def _stance_options(m: argparse.ArgumentParser) -> None:
     s = DEFAULT_STANCE
     m.add_argument("--robot", default=DEFAULT_ROBOT, help="built-in name or URDF/MJCF path")
     m.add_argument("--config", help="YAML configuration (required for a path)")
-    pose = m.add_mutually_exclusive_group()
-    pose.add_argument("--q", help="configuration as a JSON list (Pinocchio order)")
-    pose.add_argument("--pose", help="a named pose from the configuration")
     m.add_argument("--friction", type=float, default=s.friction, help="[-] (default 0.6)")
     m.add_argument(
         "--min-normal-force", type=float, default=s.min_normal_force, help="[N] (default 15)"
@@ -67,6 +65,22 @@ def _model_parser(m: argparse.ArgumentParser) -> None:
         help="how each foot keeps its minimum normal force (default exact)",
     )
     m.add_argument("--kind", choices=KINDS, default="polytope")
+
+
+def _serve_parser(m: argparse.ArgumentParser) -> None:
+    _stance_options(m)
+    m.add_argument(
+        "--listen", default="tcp/0.0.0.0:7447", help="Zenoh endpoint (default tcp/0.0.0.0:7447)"
+    )
+    m.add_argument("--base-hz", type=float, default=200.0, help="[Hz] (default 200)")
+    m.add_argument("--duration", type=float, help="[s] (default: until stopped)")
+
+
+def _model_parser(m: argparse.ArgumentParser) -> None:
+    _stance_options(m)
+    pose = m.add_mutually_exclusive_group()
+    pose.add_argument("--q", help="configuration as a JSON list (Pinocchio order)")
+    pose.add_argument("--pose", help="a named pose from the configuration")
     m.add_argument("--json", action="store_true", help="print the model as JSON")
     m.add_argument("--plot", help="write a PNG plot to this file")
 
@@ -76,6 +90,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "model":
         return _model(args)
+    if args.command == "serve-base":
+        return _serve(args)
     # the simulation needs the sim extra (MuJoCo): imported only by the commands that run it
     from steadyarm.commands import simulation
 
@@ -87,13 +103,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     return simulation.run_demo(args.report, robots, faults=not args.no_faults)
 
 
-def _model(args: argparse.Namespace) -> int:
+def _stance(args: argparse.Namespace) -> StanceParams | int:
+    """The stance options as :class:`StanceParams`, or the usage exit code."""
     try:
-        stance = StanceParams(**{name: getattr(args, name) for name in STANCE_OPTIONS})
+        return StanceParams(**{name: getattr(args, name) for name in STANCE_OPTIONS})
     except ConfigError as e:
         return _usage_error(
             f"--{e.field.replace('_', '-')}", f"got {e.value!r}; expected {e.expected}"
         )
+
+
+def _serve(args: argparse.Namespace) -> int:
+    stance = _stance(args)
+    if isinstance(stance, int):
+        return stance
+    from steadyarm.commands.serve_base import run_serve_base
+
+    return run_serve_base(
+        args.robot,
+        listen=args.listen,
+        stance=stance,
+        config=args.config,
+        kind=args.kind,
+        base_hz=args.base_hz,
+        duration=args.duration,
+    )
+
+
+def _model(args: argparse.Namespace) -> int:
+    stance = _stance(args)
+    if isinstance(stance, int):
+        return stance
     q = None
     if args.q is not None:
         try:

@@ -16,7 +16,9 @@ from steadyarm.params import LimiterParams, StanceParams, split_fields
 from steadyarm.robot import Robot, load_robot
 from steadyarm.validation import choice, finite_float, integer
 
-BASE_MODES = ("process", "thread")
+BASE_MODES = ("process", "thread", "zenoh")
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+"""Where ``base_mode="zenoh"`` finds ``steadyarm serve-base`` by default (this computer)."""
 
 
 @dataclass(frozen=True)
@@ -83,7 +85,11 @@ class RealtimeConfig:
         arm_hz: Arm limiter rate [Hz].
         base_hz: Base stabilizer rate [Hz], at most ``arm_hz``.
         duration: Length of the run [s].
-        base_mode: ``"process"`` or ``"thread"`` (see :mod:`steadyarm.realtime.base_loop`).
+        base_mode: ``"process"`` or ``"thread"`` (see :mod:`steadyarm.realtime.base_loop`),
+            or ``"zenoh"``: models from ``steadyarm serve-base`` on another computer
+            (:mod:`steadyarm.realtime.zenoh_transport`).
+        endpoint: With ``base_mode="zenoh"``, the Zenoh endpoint ``serve-base`` listens on
+            (e.g. ``tcp/192.168.1.20:7447``).
         spin: Busy-wait before each arm slot after the sleep [s], 0 <= spin < one arm
             period; None (the default): the fast loop never sleeps, except with
             ``base_mode="thread"`` (the base thread would starve) or a ``priority`` (Linux
@@ -104,6 +110,7 @@ class RealtimeConfig:
     base_hz: float = 200.0
     duration: float = 1.0
     base_mode: str = "process"
+    endpoint: str = DEFAULT_ENDPOINT
     spin: float | None = None
     switch_interval: float | None = None
     priority: int | None = None
@@ -122,6 +129,7 @@ class RealtimeConfig:
             raise ConfigError("base_hz", self.base_hz, f"a rate <= arm_hz = {arm_hz:g} Hz")
         finite_float("duration", self.duration, positive=True)
         choice("base_mode", self.base_mode, BASE_MODES)
+        check_endpoint("endpoint", self.endpoint)
         if self.spin is not None:
             spin = finite_float("spin", self.spin, nonneg=True)
             if spin >= 1.0 / arm_hz:
@@ -133,3 +141,17 @@ class RealtimeConfig:
         if self.priority is not None and integer("priority", self.priority, minimum=1) > 99:
             raise ConfigError("priority", self.priority, "None or an int in 1..99")
         integer("warmup_ticks", self.warmup_ticks, minimum=0)
+
+
+def check_endpoint(field: str, value: object) -> str:
+    """A Zenoh endpoint ``<protocol>/<address>:<port>`` (e.g. ``tcp/127.0.0.1:7447``).
+
+    Raises:
+        ConfigError: ``value`` is not a string of that form.
+    """
+    if isinstance(value, str):
+        proto, _, address = value.partition("/")
+        host, _, port = address.rpartition(":")
+        if proto in ("tcp", "udp", "quic", "tls") and host and port.isdigit():
+            return value
+    raise ConfigError(field, value, "an endpoint like 'tcp/127.0.0.1:7447'")

@@ -100,6 +100,10 @@ class RealtimeRunner:
     def _base_side(self) -> BaseSide:
         if self.config.base_mode == "thread":
             return ThreadBase(self.spec, self.controller, self.config)
+        if self.config.base_mode == "zenoh":
+            from steadyarm.realtime.zenoh_transport import ZenohBase  # needs eclipse-zenoh
+
+            return ZenohBase(self.spec, self.config, self.robot.name)
         return ProcessBase(self.spec, self.config, self.robot.model.nq, self.robot.n_arm)
 
     def _warm_up(self, base: BaseSide, state: ArmState) -> None:
@@ -121,14 +125,15 @@ class RealtimeRunner:
     def _arm_spin(self) -> float:
         """Busy-wait of the fast loop before its slot [s]; inf: it never sleeps.
 
-        It sleeps where spinning would starve something: a thread-mode base stabilizer (it
-        needs the interpreter lock), or Linux's real-time throttling under SCHED_FIFO (a task
-        that never sleeps is stopped 50 ms a second).
+        It sleeps where spinning would starve something: a thread-mode base stabilizer or the
+        Zenoh subscriber's thread (both need the interpreter lock), or Linux's real-time
+        throttling under SCHED_FIFO (a task that never sleeps is stopped 50 ms a second).
         """
         cfg = self.config
         if cfg.spin is not None:
             return cfg.spin
-        return BASE_SPIN if cfg.base_mode == "thread" or cfg.priority is not None else math.inf
+        sleeps = cfg.base_mode in ("thread", "zenoh") or cfg.priority is not None
+        return BASE_SPIN if sleeps else math.inf
 
     def _run(self, base: BaseSide, load: tuple[float, float, float]) -> RealtimeReport:
         cfg = self.config

@@ -1,0 +1,64 @@
+"""``steadyarm serve-base``: the base stabilizer on this computer, serving models over Zenoh."""
+
+from __future__ import annotations
+
+import signal
+import sys
+from pathlib import Path
+
+from steadyarm.commands.exit_codes import OK, exits_on_error
+from steadyarm.params import LimiterParams, StanceParams
+from steadyarm.realtime.config import ControllerSpec, check_endpoint
+
+
+@exits_on_error
+def run_serve_base(
+    robot: str,
+    *,
+    listen: str,
+    stance: StanceParams,
+    config: str | Path | None = None,
+    kind: str = "polytope",
+    base_hz: float = 200.0,
+    duration: float | None = None,
+) -> int:
+    """Serve models until ``duration`` [s] has passed (None: until SIGTERM or Ctrl-C).
+
+    Prints one ``ready`` line when it listens (the robot can connect from then on) and one
+    summary line at the end.
+
+    Args:
+        robot: Built-in name or URDF/MJCF path (the robot side must name the same robot).
+        listen: Zenoh endpoint to listen on, e.g. ``tcp/0.0.0.0:7447``.
+        stance: What the base evaluator assumes (the robot side's must be the same).
+        config: YAML configuration (required for a path).
+        kind: Torque-limit model kind, ``"polytope"`` or ``"ellipsoid"``.
+        base_hz: Base stabilizer rate [Hz].
+        duration: Length of the run [s]; None: until stopped.
+
+    Returns:
+        0, or 1 on a steadyarm error (message on stderr).
+    """
+    from steadyarm.realtime.remote_base import RemoteBase  # needs eclipse-zenoh
+
+    check_endpoint("listen", listen)
+    spec = ControllerSpec(robot, config, stance, LimiterParams(kind=kind))
+    server = RemoteBase(spec, listen, base_hz)
+    stopping = []
+    signal.signal(signal.SIGTERM, lambda *_: stopping.append(True))
+    print(
+        f"ready: {server.robot.name} on {listen} at {base_hz:g} Hz, "
+        f"stance id {server.stance_id:#010x}",
+        flush=True,
+    )
+    try:
+        summary = server.serve(duration, stop=lambda: bool(stopping))
+    finally:
+        server.close()
+    print(
+        f"served {summary.ticks} ticks, published {summary.published}, "
+        f"tick p50 {summary.compute_p50 * 1e3:.2f} ms p99 {summary.compute_p99 * 1e3:.2f} ms, "
+        f"dropped {summary.dropped or 'none'}",
+        file=sys.stderr,
+    )
+    return OK

@@ -1,0 +1,124 @@
+"""The remote side of ``base_mode="zenoh"``: the base stabilizer serving models over Zenoh [0033].
+
+:class:`RemoteBase` listens on an endpoint, takes the robot's newest state (q and the latest
+request, :mod:`steadyarm.realtime.wire` state messages), runs a base tick on it at the base rate
+and publishes the result (a model message, or a fault notice). A tick runs only on a state it has
+not used yet: when the robot stops sending, nothing is published, and the robot's fast loop goes
+stale on its own. Each model carries the robot's run time of the state it was built on, so the
+fast loop's ``stale_after`` is measured on the robot's clock, network delay included.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from steadyarm.controller import BaseUpdate
+from steadyarm.realtime.base_loop import base_tick
+from steadyarm.realtime.config import ControllerSpec
+from steadyarm.realtime.pacing import BASE_SPIN, Slots
+from steadyarm.realtime.wire import KIND_STATE, WireDecoder, WireEncoder, stance_id
+from steadyarm.realtime.zenoh_transport import (
+    SlotSubscriber,
+    declare_fast_publisher,
+    model_key,
+    open_session,
+    state_key,
+)
+from steadyarm.stabilizer.storage import StoredModel
+
+STATE_CAPACITY = 64 * 1024
+"""Largest state message kept [B] (spot-arm's is 512 B)."""
+
+
+@dataclass(frozen=True)
+class ServeSummary:
+    """What a :meth:`RemoteBase.serve` run did.
+
+    Attributes:
+        ticks: Base ticks run (one per new state) [-].
+        published: Messages published (models and fault notices) [-].
+        dropped: Received state messages dropped, by reason [-].
+        compute_p50: Median base tick, encoding and publishing included [s].
+        compute_p99: Its 99th percentile [s].
+    """
+
+    ticks: int
+    published: int
+    dropped: dict[str, int]
+    compute_p50: float
+    compute_p99: float
+
+
+class RemoteBase:
+    """The base stabilizer on its own computer, fed and read over Zenoh."""
+
+    def __init__(self, spec: ControllerSpec, listen: str, base_hz: float = 200.0) -> None:
+        """Build the controller from ``spec`` and listen on ``listen`` (e.g. ``tcp/0.0.0.0:7447``).
+
+        Raises:
+            ConfigError: The controller cannot be built from ``spec``.
+            SteadyArmError: The Zenoh session did not open (e.g. the port is taken).
+        """
+        self.robot = spec.load_robot()
+        self.ctrl = spec.build(self.robot)
+        self.base_hz = float(base_hz)
+        self.listen = listen
+        name, sid = self.robot.name, stance_id(spec)
+        self.stance_id = sid
+        self._session = open_session(listen=listen)
+        self._states = SlotSubscriber(self._session, state_key(name), STATE_CAPACITY)
+        self._pub = declare_fast_publisher(self._session, model_key(name))
+        self._encoder = WireEncoder(name, sid)
+        self.decoder = WireDecoder(name, sid, (KIND_STATE,))
+        self.published = 0
+
+    def tick(self) -> bool:
+        """A base tick on the newest state if there is a new valid one; True when it ran."""
+        data = self._states.channel.read()
+        state = None if data is None else self.decoder.state(data)
+        if state is None:
+            return False
+        t, q, request = state
+        if q.shape != (self.robot.model.nq,):
+            self.decoder.dropped["malformed"] += 1
+            return False
+        if request is not None and request.shape != (self.robot.n_arm,):
+            request = None
+        base_tick(self.ctrl, (q, request), t, self._publish)
+        return True
+
+    def _publish(self, update: BaseUpdate, entry: StoredModel | None) -> None:
+        self._pub.put(self._encoder.update(update, entry))
+        self.published += 1
+
+    def serve(
+        self, duration: float | None = None, stop: Callable[[], bool] | None = None
+    ) -> ServeSummary:
+        """Tick at ``base_hz`` for ``duration`` [s] (None: until ``stop`` or an interrupt)."""
+        t0 = time.perf_counter()
+        slots = Slots(t0, t0 + (np.inf if duration is None else duration), self.base_hz)
+        compute: list[float] = []
+        try:
+            while stop is None or not stop():
+                slot = slots.wait(BASE_SPIN)
+                if slot is None:
+                    break
+                ran = self.tick()
+                end = time.perf_counter()
+                if ran:
+                    compute.append(end - slot[1])
+                slots.advance(end)
+        except KeyboardInterrupt:
+            pass
+        p50, p99 = np.percentile(compute, [50, 99]) if compute else (np.nan, np.nan)
+        dropped = {k: v for k, v in self.decoder.dropped.items() if v}
+        return ServeSummary(len(compute), self.published, dropped, float(p50), float(p99))
+
+    def close(self) -> None:
+        """Stop receiving and close the session."""
+        self._states.undeclare()
+        self._session.close()
