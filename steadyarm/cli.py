@@ -72,7 +72,6 @@ def _serve_parser(m: argparse.ArgumentParser) -> None:
     m.add_argument(
         "--listen", default="tcp/0.0.0.0:7447", help="Zenoh endpoint (default tcp/0.0.0.0:7447)"
     )
-    m.add_argument("--base-hz", type=float, default=200.0, help="[Hz] (default 200)")
     m.add_argument("--duration", type=float, help="[s] (default: until stopped)")
 
 
@@ -125,7 +124,6 @@ def _serve(args: argparse.Namespace) -> int:
         stance=stance,
         config=args.config,
         kind=args.kind,
-        base_hz=args.base_hz,
         duration=args.duration,
     )
 

@@ -19,13 +19,13 @@ def run_serve_base(
     stance: StanceParams,
     config: str | Path | None = None,
     kind: str = "polytope",
-    base_hz: float = 200.0,
     duration: float | None = None,
 ) -> int:
     """Serve models until ``duration`` [s] has passed (None: until SIGTERM or Ctrl-C).
 
-    Prints one ``ready`` line when it listens (the robot can connect from then on) and one
-    summary line at the end.
+    A base tick runs on each state the robot sends (at the robot's base rate). Prints one
+    ``ready`` line when it listens (the robot can connect from then on) and one summary line
+    at the end.
 
     Args:
         robot: Built-in name or URDF/MJCF path (the robot side must name the same robot).
@@ -33,7 +33,6 @@ def run_serve_base(
         stance: What the base evaluator assumes (the robot side's must be the same).
         config: YAML configuration (required for a path).
         kind: Torque-limit model kind, ``"polytope"`` or ``"ellipsoid"``.
-        base_hz: Base stabilizer rate [Hz].
         duration: Length of the run [s]; None: until stopped.
 
     Returns:
@@ -43,12 +42,11 @@ def run_serve_base(
 
     check_endpoint("listen", listen)
     spec = ControllerSpec(robot, config, stance, LimiterParams(kind=kind))
-    server = RemoteBase(spec, listen, base_hz)
+    server = RemoteBase(spec, listen)
     stopping = []
     signal.signal(signal.SIGTERM, lambda *_: stopping.append(True))
     print(
-        f"ready: {server.robot.name} on {listen} at {base_hz:g} Hz, "
-        f"stance id {server.stance_id:#010x}",
+        f"ready: {server.robot.name} on {listen}, stance id {server.stance_id:#010x}",
         flush=True,
     )
     try:

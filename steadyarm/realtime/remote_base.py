@@ -1,10 +1,12 @@
 """The remote side of ``base_mode="zenoh"``: the base stabilizer serving models over Zenoh [0033].
 
-:class:`RemoteBase` listens on an endpoint, takes the robot's newest state (q and the latest
-request, :mod:`steadyarm.realtime.wire` state messages), runs a base tick on it at the base rate
-and publishes the result (a model message, or a fault notice). A tick runs only on a state it has
-not used yet: when the robot stops sending, nothing is published, and the robot's fast loop goes
-stale on its own. Each model carries the robot's run time of the state it was built on, so the
+:class:`RemoteBase` listens on an endpoint, and each time the robot's state arrives (q and the
+latest request, :mod:`steadyarm.realtime.wire` state messages) it runs a base tick on the newest
+one and publishes the result (a model message, or a fault notice). The robot sends its state at
+its base rate, so the robot's clock paces the base stabilizer and a model is built as soon as
+its state is there (ticking on a clock of its own would add up to a base period of waiting).
+When the robot stops sending, nothing is published, and the robot's fast loop goes stale on
+its own. Each model carries the robot's run time of the state it was built on, so the
 fast loop's ``stale_after`` is measured on the robot's clock, network delay included.
 """
 
@@ -19,7 +21,6 @@ import numpy as np
 from steadyarm.controller import BaseUpdate
 from steadyarm.realtime.base_loop import base_tick
 from steadyarm.realtime.config import ControllerSpec
-from steadyarm.realtime.pacing import BASE_SPIN, Slots
 from steadyarm.realtime.wire import KIND_STATE, WireDecoder, WireEncoder, stance_id
 from steadyarm.realtime.zenoh_transport import (
     SlotSubscriber,
@@ -32,6 +33,8 @@ from steadyarm.stabilizer.storage import StoredModel
 
 STATE_CAPACITY = 64 * 1024
 """Largest state message kept [B] (spot-arm's is 512 B)."""
+WAIT = 0.1
+"""Longest wait for a state before the stop condition is checked again [s]."""
 
 
 @dataclass(frozen=True)
@@ -56,7 +59,7 @@ class ServeSummary:
 class RemoteBase:
     """The base stabilizer on its own computer, fed and read over Zenoh."""
 
-    def __init__(self, spec: ControllerSpec, listen: str, base_hz: float = 200.0) -> None:
+    def __init__(self, spec: ControllerSpec, listen: str) -> None:
         """Build the controller from ``spec`` and listen on ``listen`` (e.g. ``tcp/0.0.0.0:7447``).
 
         Raises:
@@ -65,7 +68,6 @@ class RemoteBase:
         """
         self.robot = spec.load_robot()
         self.ctrl = spec.build(self.robot)
-        self.base_hz = float(base_hz)
         self.listen = listen
         name, sid = self.robot.name, stance_id(spec)
         self.stance_id = sid
@@ -98,20 +100,18 @@ class RemoteBase:
     def serve(
         self, duration: float | None = None, stop: Callable[[], bool] | None = None
     ) -> ServeSummary:
-        """Tick at ``base_hz`` for ``duration`` [s] (None: until ``stop`` or an interrupt)."""
-        t0 = time.perf_counter()
-        slots = Slots(t0, t0 + (np.inf if duration is None else duration), self.base_hz)
+        """Tick on each arriving state for ``duration`` [s] (None: until ``stop`` or Ctrl-C)."""
+        end = time.perf_counter() + (np.inf if duration is None else duration)
+        arrived = self._states.arrived
         compute: list[float] = []
         try:
-            while stop is None or not stop():
-                slot = slots.wait(BASE_SPIN)
-                if slot is None:
-                    break
-                ran = self.tick()
-                end = time.perf_counter()
-                if ran:
-                    compute.append(end - slot[1])
-                slots.advance(end)
+            while (stop is None or not stop()) and time.perf_counter() < end:
+                if not arrived.wait(WAIT):
+                    continue
+                arrived.clear()
+                start = time.perf_counter()
+                if self.tick():
+                    compute.append(time.perf_counter() - start)
         except KeyboardInterrupt:
             pass
         p50, p99 = np.percentile(compute, [50, 99]) if compute else (np.nan, np.nan)

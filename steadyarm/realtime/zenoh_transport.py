@@ -36,6 +36,9 @@ from steadyarm.realtime.stats import LoopStats
 from steadyarm.realtime.wire import KIND_FAULT, KIND_MODEL, WireDecoder, WireEncoder, stance_id
 from steadyarm.stabilizer.storage import StoredModel
 
+RETRY = {"period_init_ms": 50, "period_max_ms": 500, "period_increase_factor": 2}
+"""How the robot side retries the connection to the remote side."""
+
 
 def model_key(robot: str) -> str:
     """The key expression a robot's models are published on."""
@@ -67,8 +70,9 @@ def open_session(listen: str | None = None, connect: str | None = None) -> Any:
         conf.insert_json5("listen/endpoints", json.dumps([listen]))
     if connect is not None:
         conf.insert_json5("connect/endpoints", json.dumps([connect]))
-        # keep trying the remote side (it may start after the robot, or restart)
-        conf.insert_json5("connect/timeout_ms", "-1")
+        # keep trying the remote side (it may start after the robot, or restart) every 50 ms
+        # at first, backing off to 0.5 s; Zenoh's default backs off to 4 s
+        conf.insert_json5("connect/retry", json.dumps(RETRY))
     try:
         return zenoh.open(conf)
     except Exception as e:  # zenoh raises its own ZError
@@ -96,6 +100,7 @@ class SlotSubscriber:
         self.received = 0
         self.too_large = 0
         self.last_arrival = 0.0  # perf_counter of the last payload [s]
+        self.arrived = threading.Event()  # set on each payload, for a reader that waits
         self._lock = threading.Lock()  # the seqlock has one writer: Zenoh's threads take turns
         self._sub = session.declare_subscriber(key, self._on_sample)
 
@@ -106,6 +111,7 @@ class SlotSubscriber:
             self.received += 1
             if not self.channel.write(data):
                 self.too_large += 1
+        self.arrived.set()
 
     def undeclare(self) -> None:
         """Stop receiving."""

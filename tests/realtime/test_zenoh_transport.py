@@ -1,0 +1,115 @@
+"""Models over Zenoh on loopback: ``steadyarm serve-base`` in a child process, the robot side here.
+
+The robot side is the test's own process running a 1 kHz loop (:func:`fast_loop`) the way the
+real-time runner does (share, poll, share the request, ``arm_tick``), so that each tick's mode
+and the age of the model it used can be read. Addresses: 127.0.0.1 only. A Zenoh session that
+cannot open fails the test (no skip).
+"""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from steadyarm.controller import ArmController
+from steadyarm.limiter.torque_transmitter import ArmState
+from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
+from steadyarm.realtime.pacing import sleep_until
+from steadyarm.realtime.zenoh_transport import ZenohBase
+from tests.realtime.logs import G0, Q0, ROBOT
+
+SPEC = ControllerSpec()
+PUSH = G0 + np.array([0.0, 90.0, -90.0, 30.0, 15.0, 0.0])  # outside the model: contact mode
+STALE_AFTER = SPEC.limiter.stale_after
+
+
+def free_port() -> int:
+    """A TCP port free on 127.0.0.1 right now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def start_server(endpoint: str) -> subprocess.Popen[str]:
+    """``steadyarm serve-base`` on ``endpoint`` in a child process, once it is listening."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "steadyarm.cli", "serve-base", "--listen", endpoint,
+         "--duration", "60"],
+        stdout=subprocess.PIPE,
+        text=True,
+    )  # fmt: skip
+    assert proc.stdout is not None
+    line = proc.stdout.readline()  # blocks until ready (or the child died: empty)
+    assert line.startswith("ready"), f"serve-base did not start: {line!r}, exit {proc.poll()}"
+    return proc
+
+
+def fast_loop(
+    base: ZenohBase, ctrl: ArmController, t0: float, seconds: float, stop_on: str | None = None
+) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """A 1 kHz loop for ``seconds`` [s] (or until a tick in mode ``stop_on``).
+
+    Returns:
+        Tick times [s] since ``t0``, their modes, the age of the model each used [s].
+    """
+    times, modes, ages = [], [], []
+    nv = ROBOT.model.nv
+    slot = time.perf_counter()
+    end = slot + seconds
+    while slot < end:
+        now = sleep_until(slot, 3e-4)
+        t = now - t0
+        base.share(Q0, t)
+        base.poll(ctrl)
+        base.share_request(PUSH)
+        cmd = ctrl.arm_tick(Q0, np.zeros(nv), PUSH, G0, True, t=t)
+        entry = ctrl.storage.latest()
+        times.append(t)
+        modes.append(cmd.mode)
+        ages.append(np.nan if entry is None else t - entry.time)
+        if cmd.mode == stop_on:
+            break
+        slot += 1e-3
+    return np.array(times), modes, np.array(ages)
+
+
+def test_models_over_zenoh_stale_on_kill_and_back_on_restart() -> None:
+    """Models arrive fresh; killing serve-base goes stale within 30 ms; a restart clears it."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    cfg = RealtimeConfig(base_mode="zenoh", endpoint=endpoint)
+    server = start_server(endpoint)
+    base = ZenohBase(SPEC, cfg, ROBOT.name)
+    try:
+        ctrl = SPEC.build()
+        base.warm_up(ArmState(Q0, np.zeros(ROBOT.model.nv), G0, 0.0), PUSH)
+        t0 = time.perf_counter()  # run time 0: the warm-up's state and model
+        _, modes, ages = fast_loop(base, ctrl, t0, 1.0)
+        # age of each model when first used: the state is sent every base period, the remote
+        # ticks on its arrival, the model comes back (remote tick + transport, the latency of
+        # benchmarks/zenoh_latency.py) and is polled at the next 1 kHz tick
+        fresh = ages[1:][np.diff(ages) < 0]
+        assert len(fresh) > 0.8 * cfg.base_hz  # about one per base period
+        latency = 3e-3  # remote tick p50 about 1.1 ms, transport 0.2 ms, 2-core VM shared
+        assert float(np.median(fresh)) < 1.0 / cfg.base_hz + latency
+        assert modes.count("stale") < 0.05 * len(modes)
+
+        server.kill()
+        server.wait(5.0)
+        killed = time.perf_counter() - t0
+        times, modes, _ = fast_loop(base, ctrl, t0, 0.2, stop_on="stale")
+        assert modes[-1] == "stale"
+        assert times[-1] - killed < 0.030
+        assert ctrl.diagnostics.faults.get("stale_model", 0) >= 1
+
+        server = start_server(endpoint)
+        _, modes, _ = fast_loop(base, ctrl, t0, 15.0, stop_on="contact")
+        assert modes[-1] == "contact"  # fresh models again, the stale mode left by itself
+        assert base.decoder.drops == 0
+    finally:
+        base.close()
+        server.kill()
+        server.wait(5.0)
