@@ -63,8 +63,7 @@ def write_model_report(folder: Path, sim_report: str | None = None) -> Path:
         "robot and pose: the support polygon with the centre of gravity, slices of the allowable "
         "arm-torque set through the torques that hold the arm against gravity (solid: exact "
         "polytope; dashed: inscribed ellipsoid; dotted: actuator limits), and the largest force "
-        "the end effector may exert along each world axis, with what binds it. The MuJoCo "
-        "simulation part of the demo is not built yet.</p>"
+        "the end effector may exert along each world axis, with what binds it.</p>"
     )
     return write_page(folder / "index.html", "steadyarm demo", link + intro + "".join(sections))
 
