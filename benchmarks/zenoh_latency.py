@@ -6,6 +6,7 @@
    slot by a reader polling every 20 us on another session of this process (TCP on 127.0.0.1),
    p50 / p99; ``--busy`` polls without sleeping (the subscriber then waits for the interpreter
    lock).
+   (The pickle is what the shared-memory channel carried before this format.)
 3. State to use: ``steadyarm serve-base`` in a child process; the robot side sends its state at
    200 Hz and polls at 1 kHz; the age of each model when first used (robot clock), p50 / p99
    (the base tick on the remote side included).
@@ -30,7 +31,6 @@ import time
 import numpy as np
 
 from steadyarm.limiter.torque_transmitter import ArmState
-from steadyarm.realtime.channel import encode_update
 from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
 from steadyarm.realtime.pacing import sleep_until
 from steadyarm.realtime.wire import KIND_FAULT, KIND_MODEL, WireDecoder, WireEncoder, stance_id
@@ -90,7 +90,7 @@ def sizes() -> None:
         times = [
             per_call(lambda e=enc, s=entry: e.model(s)),
             per_call(decode),
-            per_call(lambda s=entry: encode_update(None, s)),  # type: ignore[arg-type]
+            per_call(lambda s=entry: pickle.dumps(("entry", s), protocol=pickle.HIGHEST_PROTOCOL)),
             per_call(lambda b=blob: pickle.loads(b)),
         ]
         us = [1e6 * t for t in times]

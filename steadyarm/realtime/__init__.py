@@ -3,14 +3,17 @@
 - :mod:`~steadyarm.realtime.config`: what to build (:class:`ControllerSpec`) and the rates
   (:class:`RealtimeConfig`);
 - :mod:`~steadyarm.realtime.pacing`: tick slots, :func:`sleep_until`, SCHED_FIFO;
-- :mod:`~steadyarm.realtime.channel`: the seqlock shared-memory channel and its messages;
+- :mod:`~steadyarm.realtime.channel`: the seqlock shared-memory channel and the state messages;
+- :mod:`~steadyarm.realtime.wire`: the checked wire format of the models (no pickle);
 - :mod:`~steadyarm.realtime.base_loop`: the base stabilizer in a process or a thread;
 - :mod:`~steadyarm.realtime.request_source`: the application's requests;
 - :mod:`~steadyarm.realtime.log_backend`: a recorded log as the arm;
 - :mod:`~steadyarm.realtime.stats`: timing and the run's report;
 - :mod:`~steadyarm.realtime.runner`: :class:`RealtimeRunner`, the fast loop.
 
-The MuJoCo backend (:mod:`steadyarm.realtime.mujoco_backend`) needs the ``sim`` extra and is not
+The MuJoCo backend (:mod:`steadyarm.realtime.mujoco_backend`) needs the ``sim`` extra, and the
+base stabilizer on another computer (:mod:`steadyarm.realtime.zenoh_transport`, the robot's side;
+:mod:`steadyarm.realtime.remote_base`, ``steadyarm serve-base``) the ``remote`` extra; neither is
 imported here.
 """
 

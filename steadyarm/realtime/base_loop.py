@@ -6,8 +6,9 @@ share a ``pin.Data``). The fast loop sees it through :class:`BaseSide`; there ar
 
 * :class:`ProcessBase` (``base_mode="process"``, default): a ``spawn``-ed process. The two
   processes exchange data through two :class:`~steadyarm.realtime.channel.SeqlockChannel`\ s in
-  shared memory: arm state and request towards the base, pickled
-  :class:`~steadyarm.stabilizer.storage.StoredModel`\ s (or fault notices) back;
+  shared memory: arm state and request towards the base,
+  :class:`~steadyarm.stabilizer.storage.StoredModel`\ s (or fault notices) back in the wire
+  format of :mod:`steadyarm.realtime.wire` (the one the Zenoh transport uses);
 * :class:`ThreadBase` (``base_mode="thread"``): a thread that publishes into the arm limiter's
   :class:`~steadyarm.stabilizer.storage.TorqueStorage` directly (its reference swap).
 
@@ -19,7 +20,8 @@ contact path every tick gave 26 % arm deadline misses and 1,680 base misses in a
 with a 0.1 ms switch interval, 22 % and 957 in a process; the misses left in a process come from
 the machine's other load, and with SCHED_FIFO (``priority``) the process split gave 0.9 % arm
 misses (p99 0.99 ms, p99.9 1.32 ms) and no base miss. A process costs the fast loop the
-unpickling of one entry (about 90 kB) every 5 ms, about 0.1 ms.
+decoding of one entry (spot-arm: 18 kB, 90 us; a pickle of it was 88 kB, 93 us to load, and
+125 us instead of 37 us to make on the base side) every 5 ms.
 """
 
 from __future__ import annotations
@@ -37,17 +39,18 @@ import numpy as np
 from steadyarm.controller import ArmController, BaseUpdate
 from steadyarm.errors import SteadyArmError
 from steadyarm.limiter.torque_transmitter import ArmState
-from steadyarm.realtime.channel import (
-    MODEL_CAPACITY,
-    SeqlockChannel,
-    StateCodec,
-    decode_update,
-    encode_fault,
-    encode_update,
-)
+from steadyarm.realtime.channel import MODEL_CAPACITY, SeqlockChannel, StateCodec
 from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
 from steadyarm.realtime.pacing import BASE_SPIN, Slots, get_sched, is_fifo, set_fifo
 from steadyarm.realtime.stats import LoopStats
+from steadyarm.realtime.wire import (
+    KIND_FAULT,
+    KIND_MODEL,
+    WireDecoder,
+    WireEncoder,
+    drop_counts,
+    stance_id,
+)
 from steadyarm.stabilizer.storage import StoredModel
 
 READY_TIMEOUT = 120.0
@@ -204,6 +207,8 @@ class _Link:
     """What the fast loop and the base process share (handed to the process when spawned).
 
     Attributes:
+        robot: The robot's name (in every model message).
+        stance: :func:`~steadyarm.realtime.wire.stance_id` of the spec.
         nq: Configuration size [-].
         n_arm: Arm joints [-].
         state_raw: Shared bytes of the state channel (fast loop -> base).
@@ -215,6 +220,8 @@ class _Link:
         conn: The base's end of the pipe for its result.
     """
 
+    robot: str
+    stance: int
     nq: int
     n_arm: int
     state_raw: Any
@@ -229,9 +236,12 @@ class _Link:
 class ProcessBase(BaseSide):
     """The base stabilizer in a spawned process, talking through two seqlock channels."""
 
-    def __init__(self, spec: ControllerSpec, cfg: RealtimeConfig, nq: int, n_arm: int) -> None:
-        """Start the process; it loads the robot and builds its controller from ``spec``."""
+    def __init__(
+        self, spec: ControllerSpec, cfg: RealtimeConfig, robot: str, nq: int, n_arm: int
+    ) -> None:
+        """Start the process; it loads the robot (named ``robot``) and builds its controller."""
         self.cfg = cfg
+        self.decoder = WireDecoder(robot, stance_id(spec), (KIND_MODEL, KIND_FAULT))
         self._codec = StateCodec(nq, n_arm)
         ctx = mp.get_context("spawn")  # no fork of a process with MuJoCo, threads and locks
         self._state_chan, state_raw = SeqlockChannel.create(self._codec.size, ctx)
@@ -240,7 +250,17 @@ class ProcessBase(BaseSide):
         self._times = ctx.RawArray("d", 2)
         self._conn, child = ctx.Pipe()
         link = _Link(
-            nq, n_arm, state_raw, model_raw, self._times, self._stop, self._ready, self._go, child
+            robot,
+            stance_id(spec),
+            nq,
+            n_arm,
+            state_raw,
+            model_raw,
+            self._times,
+            self._stop,
+            self._ready,
+            self._go,
+            child,
         )
         self._proc = ctx.Process(
             target=base_process_main, args=(spec, cfg, link), name="steadyarm-base", daemon=True
@@ -289,8 +309,10 @@ class ProcessBase(BaseSide):
         data = self._model_chan.read()
         if data is None:
             return
-        ctrl.receive_base_update(*decode_update(data))
-        self.updates += 1
+        result = self.decoder.update(data)
+        if result is not None:
+            ctrl.receive_base_update(*result)
+            self.updates += 1
 
     def finish(self, wall: float) -> tuple[LoopStats, dict[str, int], str]:
         """Stop the process and collect its samples, faults and error."""
@@ -308,7 +330,7 @@ class ProcessBase(BaseSide):
             return stats, {}, f"base process gave no result (exit {self._proc.exitcode})"
         compute, lateness, skipped, faults, error, self.priority_granted = result
         stats = LoopStats.from_samples("base", self.cfg.base_hz, compute, lateness, skipped, wall)
-        return stats, faults, error
+        return stats, {**faults, **drop_counts(self.decoder)}, error
 
     def close(self) -> None:
         """Stop the process (terminated if it does not end) and close the pipe."""
@@ -329,6 +351,7 @@ class _ProcessEnd:
         self._codec = StateCodec(link.nq, link.n_arm)
         self._state_chan = SeqlockChannel(link.state_raw, self._codec.size)
         self._model_chan = SeqlockChannel(link.model_raw, MODEL_CAPACITY)
+        self._encoder = WireEncoder(link.robot, link.stance)
         self._cache: Sample | None = None
 
     def latest(self) -> Sample | None:
@@ -340,8 +363,8 @@ class _ProcessEnd:
 
     def publish(self, update: BaseUpdate, entry: StoredModel | None) -> None:
         """Send the update; a fault notice when its entry does not fit the channel."""
-        if not self._model_chan.write(encode_update(update, entry)):
-            self._model_chan.write(encode_fault(update.time, "payload_too_large"))
+        if not self._model_chan.write(self._encoder.update(update, entry)):
+            self._model_chan.write(self._encoder.fault(update.time, "payload_too_large"))
 
 
 def base_process_main(spec: ControllerSpec, cfg: RealtimeConfig, link: _Link) -> None:

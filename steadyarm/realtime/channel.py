@@ -10,28 +10,26 @@ the reader wants. 8-byte aligned stores are atomic and stay in order on x86-64 (
 order); the CRC also catches a reordered read on a weaker CPU.
 
 Two kinds of message cross it: the fast loop's newest configuration and request towards the
-base stabilizer (:class:`StateCodec`, raw floats), and the base stabilizer's updates back
-(:func:`encode_update` / :func:`decode_update`: a pickled
-:class:`~steadyarm.stabilizer.storage.StoredModel` or a fault notice).
+base stabilizer (:class:`StateCodec`, raw floats: both ends are the same program on the same
+machine), and the base stabilizer's updates back in the checked wire format of
+:mod:`steadyarm.realtime.wire` (a :class:`~steadyarm.stabilizer.storage.StoredModel` or a
+fault notice; the Zenoh transport's format too).
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
-import pickle
 import zlib
 from typing import Any
 
 import numpy as np
 
-from steadyarm.controller import BaseUpdate
 from steadyarm.errors import ConfigError
-from steadyarm.stabilizer.storage import StoredModel
 
 _HEADER = 64  # bytes per header: published count, or a slot's seq, length, crc
 
 MODEL_CAPACITY = 4 * 1024 * 1024
-"""Payload bytes per slot of the model channel [B]; a spot-arm entry pickles to about 90 kB."""
+"""Payload bytes per slot of the model channel [B]; a spot-arm model message is 18 kB."""
 
 
 class SeqlockChannel:
@@ -158,27 +156,3 @@ class StateCodec:
         v = np.frombuffer(data, dtype=float)
         request = v[2 + nq :].copy() if v[1 + nq] > 0.5 else None
         return v[1 : 1 + nq].copy(), request
-
-
-def encode_update(update: BaseUpdate, entry: StoredModel | None) -> bytes:
-    """A base tick's result as a message: its stored ``entry``, or a fault notice without one."""
-    if entry is not None:
-        return _dumps(("entry", entry))
-    return encode_fault(update.time, update.fault or "no_allowable_set")
-
-
-def encode_fault(time: float, reason: str) -> bytes:
-    """A fault notice made at base time ``time`` [s] with reason code ``reason``."""
-    return _dumps(("fault", (time, reason)))
-
-
-def decode_update(data: bytes) -> tuple[StoredModel | None, tuple[float, str] | None]:
-    """The ``(entry, fault)`` pair of a message, as ``ArmController.receive_base_update`` takes."""
-    kind, payload = pickle.loads(data)
-    if kind == "entry":
-        return payload, None
-    return None, payload
-
-
-def _dumps(msg: tuple[str, Any]) -> bytes:
-    return pickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)

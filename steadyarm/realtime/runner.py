@@ -104,7 +104,8 @@ class RealtimeRunner:
             from steadyarm.realtime.zenoh_transport import ZenohBase  # needs eclipse-zenoh
 
             return ZenohBase(self.spec, self.config, self.robot.name)
-        return ProcessBase(self.spec, self.config, self.robot.model.nq, self.robot.n_arm)
+        robot = self.robot
+        return ProcessBase(self.spec, self.config, robot.name, robot.model.nq, robot.n_arm)
 
     def _warm_up(self, base: BaseSide, state: ArmState) -> None:
         """First model, then ``warmup_ticks`` arm ticks on ``state``; their faults forgotten."""

@@ -71,6 +71,11 @@ DROP_REASONS = (
 """Why a received message was dropped, in the order the checks are made."""
 
 
+def drop_counts(decoder: WireDecoder) -> dict[str, int]:
+    """A decoder's drops as ``{"dropped_<reason>": count}``, reasons with none left out."""
+    return {f"dropped_{k}": v for k, v in decoder.dropped.items() if v}
+
+
 def stance_id(spec: ControllerSpec) -> int:
     """The id of what a model depends on beside the robot: stance and limiter parameters.
 

@@ -33,7 +33,14 @@ from steadyarm.realtime.base_loop import READY_TIMEOUT, BaseSide
 from steadyarm.realtime.channel import MODEL_CAPACITY, SeqlockChannel
 from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
 from steadyarm.realtime.stats import LoopStats
-from steadyarm.realtime.wire import KIND_FAULT, KIND_MODEL, WireDecoder, WireEncoder, stance_id
+from steadyarm.realtime.wire import (
+    KIND_FAULT,
+    KIND_MODEL,
+    WireDecoder,
+    WireEncoder,
+    drop_counts,
+    stance_id,
+)
 from steadyarm.stabilizer.storage import StoredModel
 
 RETRY = {"period_init_ms": 50, "period_max_ms": 500, "period_increase_factor": 2}
@@ -193,7 +200,7 @@ class ZenohBase(BaseSide):
 
     def finish(self, wall: float) -> tuple[LoopStats, dict[str, int], str]:
         """The base loop's timing is the remote side's: only the drops are known here."""
-        drops = {f"dropped_{k}": v for k, v in self.decoder.dropped.items() if v}
+        drops = drop_counts(self.decoder)
         if self._models.too_large:
             drops["dropped_too_large"] = self._models.too_large
         return LoopStats.empty("base", self.cfg.base_hz, wall), drops, ""

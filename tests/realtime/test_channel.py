@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from steadyarm.controller import BaseUpdate
 from steadyarm.realtime import SeqlockChannel
-from steadyarm.realtime.channel import StateCodec, decode_update, encode_fault, encode_update
+from steadyarm.realtime.channel import StateCodec
 from tests.realtime.logs import Q0, ROBOT
 
 
@@ -44,13 +43,3 @@ def test_state_codec_roundtrip() -> None:
     q, got = codec.decode(codec.encode(0.5, None, np.zeros(2)))
     np.testing.assert_array_equal(q, Q0)  # the last q given is kept
     assert got is None
-
-
-def test_fault_notices_roundtrip() -> None:
-    """A failed base tick crosses as (time, reason); an unnamed fault as no_allowable_set."""
-    assert decode_update(encode_fault(1.5, "payload_too_large")) == (
-        None,
-        (1.5, "payload_too_large"),
-    )
-    update = BaseUpdate(2.0, None, None, None)
-    assert decode_update(encode_update(update, None)) == (None, (2.0, "no_allowable_set"))
