@@ -17,6 +17,7 @@ from steadyarm.commands.exit_codes import USAGE
 from steadyarm.commands.model import DEFAULT_STANCE, run_model
 from steadyarm.errors import ConfigError
 from steadyarm.params import KINDS, MIN_FORCE_MODELS, StanceParams
+from steadyarm.realtime.config import check_endpoint
 from steadyarm.robot import DEFAULT_ROBOT
 
 STANCE_OPTIONS = ("friction", "min_normal_force", "friction_sides", "min_force_model")
@@ -116,6 +117,10 @@ def _serve(args: argparse.Namespace) -> int:
     stance = _stance(args)
     if isinstance(stance, int):
         return stance
+    try:
+        check_endpoint("listen", args.listen)
+    except ConfigError as e:
+        return _usage_error("--listen", f"got {e.value!r}; expected {e.expected}")
     from steadyarm.commands.serve_base import run_serve_base
 
     return run_serve_base(

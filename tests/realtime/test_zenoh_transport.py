@@ -8,19 +8,27 @@ cannot open fails the test (no skip).
 
 from __future__ import annotations
 
+import functools
 import socket
 import subprocess
 import sys
 import time
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
+import pytest
 
+from steadyarm.cli import main
+from steadyarm.commands.exit_codes import USAGE
 from steadyarm.controller import ArmController
+from steadyarm.errors import ConfigError
 from steadyarm.limiter.torque_transmitter import ArmState
+from steadyarm.realtime import ImpedanceRequest, LogBackend, RealtimeRunner, save_log
 from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
 from steadyarm.realtime.pacing import sleep_until
 from steadyarm.realtime.zenoh_transport import ZenohBase
-from tests.realtime.logs import G0, Q0, ROBOT
+from tests.realtime.logs import G0, Q0, ROBOT, log_arrays
 
 SPEC = ControllerSpec()
 PUSH = G0 + np.array([0.0, 90.0, -90.0, 30.0, 15.0, 0.0])  # outside the model: contact mode
@@ -77,7 +85,7 @@ def fast_loop(
     return np.array(times), modes, np.array(ages)
 
 
-def test_models_over_zenoh_stale_on_kill_and_back_on_restart() -> None:
+def test_models_over_zenoh_stale_on_kill_and_back_on_restart(tmp_path: Path) -> None:
     """Models arrive fresh; killing serve-base goes stale within 30 ms; a restart clears it."""
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     cfg = RealtimeConfig(base_mode="zenoh", endpoint=endpoint)
@@ -109,7 +117,26 @@ def test_models_over_zenoh_stale_on_kill_and_back_on_restart() -> None:
         _, modes, _ = fast_loop(base, ctrl, t0, 15.0, stop_on="contact")
         assert modes[-1] == "contact"  # fresh models again, the stale mode left by itself
         assert base.decoder.drops == 0
+        run_the_runner(cfg, tmp_path)
     finally:
         base.close()
         server.kill()
         server.wait(5.0)
+
+
+def run_the_runner(cfg: RealtimeConfig, tmp: Path) -> None:
+    """The real-time runner in zenoh mode against the running serve-base: models taken, used."""
+    backend = LogBackend(save_log(tmp / "log.npz", **log_arrays()))
+    config = replace(cfg, duration=0.3)
+    factory = functools.partial(ImpedanceRequest, contact=True, force=40.0)
+    report = RealtimeRunner(SPEC, backend, factory, config).run()
+    assert report.base_updates > 0.5 * config.base_hz * config.duration
+    assert report.modes.get("contact", 0) > 0.9 * report.arm.ticks
+    assert report.all_finite and report.base_error == ""
+
+
+def test_bad_endpoints_are_refused() -> None:
+    """A malformed endpoint is a configuration error; on the command line a usage error."""
+    with pytest.raises(ConfigError, match="endpoint"):
+        RealtimeConfig(base_mode="zenoh", endpoint="127.0.0.1:7447")
+    assert main(["serve-base", "--listen", "tcp/nowhere"]) == USAGE
