@@ -99,7 +99,10 @@ class RealtimeConfig:
             instead of 41 us and 12% of the deadlines were missed instead of 0.3%. The
             base stabilizer always sleeps until 0.3 ms before its slot.
         switch_interval: Interpreter switch interval while running (``sys.setswitchinterval``)
-            [s]; None keeps Python's (5 ms). Matters for ``base_mode="thread"``.
+            [s]; None keeps Python's (5 ms), except with ``base_mode="zenoh"``: 0.2 ms (the
+            subscriber's callback needs the interpreter lock the busy fast loop holds; see
+            :data:`~steadyarm.realtime.runner.ZENOH_SWITCH_INTERVAL`). Matters for
+            ``base_mode="thread"`` too.
         priority: SCHED_FIFO priority for the fast loop (1-99), None to keep the normal
             scheduler; needs the right to set it (the report says whether it was granted).
         warmup_ticks: Arm ticks run before the clock starts (caches, first model) [-].

@@ -34,6 +34,12 @@ from steadyarm.robot import Robot
 
 START_DELAY = 0.05
 """Time from the end of the warm-up to the first slot [s]: the base loop is started first."""
+ZENOH_SWITCH_INTERVAL = 2e-4
+"""Switch interval of a zenoh-mode run [s]. The fast loop busy-waits holding the interpreter
+lock; the subscriber's callback that copies a received model needs it, and with Python's 5 ms
+it waited up to 5 ms. Measured, 20 s in MuJoCo, spot-arm, 2-core VM: busy-wait and 5 ms, 0.035 %
+arm misses and 4 stale ticks; busy-wait and 0.2 ms, 0.010 % and none; sleeping until 0.3 ms
+before each slot, 0.090 % (process mode in the same conditions: 0 %)."""
 
 
 class _FastRun(NamedTuple):
@@ -126,20 +132,31 @@ class RealtimeRunner:
     def _arm_spin(self) -> float:
         """Busy-wait of the fast loop before its slot [s]; inf: it never sleeps.
 
-        It sleeps where spinning would starve something: a thread-mode base stabilizer or the
-        Zenoh subscriber's thread (both need the interpreter lock), or Linux's real-time
-        throttling under SCHED_FIFO (a task that never sleeps is stopped 50 ms a second).
+        It sleeps where spinning would starve something: a thread-mode base stabilizer (it
+        needs the interpreter lock), or Linux's real-time throttling under SCHED_FIFO (a task
+        that never sleeps is stopped 50 ms a second). The Zenoh subscriber's callback needs the
+        lock too, but only for a copy: a short switch interval serves it (see
+        :meth:`_switch_interval`).
         """
         cfg = self.config
         if cfg.spin is not None:
             return cfg.spin
-        sleeps = cfg.base_mode in ("thread", "zenoh") or cfg.priority is not None
-        return BASE_SPIN if sleeps else math.inf
+        return BASE_SPIN if cfg.base_mode == "thread" or cfg.priority is not None else math.inf
+
+    def _switch_interval(self) -> float | None:
+        """The interpreter's switch interval for the run [s]; None keeps Python's.
+
+        With ``base_mode="zenoh"`` and none configured: :data:`ZENOH_SWITCH_INTERVAL`.
+        """
+        cfg = self.config
+        if cfg.switch_interval is None and cfg.base_mode == "zenoh":
+            return ZENOH_SWITCH_INTERVAL
+        return cfg.switch_interval
 
     def _run(self, base: BaseSide, load: tuple[float, float, float]) -> RealtimeReport:
         cfg = self.config
         samples = ArmSamples(math.ceil(cfg.duration * cfg.arm_hz) + 1, self.robot.n_arm, cfg.record)
-        with realtime_section(cfg.switch_interval, cfg.priority) as granted:
+        with realtime_section(self._switch_interval(), cfg.priority) as granted:
             t0 = time.perf_counter() + START_DELAY
             slots = Slots(t0, t0 + cfg.duration, cfg.arm_hz)
             base.start(t0, slots.t_end)
