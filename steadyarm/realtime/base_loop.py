@@ -91,6 +91,21 @@ class BaseSide:
         """Release everything (idempotent)."""
 
 
+def take_update(ctrl: ArmController, decoder: WireDecoder, data: bytes | None) -> int:
+    """Hand a received model message (None: nothing new) to ``ctrl`` if it passes the checks.
+
+    Returns:
+        1 when it was taken, else 0 (a drop is counted by ``decoder``); never raises.
+    """
+    if data is None:
+        return 0
+    result = decoder.update(data)
+    if result is None:
+        return 0
+    ctrl.receive_base_update(*result)
+    return 1
+
+
 def base_tick(ctrl: ArmController, sample: Sample, t: float, publish: Publish) -> None:
     """One base tick at run time ``t`` [s] on ``sample``; its result goes to ``publish``."""
     update = ctrl.base_tick(sample[0], sample[1], t=t)
@@ -306,13 +321,7 @@ class ProcessBase(BaseSide):
 
     def poll(self, ctrl: ArmController) -> None:
         """Take over the newest complete model message, if there is a new one."""
-        data = self._model_chan.read()
-        if data is None:
-            return
-        result = self.decoder.update(data)
-        if result is not None:
-            ctrl.receive_base_update(*result)
-            self.updates += 1
+        self.updates += take_update(ctrl, self.decoder, self._model_chan.read())
 
     def finish(self, wall: float) -> tuple[LoopStats, dict[str, int], str]:
         """Stop the process and collect its samples, faults and error."""

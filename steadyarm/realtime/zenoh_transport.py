@@ -29,7 +29,7 @@ import numpy as np
 from steadyarm.controller import ArmController
 from steadyarm.errors import SteadyArmError
 from steadyarm.limiter.torque_transmitter import ArmState
-from steadyarm.realtime.base_loop import READY_TIMEOUT, BaseSide
+from steadyarm.realtime.base_loop import READY_TIMEOUT, BaseSide, take_update
 from steadyarm.realtime.channel import MODEL_CAPACITY, SeqlockChannel
 from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
 from steadyarm.realtime.stats import LoopStats
@@ -188,15 +188,12 @@ class ZenohBase(BaseSide):
 
     def poll(self, ctrl: ArmController) -> None:
         """Take over the newest received model (or fault notice) that passes every check."""
-        result, self._first = self._first, None
-        if result is None:
-            data = self._models.channel.read()
-            if data is None:
-                return
-            result = self.decoder.update(data)
-        if result is not None:
-            ctrl.receive_base_update(*result)
+        if self._first is not None:  # the warm-up's model
+            ctrl.receive_base_update(*self._first)
+            self._first = None
             self.updates += 1
+            return
+        self.updates += take_update(ctrl, self.decoder, self._models.channel.read())
 
     def finish(self, wall: float) -> tuple[LoopStats, dict[str, int], str]:
         """The base loop's timing is the remote side's: only the drops are known here."""
