@@ -68,7 +68,8 @@ scale [-], margin [N m], solve time [s]; strings as UTF-8 bytes."""
 DROP_REASONS = (
     "malformed", "schema", "version", "kind", "checksum", "robot", "stance", "sequence",
 )  # fmt: skip
-"""Why a received message was dropped, in the order the checks are made."""
+"""Why a received message was dropped, in the order the checks are made. A later epoch always
+wins: a restarted sender is taken at once, and an old one still running is dropped."""
 
 
 def drop_counts(decoder: WireDecoder) -> dict[str, int]:
@@ -259,7 +260,10 @@ class WireDecoder:
     def state(self, data: bytes) -> tuple[float, np.ndarray, np.ndarray | None] | None:
         """Run time [s], ``q`` and request (None when none was sent) of a state message."""
         msg = self.check(data)
-        if msg is None or len(msg.arrays) != 2:
+        if msg is None:
+            return None
+        if len(msg.arrays) != 2:
+            self.dropped["malformed"] += 1
             return None
         q, request = msg.arrays
         return msg.time, q, request if request.size else None
@@ -271,10 +275,12 @@ class WireDecoder:
         com, ref = a["com"], a["reference"]
         gravity = gravity_wrench(mass, com, ref)
         b = offsets + weight * (rows @ gravity)
-        b.setflags(write=False)
+        A = -rows @ shift_matrix(com - ref)
+        for x in (A, b):
+            x.setflags(write=False)
         stiffness = a["base_stiffness"]
         base = AllowableBaseWrenchSet(
-            A=-rows @ shift_matrix(com - ref), b=b, com=com, mass=mass,
+            A=A, b=b, com=com, mass=mass,
             foot_points=a["foot_points"], support_polygon=a["support_polygon"], reference=ref,
             contact_set=contact, offset=b, friction=friction, min_normal_force=min_normal,
             rows=rows, row_offsets=offsets, gravity_weight=weight,

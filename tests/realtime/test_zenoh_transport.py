@@ -12,6 +12,7 @@ import functools
 import socket
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -105,12 +106,19 @@ def test_models_over_zenoh_stale_on_kill_and_back_on_restart(tmp_path: Path) -> 
         assert float(np.median(fresh)) < 1.0 / cfg.base_hz + latency
         assert modes.count("stale") < 0.05 * len(modes)
 
-        server.kill()
+        killed: list[float] = []  # killed while the loop runs, 0.1 s into it
+
+        def kill(proc: subprocess.Popen[str] = server) -> None:
+            killed.append(time.perf_counter())
+            proc.kill()
+
+        timer = threading.Timer(0.1, kill)
+        timer.start()
+        times, modes, _ = fast_loop(base, ctrl, t0, 0.5, stop_on="stale")
+        timer.join()
         server.wait(5.0)
-        killed = time.perf_counter() - t0
-        times, modes, _ = fast_loop(base, ctrl, t0, 0.2, stop_on="stale")
         assert modes[-1] == "stale"
-        assert times[-1] - killed < 0.030
+        assert times[-1] - (killed[0] - t0) < 0.030  # measured 19-21 ms
         assert ctrl.diagnostics.faults.get("stale_model", 0) >= 1
 
         server = start_server(endpoint)
