@@ -22,8 +22,8 @@ demo: $(STAMP)
 test: $(STAMP) lint typecheck pytest
 
 lint: $(STAMP)
-	$(BIN)/ruff check steadyarm tests benchmarks setup.py
-	$(BIN)/ruff format --check steadyarm tests benchmarks setup.py
+	$(BIN)/ruff check steadyarm tests benchmarks examples setup.py
+	$(BIN)/ruff format --check steadyarm tests benchmarks examples setup.py
 
 typecheck: $(STAMP)
 	$(BIN)/mypy
