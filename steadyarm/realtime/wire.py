@@ -29,7 +29,7 @@ import struct
 import time
 import zlib
 from collections.abc import Sequence
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
@@ -40,7 +40,6 @@ from steadyarm.spatial import gravity_wrench, shift_matrix
 from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet
 from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet
 from steadyarm.stabilizer.storage import StoredModel
-from steadyarm.stabilizer.torque_modeler import TorqueLimitModel
 from steadyarm.stabilizer.torque_optimizer import OptimizedTorque
 
 SCHEMA = b"steadyarm.base"
@@ -287,7 +286,7 @@ class WireDecoder:
             base_stiffness=stiffness if stiffness.size else None,
         )  # fmt: skip
         # nothing on the 1 kHz side reads the model (see the module docstring)
-        return StoredModel(msg.time, a["q"], cast(TorqueLimitModel, None), base, _optimum(a))
+        return StoredModel(msg.time, a["q"], None, base, _optimum(a))
 
     def _stance(
         self, a: dict[str, np.ndarray], n_contact: int

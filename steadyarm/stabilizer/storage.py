@@ -24,14 +24,16 @@ class StoredModel:
     Attributes:
         time: When the update was made [s] (the caller's clock).
         q: The configuration it was built at.
-        model: The joint-torque-limit model at ``q`` (unscaled).
+        model: The joint-torque-limit model at ``q`` (unscaled); None for a model received
+            over the network (:mod:`steadyarm.realtime.wire` carries only what the arm limiter
+            reads: the stance and the optimum).
         base_set: The allowable base wrench set (stance, mass) for per-tick refreshes.
         optimized: The optimized request with its tangent, or None when no request was given.
     """
 
     time: float
     q: np.ndarray
-    model: TorqueLimitModel
+    model: TorqueLimitModel | None
     base_set: AllowableBaseWrenchSet
     optimized: OptimizedTorque | None
 
