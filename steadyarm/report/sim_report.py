@@ -11,16 +11,14 @@ from __future__ import annotations
 
 import html
 import json
-import math
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from steadyarm.report.clips import write_clip
 from steadyarm.report.fault_report import fault_runs_json, fault_section
-from steadyarm.report.html_page import TABLE_STYLE, header_cells, images, write_page
-from steadyarm.report.render import render_frames
+from steadyarm.report.html_page import TABLE_STYLE, images, write_page
 from steadyarm.report.sim_plots import (
     plot_feet,
     plot_force,
@@ -31,27 +29,10 @@ from steadyarm.report.sim_plots import (
     plot_torques,
     run_label,
 )
-from steadyarm.sim.metrics import CONTACT_FORCE, MAX_LIFT, MAX_SLIP, TIP_TILT_DEG
+from steadyarm.report.sim_summary import headline, plot_summary
+from steadyarm.report.sim_table import failure_words, runs_table
+from steadyarm.sim.metrics import CONTACT_FORCE
 from steadyarm.sim.runner import RunResult
-
-SUMMARY_COLUMNS = (
-    ("failed", "failed"),
-    ("failure", "why"),
-    ("max_tilt_deg", "max tilt [deg]"),
-    ("max_foot_lift_m", "max lift [m]"),
-    ("max_foot_slip_m", "max slip [m]"),
-    ("min_foot_normal_force_N", "min foot normal [N]"),
-    ("peak_ee_force_N", "peak force [N]"),
-    ("sustained_ee_force_N", "sustained force [N]"),
-    ("quasi_static_limit_N", "limit [N]"),
-    ("limit_fraction_used", "sustained / limit"),
-    ("contact_detection_delay_ms", "detection delay [ms]"),
-    ("false_contact_detections", "false detections"),
-    ("ticks_adjusted", "ticks adjusted"),
-    ("model_violations", "model violations"),
-    ("real_time_factor", "real-time factor"),
-)
-"""The summary table's metric columns: (key in the metrics JSON, heading)."""
 
 
 def write_sim_report(
@@ -83,18 +64,55 @@ def write_sim_report(
     if fault_results:
         data["fault_runs"] = fault_runs_json(fault_results, results)
     (folder / "sim.json").write_text(json.dumps(data, indent=1))
-    sections = [_summary_table(results)] if results else []
+    clock = time.perf_counter()
+    sections, render_errors = [], set()
+    for on, off in _pairs(results):
+        section, error = _scenario_section(on, off, folder, pictures)
+        sections.append(section)
+        render_errors |= {error} if error else set()
+    clips_wall = time.perf_counter() - clock
     if fault_results:
         sections.append(fault_section(fault_results, results, folder))
-    render_errors: set[str] = set()
-    for on, off in _pairs(results):
-        section, errors = _scenario_section(on, off, folder, pictures)
-        sections.append(section)
-        render_errors |= errors
-    if pictures and render_errors:
-        sections.insert(0, _missing_pictures(render_errors))
-    body = f"<h1>{html.escape(title)}</h1>{intro}" + "".join(sections)
-    return write_page(folder / "index.html", title, body, TABLE_STYLE)
+    if results:
+        sections.append(runs_table(results))
+    top = _opening(results, fault_results, folder) + (
+        _missing_pictures(render_errors) if pictures and render_errors else ""
+    )
+    body = f"<h1>{html.escape(title)}</h1>{top}{intro}" + "".join(sections)
+    index = folder / "index.html"
+    for _ in range(2):  # the second pass states the size the first one wrote
+        size = _size_note(folder, clips_wall if pictures and not render_errors else None)
+        write_page(index, title, body.replace(SIZE_MARK, size), REPORT_STYLE)
+    return index
+
+
+SIZE_MARK = "<!--size-->"
+REPORT_STYLE = (
+    TABLE_STYLE + "td.n{text-align:right}.answer{font-size:17px;line-height:1.4}"
+    "img.summary{display:block;max-width:100%}dt{font-weight:bold}dd{margin:0 0 4px 20px}"
+)
+
+
+def _opening(results: Sequence[RunResult], fault_results: Sequence[RunResult], folder: Path) -> str:
+    """The answer first: two sentences from the runs, then the summary figure."""
+    if not results:
+        return "<p class='answer'>No runs.</p>"
+    figure = plot_summary(results, folder / "summary.png")
+    return (
+        f"<p class='answer' id='answer'>{html.escape(headline(results, fault_results))}</p>"
+        f"<img class='summary' id='summary' src='{figure.name}' alt='held or failed and the "
+        "force held against the limit, per scenario and robot, limiter on and off'>"
+        f"<p>{SIZE_MARK} Below: per scenario a clip of both runs, the plots, then "
+        "<a href='#runs'>every run's numbers</a>.</p>"
+    )
+
+
+def _size_note(folder: Path, clips_wall: float | None) -> str:
+    """This folder's size [MB] and, when there are clips, the time they took [s]."""
+    files = [p for p in folder.rglob("*") if p.is_file()]
+    mb = sum(p.stat().st_size for p in files) / 1e6
+    clips = f"; rendering and encoding its clips took {clips_wall:.0f} s" if clips_wall else ""
+    return f"This report is {mb:.1f} MB in {len(files)} files{clips}."
 
 
 def run_summary(r: RunResult) -> str:
@@ -123,30 +141,30 @@ def _pairs(results: Sequence[RunResult]) -> list[tuple[RunResult | None, RunResu
 
 def _scenario_section(
     on: RunResult | None, off: RunResult | None, folder: Path, pictures: bool
-) -> tuple[str, set[str]]:
-    """One scenario on one robot: its plots and pictures, and why pictures are missing."""
+) -> tuple[str, str | None]:
+    """One scenario on one robot: its clip and plots, and why the clip is missing."""
     runs = [r for r in (on, off) if r is not None]
     first = runs[0]
     stem = f"{first.scenario.name}_{first.scenario.robot.label}".replace("/", "_")
     plots = _scenario_plots(on, off, folder, stem)
-    pics: list[Path] = []
-    errors: set[str] = set()
+    clip, error = "", None
     if pictures:
-        for r in runs:
-            tag = "on" if r.scenario.limiter.enabled else "off"
-            p, err = _pictures(r, folder, f"{stem}_{tag}")
-            pics += p
-            if err:
-                errors.add(err)
+        c = write_clip(runs, folder, f"{stem}_clip")
+        error = c.error
+        if c.poster is not None:
+            alt = html.escape(", ".join(f"{run_label(r)}: {failure_words(r)}" for r in runs))
+            source = f"<source srcset='{c.webp.name}' type='image/webp'>" if c.webp else ""
+            clip = f"<picture>{source}<img src='{c.poster.name}' alt='{alt}'></picture>"
     notes = "".join(f"<li>{run_label(r)}: {html.escape(n)}</li>" for r in runs for n in r.notes)
+    outcome = "; ".join(f"{run_label(r)}: {failure_words(r)}" for r in runs)
     text = (
         f"<h2>{html.escape(first.scenario.name)} on {html.escape(first.scenario.robot.label)}"
-        f"</h2><p>{html.escape(_describe(first))}</p>"
+        f"</h2><p><b>{html.escape(outcome)}.</b> {html.escape(_describe(first))}</p>"
         + (f"<ul>{notes}</ul>" if notes else "")
+        + clip
         + images(plots)
-        + ("<div>" + images(pics, "width='32%'") + "</div>" if pics else "")
     )
-    return text, errors
+    return text, error
 
 
 def _scenario_plots(
@@ -169,24 +187,6 @@ def _scenario_plots(
     return plots
 
 
-def _pictures(r: RunResult, folder: Path, stem: str) -> tuple[list[Path], str | None]:
-    """Start, middle and end of the run, as MuJoCo pictures, or why there are none."""
-    if r.snapshot_qpos.shape[0] == 0:
-        return [], "no states were kept"
-    t = r.snapshot_t
-    k_start = int(np.argmin(np.abs(t)))
-    k_end = len(t) - 1
-    times = [t[k_start], 0.5 * (t[k_start] + t[k_end]), t[k_end]]
-    ks = [int(np.argmin(np.abs(t - x))) for x in times]
-    frames = [r.snapshot_qpos[k] for k in ks]
-    paths = [folder / f"{stem}_frame{n}.png" for n in range(len(frames))]
-    ee = r.trace.ee_xyz[0] if len(r.trace.ee_xyz) else None
-    base = r.snapshot_qpos[0][:3]
-    look = 0.5 * (base + ee) if ee is not None else None
-    res = render_frames(r.scene.model, frames, paths, look_at=look, azimuth=60.0)
-    return list(res.paths), res.error
-
-
 def _missing_pictures(errors: set[str]) -> str:
     return (
         "<p><b>Pictures are missing:</b> "
@@ -197,42 +197,12 @@ def _missing_pictures(errors: set[str]) -> str:
 
 
 def _fmt(v: Any) -> str:
-    """A metric as table text: ``-`` for none or non-finite, 3 significant digits."""
-    if v is None:
-        return "-"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
+    """A scenario parameter as text: 3 significant digits for floats."""
     if isinstance(v, float):
-        return "-" if not math.isfinite(v) else f"{v:.3g}"
+        return f"{v:.3g}"
     if isinstance(v, list | tuple):
         return ", ".join(_fmt(x) for x in v) or "-"
     return html.escape(str(v))
-
-
-def _summary_table(results: Sequence[RunResult]) -> str:
-    """Every run's metrics, a row each: red when it failed, green when it held."""
-    rows = []
-    for r in results:
-        m = r.metrics.to_json()
-        cls = "bad" if m["failed"] else "good"
-        cells = "".join(f"<td>{_fmt(m[k])}</td>" for k, _ in SUMMARY_COLUMNS)
-        cells += f"<td>{_fmt(r.limit_bound_by())}</td>"
-        rows.append(
-            f"<tr class='{cls}'><td>{html.escape(r.scenario.name)}</td>"
-            f"<td>{html.escape(r.scenario.robot.label)}</td><td>{run_label(r)}</td>{cells}</tr>"
-        )
-    return (
-        "<h2>Summary</h2><p>Failed = tipped (tilt over "
-        f"{TIP_TILT_DEG:g} deg), a foot slipped over {100 * MAX_SLIP:g} cm or lifted over "
-        f"{100 * MAX_LIFT:g} cm. The limit is the quasi-static limit of the torque-limit model "
-        "at the start pose along the mean direction of the force; the sustained force is the "
-        "mean force along it over the last 0.5 s. "
-        "<table><tr><th>scenario</th><th>robot</th><th>limiter</th>"
-        + header_cells([h for _, h in SUMMARY_COLUMNS])
-        + "</tr>"
-        + "".join(rows)
-        + "</table>"
-    )
 
 
 def _describe(r: RunResult) -> str:

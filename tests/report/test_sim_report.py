@@ -5,7 +5,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
+from steadyarm.report.figures import plt
 from steadyarm.report.sim_report import demo_intro, run_summary, write_sim_report
+from steadyarm.report.sim_summary import headline
+from steadyarm.report.sim_table import COLUMNS, failure_words, runs_table
 from steadyarm.sim.runner import RunResult
 
 
@@ -17,7 +22,7 @@ def test_report_pairs_the_runs_and_writes_their_json(
     index = write_sim_report([on, off], tmp_path, title="t & u", pictures=False)
     page = index.read_text()
     assert page.count("<h2>push-wall on spot-arm</h2>") == 1
-    assert "<title>t &amp; u</title>" in page and "<h2>Summary</h2>" in page
+    assert "<title>t &amp; u</title>" in page and "<h2 id='runs'>Every run</h2>" in page
     data = json.loads((tmp_path / "sim.json").read_text())
     assert [r["limiter"] for r in data["runs"]] == ["on", "off"]
     assert all(r["schema"] == "steadyarm.sim/1" for r in data["runs"])
@@ -43,3 +48,58 @@ def test_demo_intro_counts_per_robot(wall_runs: tuple[RunResult, RunResult]) -> 
     assert intro.endswith("<p>Total wall time 12 s.</p>")
     with_faults = demo_intro(list(wall_runs), 12.4, [wall_runs[0]], 3.0, "b1-z1")
     assert "; then 1 fault-injection runs on b1-z1, " in with_faults
+
+
+def test_page_opens_with_the_answer_and_the_summary_figure(
+    wall_runs: tuple[RunResult, RunResult], tmp_path: Path
+) -> None:
+    """The headline then the summary figure come right after the title; the size is stated."""
+    on, off = wall_runs
+    page = write_sim_report([on, off], tmp_path, title="t", pictures=False).read_text()
+    body = page.split("<body>", 1)[1]
+    assert body.startswith("<h1>t</h1><p class='answer' id='answer'>2 runs in MuJoCo: ")
+    assert body.index("id='answer'") < body.index("id='summary'") < body.index("<h2>")
+    rgb = (255 * plt.imread(tmp_path / "summary.png")[..., :3]).round()
+    for r in (on, off):  # a bar in the run's colour: tab:red failed, tab:green held
+        colour = (214, 39, 40) if r.metrics.failed else (44, 160, 44)
+        assert (np.abs(rgb - colour).max(axis=-1) < 2).sum() > 20
+    files = [p for p in tmp_path.iterdir() if p.is_file()]
+    mb = sum(p.stat().st_size for p in files) / 1e6
+    assert f"This report is {mb:.1f} MB in {len(files)} files." in page
+
+
+def test_headline_counts_what_happened(wall_runs: tuple[RunResult, RunResult]) -> None:
+    """Two sentences from the runs: counts, names, and each failure with its reason."""
+    on, off = wall_runs
+    text = headline([on, off])
+    assert text.startswith(
+        "2 runs in MuJoCo: 1 scenario (push-wall) on 1 robot (spot-arm), 1 with the limiter on "
+        "and 1 with it off. With the limiter on, "
+    )
+    for r, which in ((on, "the limiter on"), (off, "it off")):
+        if r.metrics.failed:
+            assert f"with {which}, 1 of 1 failed (push-wall on spot-arm: {failure_words(r)})" in (
+                text.lower()
+            )
+        else:
+            assert f"with {which}, the run held" in text.lower()
+    assert text.count(". ") == 1 and text.endswith(".")
+    assert headline([on], [off]).endswith(
+        f"{int(not off.metrics.failed)} of 1 fault-injection runs held."
+    )
+
+
+def test_table_rounds_with_units_and_explains_every_column(
+    wall_runs: tuple[RunResult, RunResult],
+) -> None:
+    """Units in the headers, rounded cells, the reason in words, a glossary line per column."""
+    on, _ = wall_runs
+    table = runs_table([on])
+    m = on.metrics
+    assert f"<td class='n'>{m.max_tilt_deg:.1f}</td>" in table
+    assert f"<td class='n'>{100 * m.max_foot_slip_m:.1f}</td>" in table
+    assert f"<td class='n'>{m.peak_ee_force_N:.0f}</td>" in table
+    assert f"<td>{failure_words(on)}</td>" in table
+    for c in COLUMNS:
+        assert f"<th>{c.heading}</th>" in table and f"<dt>{c.heading}</dt>" in table
+    assert "[" in COLUMNS[0].heading and "sim.json" in table

@@ -1,0 +1,102 @@
+"""The answer the simulation report opens with: two sentences and one figure.
+
+:func:`headline` says, from the runs, what was run and what happened; :func:`plot_summary`
+draws every scenario on every robot, limiter on and off: held (green) or failed (red), and the
+force held against the limit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from steadyarm.report.figures import plt, save_figure
+from steadyarm.report.sim_table import failure_words
+from steadyarm.sim.runner import RunResult
+
+
+def _names(items: Sequence[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _count(n: int, word: str) -> str:
+    return f"{n} {word}" + ("" if n == 1 else "s")
+
+
+def _outcome(runs: Sequence[RunResult], which: str) -> str:
+    """``with the limiter on, every run held`` or ``..., 2 of 6 failed (x on y: tipped ...)``."""
+    failed = [r for r in runs if r.metrics.failed]
+    if not failed:
+        return f"with {which}, {'the run' if len(runs) == 1 else 'every run'} held"
+    what = "; ".join(
+        f"{r.scenario.name} on {r.scenario.robot.label}: {failure_words(r)}" for r in failed
+    )
+    return f"with {which}, {len(failed)} of {len(runs)} failed ({what})"
+
+
+def headline(results: Sequence[RunResult], fault_results: Sequence[RunResult] = ()) -> str:
+    """Two sentences: what was run, and what happened with the limiter on and off.
+
+    Args:
+        results: The runs without injected faults.
+        fault_results: The fault-injection runs (counted in the first sentence, their
+            outcome added to the second).
+    """
+    scenarios = list(dict.fromkeys(r.scenario.name for r in results))
+    robots = list(dict.fromkeys(r.scenario.robot.label for r in results))
+    on = [r for r in results if r.scenario.limiter.enabled]
+    off = [r for r in results if not r.scenario.limiter.enabled]
+    faults = f", and {_count(len(fault_results), 'fault-injection run')}" if fault_results else ""
+    first = (
+        f"{_count(len(results), 'run')} in MuJoCo: {_count(len(scenarios), 'scenario')} "
+        f"({_names(scenarios)}) on {_count(len(robots), 'robot')} ({_names(robots)}), "
+        f"{len(on)} with the limiter on and {len(off)} with it off{faults}."
+    )
+    parts = [_outcome(g, w) for g, w in ((on, "the limiter on"), (off, "it off")) if g]
+    if fault_results:
+        held = sum(not r.metrics.failed for r in fault_results)
+        parts.append(f"{held} of {len(fault_results)} fault-injection runs held")
+    second = "; ".join(parts) + "."
+    return f"{first} {second[0].upper()}{second[1:]}"
+
+
+def plot_summary(results: Sequence[RunResult], path: Path) -> Path:
+    """One panel per robot: per scenario, the held force over the limit, limiter on and off.
+
+    Bars are green when the run held and red when it failed (the reason written beside);
+    the limiter-off bar is hatched. The dashed line is the limit (100 %).
+    """
+    robots = list(dict.fromkeys(r.scenario.robot.label for r in results))
+    scenarios = list(dict.fromkeys(r.scenario.name for r in results))
+    fig, axes = plt.subplots(
+        1, len(robots), figsize=(3.6 * len(robots) + 1.2, 0.42 * len(scenarios) + 1.3)
+    )
+    axes = [axes] if len(robots) == 1 else list(axes)
+    for ax, robot in zip(axes, robots, strict=True):
+        _robot_panel(ax, [r for r in results if r.scenario.robot.label == robot], scenarios)
+        ax.set_title(robot, fontsize=10)
+    axes[0].set_yticks(range(len(scenarios)), scenarios, fontsize=8)
+    for ax in axes[1:]:
+        ax.set_yticks(range(len(scenarios)), [""] * len(scenarios))
+    return save_figure(fig, path)
+
+
+def _robot_panel(ax: Any, runs: Sequence[RunResult], scenarios: Sequence[str]) -> None:
+    """Two bars per scenario (limiter on above, off below) of held force / limit [%]."""
+    for r in runs:
+        y = scenarios.index(r.scenario.name) + (-0.2 if r.scenario.limiter.enabled else 0.2)
+        frac = r.metrics.limit_fraction_used
+        x = 100 * frac if math.isfinite(frac) else 0.0
+        colour = "tab:red" if r.metrics.failed else "tab:green"
+        hatch = None if r.scenario.limiter.enabled else "///"
+        ax.barh(y, x, height=0.38, color=colour, hatch=hatch, edgecolor="white")
+        ax.plot(0, y, "s", color=colour, ms=7, clip_on=False)  # the state, even at no force
+        text = f"{'on' if r.scenario.limiter.enabled else 'off'}: {failure_words(r)}"
+        ax.text(3, y, text, va="center", fontsize=6.5)
+    ax.axvline(100, ls="--", color="k", lw=1)
+    ax.set_ylim(len(scenarios) - 0.5, -0.5)
+    ax.set_xlabel("force held / limit [%]", fontsize=8)
+    ax.tick_params(axis="x", labelsize=7)
