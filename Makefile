@@ -30,8 +30,11 @@ typecheck: $(STAMP)
 
 pytest: $(STAMP)
 	@# the controller and fuzz tests run on each backend (tests/conftest.py), and
-	@# tests/test_kernels.py checks every compiled kernel against its NumPy reference
-	$(BIN)/pytest
+	@# tests/test_kernels.py checks every compiled kernel against its NumPy reference;
+	@# tests/report/test_browser.py loads a report in headless Chromium (Debian chromium)
+	@dpkg -s chromium >/dev/null 2>&1 || (apt-get update -qq && apt-get install -y -qq chromium) \
+		|| echo "chromium could not be installed: the browser test will fail"
+	MUJOCO_GL=$${MUJOCO_GL:-osmesa} $(BIN)/pytest
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -e ".[sim,dev,bench]"
