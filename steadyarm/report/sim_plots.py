@@ -51,7 +51,7 @@ def plot_feet(runs: Sequence[RunResult], path: Path) -> Path:
     """Largest foot lift and slip against time [cm]."""
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
     panels = (
-        (axes[0], "foot_gap", MAX_LIFT, "largest gap under a foot [cm]"),
+        (axes[0], "foot_gap", MAX_LIFT, "largest foot lift [cm] (< 0: in the soft floor)"),
         (axes[1], "foot_slip", MAX_SLIP, "largest foot slip [cm]"),
     )
     for r in runs:

@@ -9,6 +9,7 @@ robot. Fault-injection runs get their own section (:mod:`steadyarm.report.fault_
 
 from __future__ import annotations
 
+import dataclasses
 import html
 import json
 import time
@@ -33,6 +34,7 @@ from steadyarm.report.sim_summary import headline, plot_summary
 from steadyarm.report.sim_table import failure_words, runs_table
 from steadyarm.sim.metrics import CONTACT_FORCE
 from steadyarm.sim.runner import RunResult
+from steadyarm.sim.stance import StanceGains
 
 
 def write_sim_report(
@@ -241,14 +243,21 @@ def demo_intro(
         if fault_runs
         else ""
     )
+    return f"{_setup(results)}<ul>{lines}</ul><p>Total wall time {wall:.0f} s{faults}.</p>"
+
+
+def _setup(results: Sequence[RunResult]) -> str:
+    """The loop rates and stance gains the runs used, and how the pairs differ."""
+    rates = sorted({dataclasses.astuple(r.scenario.rates) for r in results})
+    rate_text = " or ".join(
+        f"{p:g} Hz physics, {a:g} Hz arm limiter, {b:g} Hz base stabilizer" for p, a, b in rates
+    )
+    gains = StanceGains()  # the runner's stance controller keeps its defaults
     return (
-        "<p>Built-in robots in MuJoCo (1 kHz physics and arm limiter, 200 Hz base stabilizer, "
-        "stiff stance legs: kp 5000 N m/rad, kv 150 N m s/rad). Every shipped scenario runs "
-        "twice: with the limiter (green) and with the requested torques sent as they are, "
-        "clipped only to the arm's torque limits (red). The arm is driven by a Cartesian "
-        "impedance whose target lies behind the wall, beyond the handle or below the table, "
-        f"so it asks for more than the base can carry.</p><ul>{lines}</ul>"
-        f"<p>Total wall time {wall:.0f} s{faults}.</p>"
+        f"<p>Built-in robots in MuJoCo ({rate_text}; stance legs held at kp {gains.leg_kp:g} "
+        f"N m/rad, kv {gains.leg_kv:g} N m s/rad). Each scenario ran with the limiter (green) "
+        "and with the requested torques sent as they are, clipped only to the arm's torque "
+        "limits (red). A Cartesian impedance drives the arm through each task.</p>"
     )
 
 

@@ -46,6 +46,8 @@ def test_demo_intro_counts_per_robot(wall_runs: tuple[RunResult, RunResult]) -> 
     intro = demo_intro(list(wall_runs), 12.4)
     assert "<li><b>spot-arm</b>: limiter on, " in intro and "of 1 runs held" in intro
     assert intro.endswith("<p>Total wall time 12 s.</p>")
+    rates = wall_runs[0].scenario.rates
+    assert f"({rates.physics_hz:g} Hz physics, {rates.arm_hz:g} Hz arm limiter, " in intro
     with_faults = demo_intro(list(wall_runs), 12.4, [wall_runs[0]], 3.0, "b1-z1")
     assert "; then 1 fault-injection runs on b1-z1, " in with_faults
 
