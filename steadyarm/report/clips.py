@@ -17,7 +17,7 @@ import numpy as np
 from steadyarm.report.render import Camera, render_pixels
 from steadyarm.sim.runner import RunResult
 
-CLIP_FPS = 12.0
+CLIP_FPS = 10.0
 """Frames per second of the clips [Hz] (played at the simulated time's pace)."""
 
 CLIP_SIZE = (320, 240)

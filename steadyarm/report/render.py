@@ -22,6 +22,10 @@ if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY") and "mujoco" 
     os.environ["MUJOCO_GL"] = "osmesa"  # MuJoCo picks its GL backend when first imported
 
 
+SHADOW_MAP = 1024
+"""Largest shadow map size rendered [px]."""
+
+
 @dataclass(frozen=True)
 class Camera:
     """A free camera of MuJoCo's.
@@ -67,6 +71,9 @@ def render_pixels(
             model.vis.headlight.active = 1
             model.vis.headlight.ambient[:] = 0.45
             model.vis.headlight.diffuse[:] = 0.7
+        # software GL spends most of a frame on the 4096 px shadow map; 1024 px looks the
+        # same at report sizes and renders about 3 times faster
+        model.vis.quality.shadowsize = min(int(model.vis.quality.shadowsize), SHADOW_MAP)
         with mujoco.Renderer(model, height=height, width=width) as renderer:
             cam = mujoco.MjvCamera()
             cam.distance, cam.azimuth = camera.distance, camera.azimuth
