@@ -26,7 +26,7 @@ def test_clip_has_a_frame_per_tick_of_its_clock(
     t = on.snapshot_t
     n = len(np.arange(0.0, t[-1] + 1e-9, 1.0 / CLIP_FPS))
     with Image.open(clip.webp) as webp:
-        assert webp.format == "WEBP" and webp.n_frames == n
+        assert webp.format == "WEBP" and getattr(webp, "n_frames", 1) == n
         assert webp.size == (2 * CLIP_SIZE[0], CLIP_SIZE[1])
         webp.seek(n - 1)
         webp.load()  # the timing is read with the frame
