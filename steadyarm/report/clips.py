@@ -8,6 +8,8 @@ no GPL encoder. Every browser of the last years plays animated WebP in an ``<img
 
 from __future__ import annotations
 
+import dataclasses
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,11 +37,13 @@ class Clip:
         webp: The animated WebP, or None.
         poster: The PNG of its last frame, or None.
         error: None, or why there is no clip.
+        wall_s: Wall-clock time spent rendering and encoding it [s].
     """
 
     webp: Path | None
     poster: Path | None
     error: str | None = None
+    wall_s: float = 0.0
 
 
 def write_clip(runs: Sequence[RunResult], folder: Path, stem: str) -> Clip:
@@ -53,6 +57,13 @@ def write_clip(runs: Sequence[RunResult], folder: Path, stem: str) -> Clip:
     Returns:
         The files, or why there are none (rendering failed or no states were kept).
     """
+    clock = time.perf_counter()
+    clip = _write(runs, folder, stem)
+    return dataclasses.replace(clip, wall_s=time.perf_counter() - clock)
+
+
+def _write(runs: Sequence[RunResult], folder: Path, stem: str) -> Clip:
+    """The clip of :func:`write_clip`, or why there is none."""
     if any(r.snapshot_qpos.shape[0] == 0 for r in runs):
         return Clip(None, None, "no states were kept")
     first = runs[0]

@@ -12,12 +12,11 @@ from __future__ import annotations
 import dataclasses
 import html
 import json
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from steadyarm.report.clips import write_clip
+from steadyarm.report.clips import Clip, write_clip
 from steadyarm.report.fault_report import fault_runs_json, fault_section
 from steadyarm.report.html_page import TABLE_STYLE, images, write_page
 from steadyarm.report.sim_plots import (
@@ -66,13 +65,13 @@ def write_sim_report(
     if fault_results:
         data["fault_runs"] = fault_runs_json(fault_results, results)
     (folder / "sim.json").write_text(json.dumps(data, indent=1))
-    clock = time.perf_counter()
-    sections, render_errors = [], set()
+    sections, render_errors, clips_wall = [], set(), 0.0
     for on, off in _pairs(results):
-        section, error = _scenario_section(on, off, folder, pictures)
+        section, clip = _scenario_section(on, off, folder, pictures)
         sections.append(section)
-        render_errors |= {error} if error else set()
-    clips_wall = time.perf_counter() - clock
+        if clip is not None:
+            render_errors |= {clip.error} if clip.error else set()
+            clips_wall += clip.wall_s
     if fault_results:
         sections.append(fault_section(fault_results, results, folder))
     if results:
@@ -143,16 +142,15 @@ def _pairs(results: Sequence[RunResult]) -> list[tuple[RunResult | None, RunResu
 
 def _scenario_section(
     on: RunResult | None, off: RunResult | None, folder: Path, pictures: bool
-) -> tuple[str, str | None]:
-    """One scenario on one robot: its clip and plots, and why the clip is missing."""
+) -> tuple[str, Clip | None]:
+    """One scenario on one robot: its HTML, and its clip (None without pictures)."""
     runs = [r for r in (on, off) if r is not None]
     first = runs[0]
     stem = f"{first.scenario.name}_{first.scenario.robot.label}".replace("/", "_")
     plots = _scenario_plots(on, off, folder, stem)
-    clip, error = "", None
+    clip, c = "", None
     if pictures:
         c = write_clip(runs, folder, f"{stem}_clip")
-        error = c.error
         if c.poster is not None:
             alt = html.escape(", ".join(f"{run_label(r)}: {failure_words(r)}" for r in runs))
             source = f"<source srcset='{c.webp.name}' type='image/webp'>" if c.webp else ""
@@ -166,7 +164,7 @@ def _scenario_section(
         + clip
         + images(plots)
     )
-    return text, error
+    return text, c
 
 
 def _scenario_plots(

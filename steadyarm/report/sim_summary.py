@@ -86,17 +86,20 @@ def plot_summary(results: Sequence[RunResult], path: Path) -> Path:
 
 def _robot_panel(ax: Any, runs: Sequence[RunResult], scenarios: Sequence[str]) -> None:
     """Two bars per scenario (limiter on above, off below) of held force / limit [%]."""
+    ends = [100.0]
     for r in runs:
         y = scenarios.index(r.scenario.name) + (-0.2 if r.scenario.limiter.enabled else 0.2)
         frac = r.metrics.limit_fraction_used
         x = 100 * frac if math.isfinite(frac) else 0.0
+        ends.append(x)
         colour = "tab:red" if r.metrics.failed else "tab:green"
         hatch = None if r.scenario.limiter.enabled else "///"
         ax.barh(y, x, height=0.38, color=colour, hatch=hatch, edgecolor="white")
         ax.plot(0, y, "s", color=colour, ms=7, clip_on=False)  # the state, even at no force
         text = f"{'on' if r.scenario.limiter.enabled else 'off'}: {failure_words(r)}"
-        ax.text(3, y, text, va="center", fontsize=6.5)
+        ax.text(x + 3, y, text, va="center", fontsize=6.5, color=colour)
     ax.axvline(100, ls="--", color="k", lw=1)
+    ax.set_xlim(0, 1.45 * max(ends))  # room for the words beside the longest bar
     ax.set_ylim(len(scenarios) - 0.5, -0.5)
-    ax.set_xlabel("force held / limit [%]", fontsize=8)
+    ax.set_xlabel("force held / limit [%] (dashed: the limit)", fontsize=8)
     ax.tick_params(axis="x", labelsize=7)

@@ -23,6 +23,7 @@ def test_clip_has_a_frame_per_tick_of_its_clock(
     on, off = wall_runs
     clip = write_clip([on, off], tmp_path, "c")
     assert clip.error is None and clip.webp is not None and clip.poster is not None
+    assert clip.wall_s > 0
     t = on.snapshot_t
     n = len(np.arange(0.0, t[-1] + 1e-9, 1.0 / CLIP_FPS))
     with Image.open(clip.webp) as webp:
