@@ -51,9 +51,11 @@ def plot_feet(runs: Sequence[RunResult], path: Path) -> Path:
     """Largest foot lift and slip against time [cm]."""
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))
     panels = (
-        (axes[0], "foot_gap", MAX_LIFT, "largest foot lift [cm] (< 0: in the soft floor)"),
+        (axes[0], "foot_gap", MAX_LIFT, "largest foot lift [cm]"),
         (axes[1], "foot_slip", MAX_SLIP, "largest foot slip [cm]"),
     )
+    axes[0].set_title("foot lift (below 0: the foot sinks into the soft floor)", fontsize=9)
+    axes[1].set_title("foot slip on the floor", fontsize=9)
     for r in runs:
         for ax, series, _, _ in panels:
             worst = 100 * getattr(r.trace, series).max(axis=1)
