@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from steadyarm.report.html_page import header_cells
-from steadyarm.report.sim_plots import run_label
 from steadyarm.sim.metrics import HOLD_WINDOW, MAX_LIFT, MAX_SLIP, TIP_TILT_DEG
 from steadyarm.sim.runner import RunResult
 
@@ -139,7 +138,8 @@ def runs_table(results: Sequence[RunResult]) -> str:
         rows.append(
             f"<tr class='{'bad' if r.metrics.failed else 'good'}'>"
             f"<td>{html.escape(r.scenario.name)}</td><td>{html.escape(r.scenario.robot.label)}"
-            f"</td><td>{run_label(r)}</td><td>{html.escape(failure_words(r))}</td>"
+            f"</td><td>{'on' if r.scenario.limiter.enabled else 'off'}</td>"
+            f"<td>{html.escape(failure_words(r))}</td>"
             f"<td>{html.escape(r.limit_bound_by() or '-')}</td>{cells}</tr>"
         )
     return (
