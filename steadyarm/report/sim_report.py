@@ -102,7 +102,7 @@ def _opening(results: Sequence[RunResult], fault_results: Sequence[RunResult], f
     return (
         f"<p class='answer' id='answer'>{html.escape(headline(results, fault_results))}</p>"
         f"<img class='summary' id='summary' src='{figure.name}' alt='held or failed and the "
-        "force held against the limit, per scenario and robot, limiter on and off'>"
+        "peak force against the limit, per scenario and robot, limiter on and off'>"
         f"<p>{SIZE_MARK} Below: per scenario a clip of both runs, the plots, then "
         "<a href='#runs'>every run's numbers</a>.</p>"
     )

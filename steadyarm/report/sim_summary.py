@@ -2,7 +2,7 @@
 
 :func:`headline` says, from the runs, what was run and what happened; :func:`plot_summary`
 draws every scenario on every robot, limiter on and off: held (green) or failed (red), and the
-force held against the limit.
+peak force of the hand against the quasi-static limit.
 """
 
 from __future__ import annotations
@@ -27,12 +27,16 @@ def _count(n: int, word: str) -> str:
 
 
 def _outcome(runs: Sequence[RunResult], which: str) -> str:
-    """``with the limiter on, every run held`` or ``..., 2 of 6 failed (x on y: tipped ...)``."""
+    """``with the limiter on, every run held`` or ``..., 2 of 6 failed (x on y tipped over; ...)``.
+
+    Each failed run is named with its most severe reason (the table has them all).
+    """
     failed = [r for r in runs if r.metrics.failed]
     if not failed:
         return f"with {which}, {'the run' if len(runs) == 1 else 'every run'} held"
     what = "; ".join(
-        f"{r.scenario.name} on {r.scenario.robot.label}: {failure_words(r)}" for r in failed
+        f"{r.scenario.name} on {r.scenario.robot.label} {failure_words(r, worst_only=True)}"
+        for r in failed
     )
     return f"with {which}, {len(failed)} of {len(runs)} failed ({what})"
 
@@ -64,7 +68,7 @@ def headline(results: Sequence[RunResult], fault_results: Sequence[RunResult] = 
 
 
 def plot_summary(results: Sequence[RunResult], path: Path) -> Path:
-    """One panel per robot: per scenario, the held force over the limit, limiter on and off.
+    """One panel per robot: per scenario, the peak force over the limit, limiter on and off.
 
     Bars are green when the run held and red when it failed (the reason written beside);
     the limiter-off bar is hatched. The dashed line is the limit (100 %).
@@ -85,21 +89,21 @@ def plot_summary(results: Sequence[RunResult], path: Path) -> Path:
 
 
 def _robot_panel(ax: Any, runs: Sequence[RunResult], scenarios: Sequence[str]) -> None:
-    """Two bars per scenario (limiter on above, off below) of held force / limit [%]."""
+    """Two bars per scenario (limiter on above, off below) of peak force / limit [%]."""
     ends = [100.0]
     for r in runs:
         y = scenarios.index(r.scenario.name) + (-0.2 if r.scenario.limiter.enabled else 0.2)
-        frac = r.metrics.limit_fraction_used
-        x = 100 * frac if math.isfinite(frac) else 0.0
+        frac = r.metrics.peak_limit_fraction
+        x = max(0.0, 100 * frac) if math.isfinite(frac) else 0.0
         ends.append(x)
         colour = "tab:red" if r.metrics.failed else "tab:green"
         hatch = None if r.scenario.limiter.enabled else "///"
         ax.barh(y, x, height=0.38, color=colour, hatch=hatch, edgecolor="white")
         ax.plot(0, y, "s", color=colour, ms=7, clip_on=False)  # the state, even at no force
-        text = f"{'on' if r.scenario.limiter.enabled else 'off'}: {failure_words(r)}"
+        text = f"{'on' if r.scenario.limiter.enabled else 'off'}: {failure_words(r, True)}"
         ax.text(x + 3, y, text, va="center", fontsize=6.5, color=colour)
     ax.axvline(100, ls="--", color="k", lw=1)
     ax.set_xlim(0, 1.45 * max(ends))  # room for the words beside the longest bar
     ax.set_ylim(len(scenarios) - 0.5, -0.5)
-    ax.set_xlabel("force held / limit [%] (dashed: the limit)", fontsize=8)
+    ax.set_xlabel("peak force / limit [%] (dashed: the limit)", fontsize=8)
     ax.tick_params(axis="x", labelsize=7)

@@ -32,11 +32,12 @@ THRESHOLDS = {
 """When each failure counts."""
 
 
-def failure_words(r: RunResult) -> str:
-    """``held``, or what went wrong in words."""
+def failure_words(r: RunResult, worst_only: bool = False) -> str:
+    """``held``, or what went wrong in words (``worst_only``: the first, most severe reason)."""
     if not r.metrics.failed:
         return "held"
-    return ", ".join(FAILURE_WORDS.get(f, f) for f in r.metrics.failure)
+    reasons = r.metrics.failure[:1] if worst_only else r.metrics.failure
+    return ", ".join(FAILURE_WORDS.get(f, f) for f in reasons)
 
 
 @dataclass(frozen=True)

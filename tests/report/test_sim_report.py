@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -80,12 +81,14 @@ def test_headline_counts_what_happened(wall_runs: tuple[RunResult, RunResult]) -
     )
     for r, which in ((on, "the limiter on"), (off, "it off")):
         if r.metrics.failed:
-            assert f"with {which}, 1 of 1 failed (push-wall on spot-arm: {failure_words(r)})" in (
-                text.lower()
-            )
+            worst = failure_words(r, worst_only=True)
+            assert f"with {which}, 1 of 1 failed (push-wall on spot-arm {worst})" in text.lower()
         else:
             assert f"with {which}, the run held" in text.lower()
     assert text.count(". ") == 1 and text.endswith(".")
+    tipped = dataclasses.replace(off.metrics, failed=True, failure=("tip", "slip"))
+    text = headline([on, dataclasses.replace(off, metrics=tipped)])
+    assert "; with it off, 1 of 1 failed (push-wall on spot-arm tipped over)." in text
     assert headline([on], [off]).endswith(
         f"{int(not off.metrics.failed)} of 1 fault-injection runs held."
     )
