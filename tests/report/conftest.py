@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
+from steadyarm.report.model_report import write_model_report
 from steadyarm.sim.runner import RunResult, run_scenario
 from steadyarm.sim.scenario import load_scenario, scenario_dir
 
@@ -22,3 +25,11 @@ def wall_runs(tmp_path_factory: pytest.TempPathFactory) -> tuple[RunResult, RunR
     path.write_text(text)
     scenario = load_scenario(path)
     return run_scenario(scenario.with_limiter(True)), run_scenario(scenario.with_limiter(False))
+
+
+@pytest.fixture(scope="package")
+def model_report_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The model report of the built-in robots, linking to ``sim/index.html``, as the demo."""
+    folder = tmp_path_factory.mktemp("report")
+    write_model_report(folder, sim_report="sim/index.html")
+    return folder

@@ -61,13 +61,24 @@ def _check_references(page: Path) -> list[str]:
     return broken
 
 
-def test_report_loads_in_chromium(wall_runs: tuple[RunResult, RunResult], tmp_path: Path) -> None:
-    """No errors, every picture decodes, the answer and its figure are in the first screen."""
+def test_report_loads_in_chromium(
+    wall_runs: tuple[RunResult, RunResult], model_report_dir: Path
+) -> None:
+    """The demo's two pages load clean; the simulation page opens with its answer and figure.
+
+    Clean: no console errors, every picture decodes, every reference resolves. The answer and
+    the summary figure lie in the first screen, and neither it nor the figure is blank.
+    """
     if chromium() is None:
         pytest.fail(INSTALL)
-    index = write_sim_report(list(wall_runs), tmp_path, title="steadyarm: browser test")
-    assert _check_references(index) == []
-    load = load_page(index, MEASURE, timeout=20.0)
+    index = write_sim_report(list(wall_runs), model_report_dir / "sim", title="browser test")
+    models = model_report_dir / "index.html"
+    for page in (models, index):
+        assert _check_references(page) == [], page
+    assert "sim/index.html" in models.read_text()
+    model_load = load_page(models, MEASURE, timeout=10.0)
+    assert model_load.errors == () and all(ok for _, ok in model_load.measured["images"])
+    load = load_page(index, MEASURE, timeout=10.0)
     assert load.errors == ()
     images = load.measured["images"]
     assert len(images) >= 7 and all(ok for _, ok in images), images

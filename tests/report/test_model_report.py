@@ -5,15 +5,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from steadyarm.report.model_report import STANCE, model_summary, write_model_report
+from steadyarm.report.model_report import STANCE, model_summary
 from steadyarm.robot import BUILTIN_ROBOTS, load_robot
 from steadyarm.stabilizer.torque_modeler import torque_limit_model
 
 
-def test_model_report_writes_every_builtin(tmp_path: Path) -> None:
+def test_model_report_writes_every_builtin(model_report_dir: Path) -> None:
     """index.html, models.json and a PNG per pose; the link to the simulation opens the page."""
-    index = write_model_report(tmp_path, sim_report="sim/index.html")
-    assert index == tmp_path / "index.html"
+    tmp_path = model_report_dir
+    index = tmp_path / "index.html"
     page = index.read_text()
     assert page.startswith(
         "<html><head><meta charset='utf-8'><title>steadyarm demo</title></head><body>"
