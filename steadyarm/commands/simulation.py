@@ -24,7 +24,7 @@ from steadyarm.commands.exit_codes import OK, RUN_FAILED, exits_on_error
 from steadyarm.errors import ConfigError, SteadyArmError
 from steadyarm.report.fault_report import fault_summary
 from steadyarm.report.model_report import write_model_report
-from steadyarm.report.sim_report import demo_intro, run_summary, write_sim_report
+from steadyarm.report.sim_report import demo_intro, folder_size, run_summary, write_sim_report
 from steadyarm.sim.runner import RunResult, run_scenario
 from steadyarm.sim.scenario import (
     RobotSpec,
@@ -202,4 +202,6 @@ def run_demo(
         print(f"model report: {write_model_report(folder, sim_report='sim/index.html')}")
     except (ImportError, SteadyArmError) as e:  # the simulation report stands alone
         print(f"steadyarm: model report not written: {e}", file=sys.stderr)
+    mb, n = folder_size(folder)
+    print(f"report: {mb:.1f} MB in {n} files in {folder}")
     return RUN_FAILED if _failed_with_limiter(results) else OK

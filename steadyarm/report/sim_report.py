@@ -108,12 +108,17 @@ def _opening(results: Sequence[RunResult], fault_results: Sequence[RunResult], f
     )
 
 
+def folder_size(folder: Path) -> tuple[float, int]:
+    """The size of the files in ``folder`` and its subfolders [MB], and how many there are."""
+    files = [p for p in folder.rglob("*") if p.is_file()]
+    return sum(p.stat().st_size for p in files) / 1e6, len(files)
+
+
 def _size_note(folder: Path, clips_wall: float | None) -> str:
     """This folder's size [MB] and, when there are clips, the time they took [s]."""
-    files = [p for p in folder.rglob("*") if p.is_file()]
-    mb = sum(p.stat().st_size for p in files) / 1e6
+    mb, n = folder_size(folder)
     clips = f"; rendering and encoding its clips took {clips_wall:.0f} s" if clips_wall else ""
-    return f"This report is {mb:.1f} MB in {len(files)} files{clips}."
+    return f"This report is {mb:.1f} MB in {n} files{clips}."
 
 
 def run_summary(r: RunResult) -> str:
