@@ -1,10 +1,13 @@
-"""HTML report of simulation runs: plots (PNG), pictures from MuJoCo and the metrics (JSON).
+"""HTML report of simulation runs: the answer first, clips from MuJoCo, plots, the metrics.
 
-For every scenario the report pairs the run with the limiter on and the run with it off (either
-may be missing) and shows the plots of :mod:`steadyarm.report.sim_plots` and pictures of the
-robot. Fault-injection runs get their own section (:mod:`steadyarm.report.fault_report`).
-``sim.json`` holds ``{"runs": [...]}`` (schema ``steadyarm.sim/1`` each) and, with fault runs,
-``fault_runs`` (each with ``held`` and ``why``).
+The page opens with two sentences and one figure (:mod:`steadyarm.report.sim_summary`), then,
+per scenario and robot, the run with the limiter on beside the run with it off (either may be
+missing): a clip (:mod:`steadyarm.report.clips`) and the plots of
+:mod:`steadyarm.report.sim_plots`. Fault-injection runs get their own section
+(:mod:`steadyarm.report.fault_report`); every run's numbers close the page
+(:mod:`steadyarm.report.sim_table`). ``sim.json`` holds ``{"runs": [...]}`` (schema
+``steadyarm.sim/1`` each, full precision) and, with fault runs, ``fault_runs`` (each with
+``held`` and ``why``).
 """
 
 from __future__ import annotations
@@ -52,9 +55,9 @@ def write_sim_report(
         folder: Output folder (created).
         title: Page title.
         intro: HTML paragraph(s) placed after the title.
-        pictures: Render pictures with MuJoCo (failures are reported in the page).
+        pictures: Render clips with MuJoCo (why they are missing is said in the page).
         fault_results: Fault-injection runs, shown in their own section with the table (their
-            nominal runs are looked up in ``results``; no pictures are rendered for them).
+            nominal runs are looked up in ``results``; no clips are rendered for them).
 
     Returns:
         The path of ``index.html``.
