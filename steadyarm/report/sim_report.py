@@ -48,13 +48,13 @@ def write_sim_report(
     pictures: bool = True,
     fault_results: Sequence[RunResult] = (),
 ) -> Path:
-    """Write ``index.html``, ``sim.json`` and the PNGs for ``results`` into ``folder``.
+    """Write ``index.html``, ``sim.json``, the PNGs and the WebP clips of ``results`` to ``folder``.
 
     Args:
         results: Finished runs (pairs with the limiter on and off are shown together).
         folder: Output folder (created).
         title: Page title.
-        intro: HTML paragraph(s) placed after the title.
+        intro: HTML paragraph(s) placed after the opening sentences and summary figure.
         pictures: Render clips with MuJoCo (why they are missing is said in the page).
         fault_results: Fault-injection runs, shown in their own section with the table (their
             nominal runs are looked up in ``results``; no clips are rendered for them).
