@@ -67,6 +67,10 @@ def headline(results: Sequence[RunResult], fault_results: Sequence[RunResult] = 
     return f"{first} {second[0].upper()}{second[1:]}"
 
 
+AXIS_CAP = 250.0
+"""Longest bar drawn [% of the limit]; a longer peak is cut there and its value written."""
+
+
 def plot_summary(results: Sequence[RunResult], path: Path) -> Path:
     """One panel per robot: per scenario, the peak force over the limit, limiter on and off.
 
@@ -95,15 +99,18 @@ def _robot_panel(ax: Any, runs: Sequence[RunResult], scenarios: Sequence[str]) -
         y = scenarios.index(r.scenario.name) + (-0.2 if r.scenario.limiter.enabled else 0.2)
         frac = r.metrics.peak_limit_fraction
         x = max(0.0, 100 * frac) if math.isfinite(frac) else 0.0
-        ends.append(x)
+        shown = min(x, AXIS_CAP)
+        ends.append(shown)
         colour = "tab:red" if r.metrics.failed else "tab:green"
         hatch = None if r.scenario.limiter.enabled else "///"
-        ax.barh(y, x, height=0.38, color=colour, hatch=hatch, edgecolor="white")
+        ax.barh(y, shown, height=0.38, color=colour, hatch=hatch, edgecolor="white")
         ax.plot(0, y, "s", color=colour, ms=7, clip_on=False)  # the state, even at no force
         text = f"{'on' if r.scenario.limiter.enabled else 'off'}: {failure_words(r, True)}"
-        ax.text(x + 3, y, text, va="center", fontsize=6.5, color=colour)
+        if x > AXIS_CAP:  # a tipping robot's impact peak would squeeze every other bar
+            text = f"{text} ({x:,.0f} %, bar cut)"
+        ax.text(shown + 3, y, text, va="center", fontsize=6.5, color=colour)
     ax.axvline(100, ls="--", color="k", lw=1)
-    ax.set_xlim(0, 1.45 * max(ends))  # room for the words beside the longest bar
+    ax.set_xlim(0, 1.7 * max(ends))  # room for the words beside the longest bar
     ax.set_ylim(len(scenarios) - 0.5, -0.5)
     ax.set_xlabel("peak force / limit [%] (dashed: the limit)", fontsize=8)
     ax.tick_params(axis="x", labelsize=7)
