@@ -23,6 +23,7 @@ import numpy as np
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.torque_transmitter import ArmState
 from steadyarm.robot import Robot
+from steadyarm.sim.mujoco_state import MujocoState
 from steadyarm.sim.physics import PhysicsStep
 from steadyarm.sim.scene import ARM_ARMATURE, Scene, SceneOptions, build_scene, settle
 
@@ -67,6 +68,7 @@ class MujocoBackend:
         self.q_start = settle(self.scene, q)
         self.physics = PhysicsStep(self.scene, self.q_start, track_slip=False)
         self._arm = np.asarray(self.scene.arm_joint_idx, dtype=int)
+        self._state = MujocoState(robot, self.scene.model, check_kinematics=False)
         self._n_arm = robot.n_arm
         self.realtime = realtime
         self.max_catch_up = max_catch_up
@@ -79,9 +81,9 @@ class MujocoBackend:
 
     def read_state(self) -> ArmState:
         """Configuration and velocity (Pinocchio order), the arm torques that acted [N m]."""
-        d, jm = self.scene.data, self.scene.joints
+        d = self.scene.data
         tau = d.actuator_force[self._arm].copy()  # after the actuators' force limits
-        return ArmState(jm.to_pin_q(d.qpos), jm.to_pin_v(d.qpos, d.qvel), tau, float(d.time))
+        return self._state.state(d, tau)
 
     def send(self, tau: np.ndarray) -> None:
         """Apply arm torques ``tau`` (n_arm,) [N m] and step physics (see the module docstring).

@@ -39,10 +39,11 @@ import numpy as np
 from steadyarm.controller import ArmCommand, ArmController
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.torque_instructor import EndEffectorTarget, ImpedanceInstructor
-from steadyarm.limiter.torque_transmitter import ArmState, HeldArm, TorqueTransmitter
+from steadyarm.limiter.torque_transmitter import HeldArm, TorqueTransmitter
 from steadyarm.robot import Robot, load_robot
 from steadyarm.sim.faults import FaultInjector, PendingUpdate, physics_friction
 from steadyarm.sim.metrics import SCHEMA, RunMetrics, Trace, compute_metrics
+from steadyarm.sim.mujoco_state import MujocoState
 from steadyarm.sim.payload import PayloadForce, attach_point_mass
 from steadyarm.sim.physics import PhysicsStep
 from steadyarm.sim.recorder import Recorder
@@ -346,7 +347,9 @@ class Runner:
     def _start_episode(self, q0: np.ndarray) -> None:
         """Reset the loop state; the robot stands at ``q0`` and holds its end effector there."""
         self._q0 = q0
-        self._arm = HeldArm(self.robot.n_arm, self._arm_state)
+        # the scene is built from the robot's own description: no kinematics check needed
+        mj_state = MujocoState(self.robot, self.scene.model, check_kinematics=False)
+        self._arm = HeldArm(self.robot.n_arm, lambda tau: mj_state.state(self.scene.data, tau))
         self._transmitter = TorqueTransmitter(self._arm)
         self._tau_req: np.ndarray | None = None
         self._cmd: ArmCommand | None = None
@@ -386,11 +389,6 @@ class Runner:
         arm_dt = self.scene.model.opt.timestep * self.n_arm
         self._cmd = self.controller.arm_tick(q, dq, self._tau_req, measured, t=now, dt=arm_dt)
         self._transmitter.transmit(self._cmd.tau)  # [0058]
-
-    def _arm_state(self, torque: np.ndarray) -> ArmState:
-        """Configuration and velocity from the simulator (Pinocchio order), the held torque."""
-        d, jm = self.scene.data, self.scene.joints
-        return ArmState(jm.to_pin_q(d.qpos), jm.to_pin_v(d.qpos, d.qvel), torque, float(d.time))
 
     def _base_tick(self, update: PendingUpdate) -> None:
         """Run the base tick of an update that arrived; keep the model it built.
