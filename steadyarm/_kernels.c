@@ -396,14 +396,16 @@ static PyObject *torque_rows(PyObject *self, PyObject *const *args, Py_ssize_t n
 /* ---------------------------------------------------------------------------------------- */
 
 PyDoc_STRVAR(free_motion_limit_doc,
-"free_motion_limit(M, n, Ag, dAg, dq, lo, com, reference, mg, Hc, hc, request, fraction, tau)\n"
+"free_motion_limit(M, n, Ag, dAg, dq, lo, com, reference, bias, Hc, hc, request, fraction, tau)\n"
 "    -> (scale, feasible) or None\n\n"
 "The free-motion limit [0054] on the arm rows lo..lo+n_arm: with base and legs held still the\n"
 "arm accelerates by M_aa^-1 (request - b_a), b_a = n[arm] (n = C dq + g), and the contact wrench\n"
-"about the centre of gravity is dAg dq - [mg; 0] plus Ag_a M_aa^-1 (request - b_a). Moved to the\n"
-"reference point, it must satisfy the contact rows Hc w <= hc; the request is scaled about b_a\n"
-"until it does, using `fraction` of the slack. Writes tau; feasible is False (tau = b_a) when\n"
-"even b_a leaves the set. None when M_aa is singular. M is read from its upper triangle.\n"
+"about the centre of gravity is dAg dq - bias plus Ag_a M_aa^-1 (request - b_a), bias (6,) =\n"
+"[mg; 0] less the measured motion of base and legs. Moved to the reference point, it must\n"
+"satisfy the contact rows Hc w <= hc; the request is scaled about b_a until it does, using\n"
+"`fraction` of the slack. Writes tau; feasible is False when even b_a leaves the set (then the\n"
+"scale in [0, 1], on a grid of 21, that leaves it least). None when M_aa is singular. M is read\n"
+"from its upper triangle.\n"
 "Reference: FreeMotionLimiter.limit.");
 
 static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -413,7 +415,7 @@ static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssi
     Arr a[13] = {0};
     Py_ssize_t lo;
     double fraction;
-    /* M, n, Ag, dAg, dq, com, reference, mg, Hc, hc, request, tau */
+    /* M, n, Ag, dAg, dq, com, reference, bias, Hc, hc, request, tau */
     if (bind(args[4], &a[4], "dq", 1, -1, -1, 0, 'd') < 0 ||
         bind(args[11], &a[10], "request", 1, -1, -1, 0, 'd') < 0) {
         return NULL;
@@ -429,7 +431,7 @@ static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssi
         bind(args[3], &a[3], "dAg", 2, 6, nv, 0, 'd') < 0 || get_index(args[5], &lo, "lo") < 0 ||
         bind(args[6], &a[5], "com", 1, 3, -1, 0, 'd') < 0 ||
         bind(args[7], &a[6], "reference", 1, 3, -1, 0, 'd') < 0 ||
-        bind(args[8], &a[7], "mg", 1, 3, -1, 0, 'd') < 0 ||
+        bind(args[8], &a[7], "bias", 1, 6, -1, 0, 'd') < 0 ||
         bind(args[9], &a[8], "Hc", 2, -1, 6, 0, 'd') < 0 ||
         bind(args[10], &a[9], "hc", 1, a[8].n0, -1, 0, 'd') < 0 ||
         get_double(args[12], &fraction, "fraction") < 0 ||
@@ -442,7 +444,7 @@ static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssi
     }
     const sa_free_motion in = {.M = cmat(&a[0]), .n = cvec(&a[1]), .Ag = cmat(&a[2]),
                                .dAg = cmat(&a[3]), .dq = cvec(&a[4]), .lo = lo,
-                               .com = cvec(&a[5]), .ref = cvec(&a[6]), .mg = cvec(&a[7]),
+                               .com = cvec(&a[5]), .ref = cvec(&a[6]), .bias = cvec(&a[7]),
                                .Hc = cmat(&a[8]), .hc = cvec(&a[9]), .request = cvec(&a[10])};
     sa_free_motion_result res;
     if (sa_free_motion_limit(&in, fraction, vec(&a[11]), &res) < 0) {

@@ -79,7 +79,7 @@ def free_motion_limit(
     lo: int,
     com: np.ndarray,
     reference: np.ndarray,
-    mg: np.ndarray,
+    bias: np.ndarray,
     Hc: np.ndarray,
     hc: np.ndarray,
     request: np.ndarray,

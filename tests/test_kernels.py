@@ -215,7 +215,7 @@ def test_free_motion_limit_matches_numpy(robot: Robot, base_set: AllowableBaseWr
     rng = np.random.default_rng(4)
     q0 = robot.pose()
     observer = MomentumObserver(robot)
-    scaled = 0
+    scaled = infeasible = 0
     for k in range(200):
         q = q0.copy()
         q[robot.arm_q_idx] += rng.normal(size=robot.n_arm) * 0.2
@@ -226,13 +226,17 @@ def test_free_motion_limit_matches_numpy(robot: Robot, base_set: AllowableBaseWr
         frac = float(rng.uniform(0.5, 1.0))
         observer.reset(q, dq)  # its (M, n) at this sample, as the controller hands them over
         dynamics = observer.last_dynamics if k % 2 else None
+        # the base and legs measured moving: none, rocking, or beyond what the set allows
+        a_other = rng.normal(size=fast.base_acceleration.shape) * [0.0, 1.0, 30.0][k % 3]
+        fast.base_acceleration[:] = ref.base_acceleration[:] = a_other
         a = fast.limit(q, dq, request, base_set, frac, dynamics)
         b = ref.limit(q, dq, request, base_set, frac)
         assert np.abs(a.tau - b.tau).max() <= 1e-9 * (1.0 + np.abs(b.tau).max())
         assert a.scale == pytest.approx(b.scale, abs=1e-9)
         assert (a.adjusted, a.feasible) == (b.adjusted, b.feasible)
         scaled += a.adjusted
-    assert 20 <= scaled <= 180
+        infeasible += not a.feasible
+    assert 20 <= scaled <= 180 and infeasible >= 10
 
 
 @needs_kernels

@@ -47,7 +47,7 @@ static void contact_wrenches(const sa_free_motion *in, int n, const double *x, d
         for (int j = 0; j < n; j++) {
             s1 += SA_AT2(in->Ag, r, in->lo + j) * x[j];
         }
-        w0[r] = s0 - (r < 3 ? SA_AT(in->mg, r) : 0.0);
+        w0[r] = s0 - SA_AT(in->bias, r);
         w1[r] = s1;
     }
     double c[3];
@@ -59,12 +59,16 @@ static void contact_wrenches(const sa_free_motion *in, int n, const double *x, d
 }
 
 /* The ray test of u0 + s u1 on the contact rows with `fraction` of each slack, unclamped;
- * *feasible = 0 when u0 itself is outside. */
+ * *feasible = 0 when u0 itself is outside. worst[g] gets min over rows of slack - s_g r1 on the
+ * grid s_g = g / SA_FREE_MOTION_STEPS (the least-violation search when infeasible). */
 static double contact_ray(const sa_free_motion *in, const double *u0, const double *u1,
-                          double fraction, int *feasible)
+                          double fraction, int *feasible, double *worst)
 {
     double best = INFINITY;
     *feasible = 1;
+    for (int g = 0; g <= SA_FREE_MOTION_STEPS; g++) {
+        worst[g] = INFINITY;
+    }
     for (ptrdiff_t i = 0; i < in->Hc.n0; i++) {
         double r0 = 0.0, r1 = 0.0;
         for (int k = 0; k < 6; k++) {
@@ -76,6 +80,10 @@ static double contact_ray(const sa_free_motion *in, const double *u0, const doub
         if (slack < 0.0) {
             *feasible = 0;
         }
+        for (int g = 0; g <= SA_FREE_MOTION_STEPS; g++) {
+            const double w = slack - ((double)g / SA_FREE_MOTION_STEPS) * r1;
+            worst[g] = w < worst[g] ? w : worst[g];
+        }
         best = sa_ray_step(r1, fraction * slack, best);
     }
     return best;
@@ -85,21 +93,21 @@ int sa_free_motion_limit(const sa_free_motion *in, double fraction, sa_vec tau,
                          sa_free_motion_result *res)
 {
     const int n = (int)in->request.n;
-    double b[SA_MAXN], d[SA_MAXN], x[SA_MAXN], u0[6], u1[6];
+    double b[SA_MAXN], d[SA_MAXN], x[SA_MAXN], u0[6], u1[6], worst[SA_FREE_MOTION_STEPS + 1];
     if (arm_accelerations(in, n, b, d, x) < 0) {
         return -1;
     }
     contact_wrenches(in, n, x, u0, u1);
-    const double s = sa_ray_clamp(contact_ray(in, u0, u1, fraction, &res->feasible), 1.0);
-    if (!res->feasible) {
-        for (int j = 0; j < n; j++) {
-            SA_AT(tau, j) = b[j];
+    double s = sa_ray_clamp(contact_ray(in, u0, u1, fraction, &res->feasible, worst), 1.0);
+    if (!res->feasible) { /* the least-violating scale; the first of equal ones */
+        int best = 0;
+        for (int g = 1; g <= SA_FREE_MOTION_STEPS; g++) {
+            best = worst[g] > worst[best] ? g : best;
         }
-        res->scale = 0.0;
-        return 0;
+        s = (double)best / SA_FREE_MOTION_STEPS;
     }
     for (int j = 0; j < n; j++) { /* s = 1: the request itself, not b_a + (request - b_a) */
-        SA_AT(tau, j) = s >= 1.0 ? SA_AT(in->request, j) : b[j] + s * d[j];
+        SA_AT(tau, j) = s >= 1.0 && res->feasible ? SA_AT(in->request, j) : b[j] + s * d[j];
     }
     res->scale = s;
     return 0;
