@@ -48,6 +48,12 @@ MAX_TORQUE = 1e6
 """Largest |torque| entry accepted per tick [N m]."""
 MAX_POSITION = 1e4
 """Largest |q| entry accepted per tick [m, rad, -]."""
+JOINT_STOP_MARGIN = 0.02
+"""Distance from an arm joint's limit within which the stop's reaction is not a contact [rad, m].
+
+The stop pushes the joint away from it: an observer reads that torque as external. Within this
+distance of a limit, the residual's component in the stop's direction is left out of contact
+detection (MuJoCo's soft limits let a joint sit a few milliradians past its range)."""
 INPUT_OK, INPUT_INVALID, INPUT_IMPLAUSIBLE = 0, 1, 2
 """The input check's answers (the compiled check returns the same codes)."""
 IMPLAUSIBLE_DETAIL = (
@@ -74,6 +80,16 @@ class ArmCommand(NamedTuple):
             the model was not evaluated this tick.
         exact: True when ``tau`` is the exact answer of the chosen projection.
         mode: ``"free"``, ``"contact"``, ``"stale"``, ``"safe"`` or ``"off"`` (limiter off).
+        scale: How much of the request was kept, in [0, 1] [-]: in free motion the share of
+            the request's arm acceleration (about b_a), in contact the share of the interaction
+            torque (about g(q)) along the request; 1.0 when nothing was limited. A planner or
+            instructor that sees it below 1 should slow down rather than push harder (the
+            error of an impedance grows while the limit binds).
+        bound: What limited the request: ``"base"`` (the base's allowable set: the
+            free-motion limiter), ``"base_exceeded"`` (the base's own motion already leaves its
+            set: the least-violating scale), ``"model"`` (the torque-limit model, in contact or
+            stale), ``"actuators"`` (the torque limits alone), ``"safe"`` (a fault's safe
+            torque), or None.
     """
 
     tau: np.ndarray
@@ -86,6 +102,8 @@ class ArmCommand(NamedTuple):
     margin: float
     exact: bool
     mode: str
+    scale: float = 1.0
+    bound: str | None = None
 
 
 def make_torque_observer(robot: Robot, params: LimiterParams) -> TorqueObserver:
@@ -159,6 +177,10 @@ class ArmLimiter:
         self._zeros.setflags(write=False)
         self._observer_ready = False
         self._rows: TorqueRows | None = None
+        model = robot.model
+        self._q_arm = np.asarray(robot.arm_q_idx)
+        self._q_lower = np.asarray(model.lowerPositionLimit[self._q_arm], dtype=float)
+        self._q_upper = np.asarray(model.upperPositionLimit[self._q_arm], dtype=float)
 
     def tick(
         self,
@@ -194,7 +216,10 @@ class ArmLimiter:
                     return self._safe(request, "input_implausible", IMPLAUSIBLE_DETAIL)
                 return self._safe(request, "input_invalid", "bad tick input")
             residual = self._observe(q, dq, measured, dt)
-            selection = self.selector.select(self.detector.update(residual), contact)
+            if self.free_motion is not None:
+                self.free_motion.observe(dq, dt)
+            detected = self.detector.update(self._without_joint_stops(q, residual))
+            selection = self.selector.select(detected, contact)
             entry = self.storage.latest()
             if self.base_fault is not None or entry is None:
                 reason, detail = (
@@ -229,6 +254,22 @@ class ArmLimiter:
         """Start a new episode: the observer restarts and the detector returns to free."""
         self._observer_ready = False
         self.detector.reset()
+        if self.free_motion is not None:
+            self.free_motion.reset()
+
+    def _without_joint_stops(self, q: np.ndarray, residual: np.ndarray) -> np.ndarray:
+        """The residual without the reaction of the arm's joint stops (a known constraint).
+
+        At a lower limit the stop pushes the joint up (a positive residual), at an upper limit
+        down: that component is dropped for the joints within :data:`JOINT_STOP_MARGIN`.
+        """
+        q_arm = q[self._q_arm]
+        at_lower = (q_arm - self._q_lower < JOINT_STOP_MARGIN) & (residual > 0.0)
+        at_upper = (self._q_upper - q_arm < JOINT_STOP_MARGIN) & (residual < 0.0)
+        stops = at_lower | at_upper
+        if not stops.any():
+            return residual
+        return np.where(stops, 0.0, residual)
 
     def _internal_error(self, tau_request: np.ndarray, e: Exception) -> ArmCommand:
         """The safe torque for anything raised inside a tick; the exception is logged."""
@@ -289,19 +330,32 @@ class ArmLimiter:
     ) -> ArmCommand:
         """Free motion [0054]: the actuator clip, then the free-motion limiter."""
         tau = self.selector.free_motion(request)
+        scale, bound = self._clip_scale(tau, request)
         if self.free_motion is not None:
             # scaled towards b_a (the torques that keep the arm from accelerating)
-            tau = self.free_motion.limit(
+            limit = self.free_motion.limit(
                 q, dq, tau, entry.base_set, self.params.limit_fraction,
                 self.observer.last_dynamics,
-            ).tau  # fmt: skip
+            )  # fmt: skip
             # at high arm speed b_a itself can exceed the motors: they cannot give more
-            tau = self.selector.free_motion(tau)
+            tau = self.selector.free_motion(limit.tau)
+            if limit.adjusted:
+                scale *= limit.scale
+                bound = "base" if limit.feasible else "base_exceeded"
         self._safe_tau = tau
         adjusted = bool(np.any(tau != request))
         return ArmCommand(
-            tau, False, adjusted, None, request, tau, residual, math.nan, True, "free"
-        )
+            tau, False, adjusted, None, request, tau, residual, math.nan, True, "free",
+            scale, bound,
+        )  # fmt: skip
+
+    def _clip_scale(self, tau: np.ndarray, request: np.ndarray) -> tuple[float, str | None]:
+        """The share of the request an actuator clip kept, and ``"actuators"`` if it bound."""
+        if not np.any(tau != request):
+            return 1.0, None
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kept = np.where(tau != request, np.abs(tau) / np.abs(request), 1.0)
+        return float(np.clip(np.min(kept), 0.0, 1.0)), "actuators"
 
     def _limit(
         self,
@@ -345,6 +399,11 @@ class ArmLimiter:
         if stale:
             fault = "stale_model"
             self.faults.arm(fault, "no base tick for too long")
+        scale = 1.0
+        if adj.adjusted:  # the interaction torque kept, along the request
+            d = request - g
+            dd = float(d @ d)
+            scale = float(np.clip((adj.tau - g) @ d / dd, 0.0, 1.0)) if dd > 0.0 else 0.0
         return ArmCommand(
             adj.tau,
             contact,
@@ -356,6 +415,8 @@ class ArmLimiter:
             adj.margin,
             adj.exact,
             "stale" if stale else "contact",
+            scale,
+            "model" if adj.adjusted else None,
         )
 
     def _off(self, tau_request: np.ndarray, contact: bool | None) -> ArmCommand:
@@ -369,9 +430,11 @@ class ArmLimiter:
             tau = np.where(np.isfinite(tau), tau, 0.0)
             fault = "input_invalid"
             self.faults.arm(fault, "non-finite request with the limiter off")
+        scale, bound = self._clip_scale(tau, request) if fault is None else (0.0, "safe")
         return ArmCommand(
-            tau, bool(contact), False, fault, request, tau, self._zeros, math.nan, True, "off"
-        )
+            tau, bool(contact), False, fault, request, tau, self._zeros, math.nan, True, "off",
+            scale, bound,
+        )  # fmt: skip
 
     def _safe(
         self,
@@ -397,8 +460,9 @@ class ArmLimiter:
         req = request if request.shape == (self._n,) else np.full(self._n, np.nan)
         res = residual if residual is not None else np.zeros(self._n)
         return ArmCommand(
-            tau.copy(), contact, True, reason, req, tau.copy(), res, math.nan, False, "safe"
-        )
+            tau.copy(), contact, True, reason, req, tau.copy(), res, math.nan, False, "safe",
+            0.0, "safe",
+        )  # fmt: skip
 
 
 def contact_offsets(robot: Robot) -> np.ndarray:

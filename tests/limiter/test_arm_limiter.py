@@ -89,3 +89,63 @@ def test_hold_at_gives_a_safe_torque_before_any_good_tick() -> None:
     lim = ROBOT.torque_limits
     assert held.fault == "input_invalid" and np.allclose(held.tau, np.clip(g, -lim, lim))
     assert np.abs(held.tau).max() > 1.0  # the arm is held, not limp
+
+
+def _pushing(ctrl: ArmController, q: np.ndarray, extra: np.ndarray, ticks: int = 200) -> list[str]:
+    """Modes over ``ticks`` ticks in which the arm stands still while ``extra`` more than g acts."""
+    g = ROBOT.evaluate(q).gravity_torques
+    ctrl.base_tick(q, None, t=0.0)
+    modes = []
+    for k in range(1, ticks):
+        if k % 5 == 0:
+            ctrl.base_tick(q, None, t=0.001 * k)
+        cmd = ctrl.arm_tick(q, DQ0, g + extra, g + extra, t=0.001 * k)
+        modes.append(cmd.mode)
+    return modes
+
+
+def test_a_joint_stop_reaction_is_not_a_contact(backend: str) -> None:
+    """Held at its lower limit, a joint's stop pushes back: no contact; elsewhere it is one."""
+    j = 4  # the wrist pitch: a stop the arm meets in fast swings
+    q_stop = Q0.copy()
+    q_stop[ROBOT.arm_q_idx[j]] = ROBOT.model.lowerPositionLimit[ROBOT.arm_q_idx[j]] + 0.005
+    into_stop = np.zeros(ROBOT.n_arm)
+    into_stop[j] = -20.0  # driven into the stop, which holds it: the residual reads +20 N m
+    params = LimiterParams(backend=backend)
+    assert set(_pushing(ArmController(ROBOT, STANCE, params), q_stop, into_stop)) == {"free"}
+    # the same torque away from the stop, or the same push away from any stop, is a contact
+    away = ArmController(ROBOT, STANCE, params)
+    assert _pushing(away, q_stop, -into_stop)[-1] == "contact"
+    assert _pushing(ArmController(ROBOT, STANCE, params), Q0, into_stop)[-1] == "contact"
+
+
+def test_the_command_says_how_much_it_kept_and_what_bound(backend: str) -> None:
+    """The scale and bound: 1 / None untouched; model in contact (the task ray's s); actuators."""
+    ctrl = ArmController(ROBOT, STANCE, LimiterParams(backend=backend))
+    update = ctrl.base_tick(Q0, None, t=0.0)
+    assert update.model is not None
+    g = update.model.gravity_torques
+    calm = ctrl.arm_tick(Q0, DQ0, g + 0.5, g, contact=False, t=0.001)
+    assert (calm.scale, calm.bound) == (1.0, None)
+    push = g + np.array([60.0, -30.0, 20.0, 5.0, 5.0, 2.0])
+    touch = ctrl.arm_tick(Q0, DQ0, push, g, contact=True, t=0.002)
+    assert touch.bound == "model" and 0.0 < touch.scale < 1.0
+    np.testing.assert_allclose(touch.tau, g + touch.scale * (push - g), atol=1e-9)
+    lim = ROBOT.torque_limits
+    huge = g + 2.0 * lim
+    clipped = ctrl.arm_tick(Q0, DQ0, huge, g, contact=False, t=0.003)
+    assert clipped.bound in {"actuators", "base"} and 0.0 <= clipped.scale < 1.0
+    off = ArmController(ROBOT, STANCE, LimiterParams(enabled=False, backend=backend))
+    sent = off.arm_tick(Q0, DQ0, huge, g, t=0.0)
+    assert sent.bound == "actuators"
+    assert sent.scale == pytest.approx(float(np.min(lim / np.abs(huge))))
+
+
+def test_a_fast_free_request_is_scaled_by_the_base_and_says_so(backend: str) -> None:
+    """A violent free-motion request: bound "base", the scale the free-motion limiter used."""
+    ctrl = ArmController(ROBOT, STANCE, LimiterParams(backend=backend))
+    ctrl.base_tick(Q0, None, t=0.0)
+    g = ROBOT.evaluate(Q0).gravity_torques
+    request = g + np.array([40.0, 40.0, 0.0, 0.0, 0.0, 0.0])
+    cmd = ctrl.arm_tick(Q0, DQ0, request, g, contact=False, t=0.001)
+    assert cmd.mode == "free" and cmd.bound == "base" and 0.0 <= cmd.scale < 1.0
