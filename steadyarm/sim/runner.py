@@ -56,6 +56,7 @@ from steadyarm.sim.scene import (
     leg_joint_names,
     settle,
 )
+from steadyarm.sim.task_clock import TaskClock
 from steadyarm.sim.tasks import Task, TaskContext, make_task
 from steadyarm.stabilizer.torque_modeler import TorqueLimitModel
 
@@ -358,6 +359,7 @@ class Runner:
         self._t_model = -math.inf
         self._ee_rest = self.scene.ee_point_world().copy()
         self._R_rest = self.robot.evaluate(q0).ee_rotation.copy()
+        self.clock = TaskClock()
 
     def _start_task(self, physics: PhysicsStep) -> None:
         """End of settling: the task starts where the end effector is; tilt and slip from here."""
@@ -379,7 +381,8 @@ class Runner:
             if started and self._start_model is None:
                 self._start_model = self._model
         if started:
-            target = self.task.target(t_task)
+            # the target's own clock: it slows while the free-motion limiter holds the arm back
+            target = self.task.target(self.clock.time)
         else:
             target = EndEffectorTarget(position=self._ee_rest.copy())
         if target.rotation is None:
@@ -389,6 +392,8 @@ class Runner:
         arm_dt = self.scene.model.opt.timestep * self.n_arm
         self._cmd = self.controller.arm_tick(q, dq, self._tau_req, measured, t=now, dt=arm_dt)
         self._transmitter.transmit(self._cmd.tau)  # [0058]
+        if started:
+            self.clock.advance(arm_dt, self._cmd)
 
     def _base_tick(self, update: PendingUpdate) -> None:
         """Run the base tick of an update that arrived; keep the model it built.
