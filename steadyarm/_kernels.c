@@ -455,26 +455,23 @@ static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssi
 
 /* ---------------------------------------------------------------------------------------- */
 
-/* The active rows: in-range indices of `obj` (others skipped) into S. Returns their count, -1
- * with the error set, or -2 for a degenerate face (more rows than n: least squares). */
-static int parse_active(PyObject *obj, Py_ssize_t m, int n, ptrdiff_t *S)
+/* The stored active rows: the first SA_ADJ_MAX_START in-range indices of `obj` (others
+ * skipped) into S, the warm start of the fine step. Returns their count, or -1 with the error
+ * set. */
+static int parse_active(PyObject *obj, Py_ssize_t m, ptrdiff_t *S)
 {
     PyObject *seq = PySequence_Fast(obj, "active: expected a sequence of row indices");
     if (seq == NULL) {
         return -1;
     }
     int k = 0;
-    for (Py_ssize_t p = 0; p < PySequence_Fast_GET_SIZE(seq); p++) {
+    for (Py_ssize_t p = 0; p < PySequence_Fast_GET_SIZE(seq) && k < SA_ADJ_MAX_START; p++) {
         Py_ssize_t i = PyNumber_AsSsize_t(PySequence_Fast_GET_ITEM(seq, p), PyExc_OverflowError);
         if (i == -1 && PyErr_Occurred()) {
             k = -1;
             break;
         }
         if (i >= 0 && i < m) {
-            if (k == n) {
-                k = -2;
-                break;
-            }
             S[k++] = i;
         }
     }
@@ -491,12 +488,13 @@ static void store(const Arr *out, const double *x, int n)
 
 PyDoc_STRVAR(euclidean_adjust_doc,
 "euclidean_adjust(A, b, g, request, active, max_iterations, tau, coarse)\n"
-"    -> (adjusted, exact, iterations, margin) or None\n\n"
+"    -> (adjusted, exact, iterations, margin)\n\n"
 "The Euclidean fine step of the high-speed adjuster on unit rows A tau <= b (C-contiguous),\n"
-"g inside: a primal active-set method started from the stored optimum's active rows (a tuple\n"
-"of row indices), exact when it stops on the KKT conditions; otherwise its last iterate is\n"
-"pulled into the model along the ray from g and certified. Writes tau and coarse. None when a\n"
-"face's rows are linearly dependent (the NumPy code takes over).\n"
+"g inside: Goldfarb and Idnani's dual active-set method started from the stored optimum's\n"
+"active rows (a sequence of row indices; dependent ones and those past the first 24 are\n"
+"skipped), exact when it stops on the KKT conditions; otherwise (max_iterations rows added)\n"
+"the nearer to the request of its last iterate and the coarse point, each pulled into the\n"
+"model along the ray from g, certified. Writes tau and coarse.\n"
 "Reference: EuclideanAdjuster.project (the NumPy backend's fine step, daqp warm-started).");
 
 static PyObject *euclidean_adjust(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -539,15 +537,13 @@ static PyObject *euclidean_adjust(PyObject *self, PyObject *const *args, Py_ssiz
         store(&a[5], r, (int)n);
         return Py_BuildValue("(OOnd)", Py_False, Py_True, (Py_ssize_t)0, v0);
     }
-    ptrdiff_t S[MAXN + 1];
-    const int k = parse_active(args[4], m, (int)n, S);
-    if (k == -1) {
+    ptrdiff_t S[SA_ADJ_MAX_START];
+    const int k = parse_active(args[4], m, S);
+    if (k < 0) {
         return NULL;
     }
     sa_euclidean_result res;
-    if (k == -2 || sa_euclidean_adjust(&R, g, r, S, k, worst, max_it, x, coarse, &res) < 0) {
-        Py_RETURN_NONE;
-    }
+    sa_euclidean_adjust(&R, g, r, S, k, worst, max_it, x, coarse, &res);
     store(&a[4], x, (int)n);
     store(&a[5], coarse, (int)n);
     return Py_BuildValue("(OOnd)", Py_True, res.exact ? Py_True : Py_False,

@@ -1,16 +1,30 @@
 /*
  * The Euclidean fine step of the high-speed adjuster [0057] (see euclidean.h), for
- * EuclideanAdjuster.project.
+ * EuclideanAdjuster.project: min |x - r|^2 / 2 subject to A x <= b, by Goldfarb and Idnani's
+ * dual active-set method (Math. Programming 27, 1983) with the identity as Hessian.
+ *
+ * The face W (the working set) is kept as an orthonormal basis Q of its rows' span and the
+ * upper-triangular R with A_W^T = Q R, refactored from scratch when a row is dropped (k, n <= 6:
+ * a few hundred flops). A row is added only when it is independent of the face, so R stays
+ * well conditioned; a row dependent on the face (or a full face, a vertex) is met by partial
+ * steps that drop the face row whose multiplier reaches zero first, which is how the method
+ * keeps every multiplier >= 0 and cannot stop on a face that is not the answer.
  */
 #include "euclidean.h"
 
 #include <math.h>
 #include <string.h>
 
-#include "linalg.h"
 #include "ray.h"
 
 #define ROW(R, i) ((R)->A + (i) * (R)->n)
+
+/* Squared length of a row's part off the face below which the row counts as dependent on it
+ * (unit rows: |z| < 1e-6, an angle of 1e-6 rad to the face's span). */
+#define DEPENDENT_SQ 1e-12
+
+/* Smallest rate at which a face multiplier must fall to bound the partial step. */
+#define RATE_TOL 1e-12
 
 SA_INLINE double worst_row(const double *A, const double *b, ptrdiff_t m, int n,
                            const double *x, ptrdiff_t *arg)
@@ -39,123 +53,229 @@ double sa_worst_row(const sa_rows *R, const double *x, ptrdiff_t *arg)
                      : worst_row(R->A, R->b, R->m, R->n, x, arg);
 }
 
-/* The Gram matrix G = A_S A_S^T of the face's k rows and rhs = A_S r - b_S. */
-static void face_system(const sa_rows *R, const double *r, const ptrdiff_t *S, int k, double *G,
-                        double *rhs)
+/* The working set: rows[0..k) with multipliers lam, A_W^T = Q R (q_p = Q[p], R[i][p], i <= p). */
+typedef struct {
+    ptrdiff_t rows[SA_MAXN];
+    double lam[SA_MAXN];
+    double Q[SA_MAXN][SA_MAXN];
+    double R[SA_MAXN][SA_MAXN];
+    int k, n;
+} face;
+
+/* c = Q^T a and z = a - Q c, the part of a off the face (two Gram-Schmidt passes: "twice is
+ * enough" for orthogonality to rounding). Returns |z|^2. */
+static double off_face(const face *F, const double *a, double *c, double *z)
 {
-    for (int p = 0; p < k; p++) {
-        const double *ap = ROW(R, S[p]);
-        double y = -R->b[S[p]];
-        for (int j = 0; j < R->n; j++) {
-            y += ap[j] * r[j];
-        }
-        rhs[p] = y;
-        for (int q = p; q < k; q++) {
-            const double *aq = ROW(R, S[q]);
-            double gpq = 0.0;
-            for (int j = 0; j < R->n; j++) {
-                gpq += ap[j] * aq[j];
+    memcpy(z, a, sizeof(double) * F->n);
+    for (int p = 0; p < F->k; p++) {
+        c[p] = 0.0;
+    }
+    for (int pass = 0; pass < 2; pass++) {
+        for (int p = 0; p < F->k; p++) {
+            double d = 0.0;
+            for (int j = 0; j < F->n; j++) {
+                d += F->Q[p][j] * z[j];
             }
-            G[p * k + q] = gpq;
-            G[q * k + p] = gpq;
+            for (int j = 0; j < F->n; j++) {
+                z[j] -= d * F->Q[p][j];
+            }
+            c[p] += d;
+        }
+    }
+    double zz = 0.0;
+    for (int j = 0; j < F->n; j++) {
+        zz += z[j] * z[j];
+    }
+    return zz;
+}
+
+/* Appends row i with multiplier l, from its off_face parts c, z and |z|^2 = zz (> 0). */
+static void push_row(face *F, ptrdiff_t i, double l, const double *c, const double *z,
+                     double zz)
+{
+    const int k = F->k;
+    const double nz = sqrt(zz);
+    for (int j = 0; j < F->n; j++) {
+        F->Q[k][j] = z[j] / nz;
+    }
+    for (int p = 0; p < k; p++) {
+        F->R[p][k] = c[p];
+    }
+    F->R[k][k] = nz;
+    F->rows[k] = i;
+    F->lam[k] = l;
+    F->k = k + 1;
+}
+
+/* Removes face row p (its multiplier goes with it) and refactors the rest, still independent. */
+static void drop_row(face *F, const sa_rows *R, int p)
+{
+    double c[SA_MAXN], z[SA_MAXN];
+    ptrdiff_t rows[SA_MAXN];
+    double lam[SA_MAXN];
+    int k = 0;
+    for (int q = 0; q < F->k; q++) {
+        if (q != p) {
+            rows[k] = F->rows[q];
+            lam[k++] = F->lam[q];
+        }
+    }
+    F->k = 0;
+    for (int q = 0; q < k; q++) {
+        const double zz = off_face(F, ROW(R, rows[q]), c, z);
+        push_row(F, rows[q], lam[q], c, z, zz);
+    }
+}
+
+/* y = R^-1 c (back substitution on the face's k x k triangle). */
+static void solve_upper(const face *F, const double *c, double *y)
+{
+    for (int p = F->k - 1; p >= 0; p--) {
+        double v = c[p];
+        for (int q = p + 1; q < F->k; q++) {
+            v -= F->R[p][q] * y[q];
+        }
+        y[p] = v / F->R[p][p];
+    }
+}
+
+/* x = the projection of r onto the face {A_W x = b_W}, lam its multipliers: x = r - A_W^T lam
+ * with R^T R lam = A_W r - b_W, so x = r - Q y for R^T y = A_W r - b_W. */
+static void face_projection(face *F, const sa_rows *R, const double *r, double *x)
+{
+    double y[SA_MAXN];
+    for (int p = 0; p < F->k; p++) { /* forward substitution on R^T */
+        const double *a = ROW(R, F->rows[p]);
+        double v = -R->b[F->rows[p]];
+        for (int j = 0; j < F->n; j++) {
+            v += a[j] * r[j];
+        }
+        for (int q = 0; q < p; q++) {
+            v -= F->R[q][p] * y[q];
+        }
+        y[p] = v / F->R[p][p];
+    }
+    solve_upper(F, y, F->lam);
+    memcpy(x, r, sizeof(double) * F->n);
+    for (int p = 0; p < F->k; p++) {
+        for (int j = 0; j < F->n; j++) {
+            x[j] -= y[p] * F->Q[p][j];
         }
     }
 }
 
-/* Projection of r onto {x : A_S x = b_S}: x = r - A_S^T lam, (A_S A_S^T) lam = A_S r - b_S.
- * Returns 0, or -1 when the Gram matrix is (nearly) singular: the NumPy code takes over. */
-static int face_projection(const sa_rows *R, const double *r, const ptrdiff_t *S, int k,
-                           double *x, double *lam)
+static int in_face(const face *F, ptrdiff_t i)
 {
-    double G[SA_MAXN * SA_MAXN], Ginv[SA_MAXN * SA_MAXN], rhs[SA_MAXN];
-    face_system(R, r, S, k, G, rhs);
-    if (k == 1) { /* unit rows: the hyperplane projection in closed form */
-        lam[0] = rhs[0];
-    } else {
-        if (sa_invert(G, k, Ginv) < 0) {
-            return -1;
+    for (int p = 0; p < F->k; p++) {
+        if (F->rows[p] == i) {
+            return 1;
         }
-        /* unit rows: a pivot this small means nearly dependent rows, where the face's point
-         * depends on rounding; the NumPy code is the reference there */
-        for (int p = 0; p < k; p++) {
-            if (!(fabs(G[p * k + p]) > 1e-12)) {
-                return -1;
-            }
-        }
-        for (int p = 0; p < k; p++) {
-            double l = 0.0;
-            for (int q = 0; q < k; q++) {
-                l += Ginv[p * k + q] * rhs[q];
-            }
-            lam[p] = l;
-        }
-    }
-    for (int j = 0; j < R->n; j++) {
-        double v = r[j];
-        for (int p = 0; p < k; p++) {
-            v -= ROW(R, S[p])[j] * lam[p];
-        }
-        x[j] = v;
     }
     return 0;
 }
 
-/* Drops face row p; an emptied face restarts from the worst row. Returns the new size. */
-static int drop_row(ptrdiff_t *S, int k, int p, ptrdiff_t worst)
+/* The start: the stored rows' independent ones (in order), projected onto; then the most
+ * negative multiplier dropped until none is (at most n drops), so the method starts dual
+ * feasible. */
+static void warm_start(face *F, const sa_rows *R, const double *r, const ptrdiff_t *start,
+                       int k, ptrdiff_t worst, double *x, double *coarse)
 {
-    for (; p + 1 < k; p++) {
-        S[p] = S[p + 1];
-    }
-    k--;
-    if (k == 0) {
-        S[k++] = worst;
-    }
-    return k;
-}
-
-static int in_face(const ptrdiff_t *S, int k, ptrdiff_t j)
-{
-    int found = 0;
-    for (int p = 0; p < k; p++) {
-        found |= S[p] == j;
-    }
-    return found;
-}
-
-/* The active-set iterations from the face S whose projection is x, multipliers lam. Returns 1
- * on the KKT conditions (*margin, *iterations set), 0 when it stops short (iteration cap, a full
- * face, or the worst row already in the face), -1 on dependent rows. */
-static int active_set(const sa_rows *R, const double *r, ptrdiff_t *S, int k, ptrdiff_t worst,
-                      ptrdiff_t max_it, double *x, double *lam, double *margin,
-                      ptrdiff_t *iterations)
-{
-    *iterations = max_it;
-    for (ptrdiff_t it = 1; it <= max_it; it++) {
-        int low = 0;
-        for (int p = 1; p < k; p++) {
-            if (lam[p] < lam[low]) {
-                low = p;
-            }
+    double c[SA_MAXN], z[SA_MAXN];
+    F->k = 0;
+    F->n = R->n;
+    for (int p = 0; p < k && F->k < R->n; p++) {
+        if (in_face(F, start[p])) {
+            continue;
         }
-        if (lam[low] < -SA_ADJ_TOL) { /* drop the row with the most negative multiplier */
-            k = drop_row(S, k, low, worst);
-        } else {
-            ptrdiff_t j;
-            *margin = sa_worst_row(R, x, &j);
-            if (*margin <= SA_ADJ_TOL) { /* feasible, multipliers >= 0: the exact projection */
-                *iterations = it - 1;
+        const double zz = off_face(F, ROW(R, start[p]), c, z);
+        if (zz > DEPENDENT_SQ) {
+            push_row(F, start[p], 0.0, c, z, zz);
+        }
+    }
+    if (F->k == 0) {
+        const double zz = off_face(F, ROW(R, worst), c, z);
+        push_row(F, worst, 0.0, c, z, zz);
+    }
+    face_projection(F, R, r, x);
+    memcpy(coarse, x, sizeof(double) * R->n);
+    while (F->k > 0) {
+        int low = 0;
+        for (int p = 1; p < F->k; p++) {
+            low = F->lam[p] < F->lam[low] ? p : low;
+        }
+        if (F->lam[low] >= -SA_ADJ_TOL) {
+            break;
+        }
+        drop_row(F, R, low);
+        face_projection(F, R, r, x); /* k = 0: x = r, the unconstrained optimum */
+    }
+}
+
+/* Goldfarb-Idnani from a dual-feasible face. An iteration (the method's major one) adds the
+ * most violated row p: it steps against p's part off the face (z) while the face multipliers
+ * fall at the rates R^-1 Q^T a_p; a multiplier that reaches zero first drops its row (a partial
+ * step, then the same p again, with no new pass over the rows). Each iteration costs one pass
+ * over the m rows, the partial steps O(n^3) each; every drop removes a row the start or an
+ * iteration brought in, so there are at most n + max_it of them (bounded again against
+ * rounding). Returns 1 on the KKT conditions (*margin set), 0 after max_it iterations or on a
+ * row no step can meet (only rounding: the model contains g). */
+static int dual_active_set(face *F, const sa_rows *R, ptrdiff_t max_it, ptrdiff_t *iterations,
+                           double *x, double *margin)
+{
+    double c[SA_MAXN], z[SA_MAXN], rate[SA_MAXN];
+    ptrdiff_t p = 0;
+    double u = 0.0; /* the multiplier row p has gathered */
+    int adding = 0;
+    ptrdiff_t drops = 0;
+    for (;;) {
+        if (!adding) {
+            *margin = sa_worst_row(R, x, &p);
+            if (*margin <= SA_ADJ_TOL) {
                 return 1;
             }
-            if (k >= R->n || in_face(S, k, j)) {
+            if (*iterations >= max_it) {
                 return 0;
             }
-            S[k++] = j;
+            ++*iterations;
+            u = 0.0;
+            adding = 1;
+        } else if (++drops > max_it + 2 * SA_MAXN) {
+            return 0;
         }
-        if (face_projection(R, r, S, k, x, lam) < 0) {
-            return -1;
+        const double *ap = ROW(R, p);
+        const double zz = off_face(F, ap, c, z);
+        solve_upper(F, c, rate);
+        double t_drop = INFINITY;
+        int l = -1;
+        for (int q = 0; q < F->k; q++) {
+            if (rate[q] > RATE_TOL && F->lam[q] / rate[q] < t_drop) {
+                t_drop = F->lam[q] / rate[q];
+                l = q;
+            }
+        }
+        double viol = -R->b[p];
+        for (int j = 0; j < F->n; j++) {
+            viol += ap[j] * x[j];
+        }
+        const double t_full = zz > DEPENDENT_SQ ? viol / zz : INFINITY;
+        if (l < 0 && !(t_full < INFINITY)) {
+            return 0;
+        }
+        const double t = t_full <= t_drop ? t_full : t_drop;
+        for (int j = 0; j < F->n; j++) { /* u_p grows by t: x = r - A_W^T lam - u_p a_p */
+            x[j] -= t * z[j];
+        }
+        for (int q = 0; q < F->k; q++) {
+            F->lam[q] -= t * rate[q];
+        }
+        u += t;
+        if (t_full <= t_drop) {
+            push_row(F, p, u, c, z, zz);
+            adding = 0;
+        } else {
+            drop_row(F, R, l);
         }
     }
-    return 0;
 }
 
 /* x = g + s (x - g), the ray test's s: back into the model along the ray from g (inside). Returns
@@ -174,32 +294,38 @@ static double pull_in(const sa_rows *R, const double *g, double *x)
     return sa_worst_row(R, x, &j);
 }
 
-int sa_euclidean_adjust(const sa_rows *R, const double *g, const double *r, ptrdiff_t *S, int k,
-                        ptrdiff_t worst, ptrdiff_t max_iterations, double *x, double *coarse,
-                        sa_euclidean_result *res)
+static double distance_sq(const double *x, const double *r, int n)
 {
-    double lam[SA_MAXN], margin = 0.0;
+    double s = 0.0;
+    for (int j = 0; j < n; j++) {
+        s += (x[j] - r[j]) * (x[j] - r[j]);
+    }
+    return s;
+}
+
+void sa_euclidean_adjust(const sa_rows *R, const double *g, const double *r,
+                         const ptrdiff_t *start, int k, ptrdiff_t worst,
+                         ptrdiff_t max_iterations, double *x, double *coarse,
+                         sa_euclidean_result *res)
+{
+    face F;
+    double margin = INFINITY;
     ptrdiff_t j;
-    if (k == 0) {
-        S[k++] = worst;
-    }
-    if (face_projection(R, r, S, k, x, lam) < 0) {
-        return -1;
-    }
-    memcpy(coarse, x, sizeof(double) * R->n);
-    /* the common case: one row's hyperplane, already the projection */
-    if (k == 1 && lam[0] >= -SA_ADJ_TOL && (margin = sa_worst_row(R, x, &j)) <= SA_ADJ_TOL) {
-        *res = (sa_euclidean_result){1, 0, margin};
-        return 0;
-    }
-    const int converged =
-        active_set(R, r, S, k, worst, max_iterations, x, lam, &margin, &res->iterations);
-    if (converged < 0) {
-        return -1;
-    }
-    res->exact = converged;
-    if (!converged) { /* the last iterate, pulled into the model */
+    warm_start(&F, R, r, start, k, worst, x, coarse);
+    res->iterations = 0;
+    res->exact = dual_active_set(&F, R, max_iterations, &res->iterations, x, &margin);
+    if (!res->exact) {
+        /* Both candidates pulled in are inside; of points inside, the nearer to r is the nearer
+         * bound on the distance to the answer p: |y - p|^2 <= |y - r|^2 - |p - r|^2. */
+        double other[SA_MAXN];
+        memcpy(other, coarse, sizeof(double) * R->n);
         margin = pull_in(R, g, x);
+        const double m2 = pull_in(R, g, other);
+        if (m2 <= SA_ADJ_TOL &&
+            (margin > SA_ADJ_TOL || distance_sq(other, r, R->n) < distance_sq(x, r, R->n))) {
+            memcpy(x, other, sizeof(double) * R->n);
+            margin = m2;
+        }
     }
     if (margin > SA_ADJ_TOL) { /* certify: back off along the ray from g, then g itself */
         margin = pull_in(R, g, x);
@@ -210,5 +336,4 @@ int sa_euclidean_adjust(const sa_rows *R, const double *g, const double *r, ptrd
         }
     }
     res->margin = margin;
-    return 0;
 }

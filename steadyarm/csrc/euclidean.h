@@ -1,9 +1,13 @@
 /*
- * The Euclidean fine step of the high-speed adjuster [0057] on unit rows A tau <= b, g inside: a
- * primal active-set method started from the stored optimum's active rows (the coarse step,
- * [0056]), exact when it stops on the KKT conditions; otherwise its last iterate is pulled into
- * the model along the ray from g and certified. Serves EuclideanAdjuster.project (its NumPy
- * fine step takes over where this returns -1).
+ * The Euclidean fine step of the high-speed adjuster [0057] on unit rows A tau <= b, g inside:
+ * the nearest point of the model to the request r, by the dual active-set method of Goldfarb
+ * and Idnani (H = I) started from the stored optimum's active rows (the coarse step, [0056]).
+ * Every iterate keeps its multipliers >= 0, each step adds the most violated row or drops the
+ * row whose multiplier reaches zero first (so a full face, a vertex or a row dependent on the
+ * face are ordinary steps), and it is exact when no row is violated. If it has not converged
+ * within max_iterations (rows added, each one pass over the rows), the nearer to r of two points pulled into the model along the ray
+ * from g (the last iterate and the coarse point) is returned, certified, flagged not exact.
+ * Serves EuclideanAdjuster.project.
  */
 #ifndef STEADYARM_EUCLIDEAN_H
 #define STEADYARM_EUCLIDEAN_H
@@ -11,6 +15,10 @@
 #include "view.h"
 
 #define SA_ADJ_TOL 1e-9 /* the adjuster's feasibility and multiplier tolerance */
+
+/* Most stored rows read for the warm start: a vertex of the model can have more active rows
+ * than joints; the start keeps at most n independent ones. */
+#define SA_ADJ_MAX_START (4 * SA_MAXN)
 
 typedef struct {
     const double *A, *b; /* (m, n) rows and (m,) offsets, C-contiguous */
@@ -23,16 +31,17 @@ double sa_worst_row(const sa_rows *R, const double *x, ptrdiff_t *arg);
 
 typedef struct {
     int exact;            /* stopped on the KKT conditions: x is the exact projection */
-    ptrdiff_t iterations; /* active-set iterations; max_iterations when not converged */
+    ptrdiff_t iterations; /* rows added (the method's major iterations), <= max_iterations */
     double margin;        /* max(A x - b) at the answer */
 } sa_euclidean_result;
 
-/* The step for the request r, outside (sa_worst_row(r) > 0, its row `worst`), from the face S
- * (k <= n row indices, in range; k = 0: start from `worst`); S is the working set, changed. x
- * gets the answer, coarse the first face's projection. Returns 0, or -1 when a face's rows are
- * (nearly) linearly dependent: the NumPy code's least squares takes over. */
-int sa_euclidean_adjust(const sa_rows *R, const double *g, const double *r, ptrdiff_t *S, int k,
-                        ptrdiff_t worst, ptrdiff_t max_iterations, double *x, double *coarse,
-                        sa_euclidean_result *res);
+/* The step for the request r, outside (sa_worst_row(r) > 0 at row `worst`), from the stored
+ * rows start[0..k) (k <= SA_ADJ_MAX_START in-range indices, any order, duplicates and dependent
+ * rows allowed; k = 0: start from `worst`). x gets the answer, coarse the projection of r onto
+ * the first face (the start's independent rows). */
+void sa_euclidean_adjust(const sa_rows *R, const double *g, const double *r,
+                         const ptrdiff_t *start, int k, ptrdiff_t worst,
+                         ptrdiff_t max_iterations, double *x, double *coarse,
+                         sa_euclidean_result *res);
 
 #endif

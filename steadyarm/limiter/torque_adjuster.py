@@ -12,10 +12,12 @@ against the model the arm is actually in.
 - :class:`EuclideanAdjuster` (``projection="euclidean"``, polytope): coarse = projection onto the
   stored optimum's active face (the hyperplane itself when one row is active), computed with the
   current rows; when its multipliers are >= 0 and it is inside, it *is* the exact projection
-  (KKT). Otherwise the fine step runs, compiled, a bounded primal active-set method from that
-  face (if it has not converged within ``max_iterations`` the last iterate is pulled into the
-  model along the ray from g: certified inside, flagged as not exact); on the NumPy backend, and
-  on the faces the compiled step leaves to it, daqp warm-started from that face.
+  (KKT). Otherwise the fine step runs from that face: compiled, Goldfarb and Idnani's dual
+  active-set method (multipliers kept >= 0, so a full face, a vertex or a dependent row is an
+  ordinary step and it cannot stop on a wrong face; if it has not converged within
+  ``max_iterations`` rows added, the nearer to the request of its last iterate and the coarse
+  point, each pulled into the model along the ray from g: certified inside, flagged as not
+  exact); on the NumPy backend, and beyond six joints, daqp warm-started from that face.
 - :class:`EllipsoidAdjuster` (``kind="ellipsoid"``): the inscribed ellipsoid of the current
   rows (rebuilt each tick: it depends on the pose), then the task ray or the exact projection.
 """
@@ -210,7 +212,9 @@ class EuclideanAdjuster(TorqueAdjuster):
         """Bound the fine step.
 
         Args:
-            max_iterations: Active-set iterations of the fine step [-], >= 1.
+            max_iterations: Iterations of the fine step [-], >= 1: rows added to the face,
+                each one pass over the model rows (the drops between them are bounded by the
+                rows added plus the joints and need no pass).
             backend: ``"auto"``, ``"numpy"`` or ``"compiled"`` (:mod:`steadyarm.kernels`).
         """
         super().__init__(backend)
@@ -226,12 +230,12 @@ class EuclideanAdjuster(TorqueAdjuster):
         request: np.ndarray,
         stored: OptimizedTorque | None,
     ) -> Adjustment:
-        """The compiled active-set step where it applies, else the NumPy reference."""
+        """The compiled dual active-set step for up to six joints, else the NumPy reference."""
         request = np.asarray(request, dtype=float)
         if self._kernel is not None and A.shape[1] <= 6:
             n = request.shape[0]
             tau, coarse = np.empty(n), np.empty(n)
-            out = self._kernel.euclidean_adjust(
+            adjusted, exact, iterations, margin = self._kernel.euclidean_adjust(
                 np.ascontiguousarray(A),
                 np.ascontiguousarray(b),
                 g,
@@ -241,11 +245,9 @@ class EuclideanAdjuster(TorqueAdjuster):
                 tau,
                 coarse,
             )
-            if out is not None:  # None: a dependent face, left to the reference code
-                adjusted, exact, iterations, margin = out
-                if not adjusted:
-                    return Adjustment(request, request, False, True, 0, margin)
-                return Adjustment(tau, coarse, True, exact, iterations, margin)
+            if not adjusted:
+                return Adjustment(request, request, False, True, 0, margin)
+            return Adjustment(tau, coarse, True, exact, iterations, margin)
         viol = A @ request
         viol -= b
         worst = int(viol.argmax())
@@ -264,8 +266,8 @@ class EuclideanAdjuster(TorqueAdjuster):
     ) -> Adjustment:
         """Fine step from the stored optimum's face: daqp warm-started from it.
 
-        The NumPy reference of the compiled active-set step, and its fallback on the ticks it
-        leaves (nearly dependent faces): daqp from the stored active rows solves them exactly;
+        The NumPy reference of the compiled active-set step, and the step itself beyond six
+        joints: daqp (a dual active-set method too) from the stored active rows, exact;
         against the NumPy active set it replaced, 1.7x instead of 2.0x a fixed job at the
         median, 80 us instead of 353 us at the p99, exact instead of 1e-3 off at the p99
         (``benchmarks/bench_euclidean_fallback.py``). Its answer is certified like any other.
