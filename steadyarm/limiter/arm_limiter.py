@@ -54,6 +54,8 @@ JOINT_STOP_MARGIN = 0.02
 The stop pushes the joint away from it: an observer reads that torque as external. Within this
 distance of a limit, the residual's component in the stop's direction is left out of contact
 detection (MuJoCo's soft limits let a joint sit a few milliradians past its range)."""
+FRICTION_VELOCITY = 0.01
+"""Joint speed over which the description's Coulomb friction reaches its full value [rad/s]."""
 INPUT_OK, INPUT_INVALID, INPUT_IMPLAUSIBLE = 0, 1, 2
 """The input check's answers (the compiled check returns the same codes)."""
 IMPLAUSIBLE_DETAIL = (
@@ -181,6 +183,11 @@ class ArmLimiter:
         self._q_arm = np.asarray(robot.arm_q_idx)
         self._q_lower = np.asarray(model.lowerPositionLimit[self._q_arm], dtype=float)
         self._q_upper = np.asarray(model.upperPositionLimit[self._q_arm], dtype=float)
+        # the description's joint damping and friction act inside the arm, not from outside
+        arm_v = robot.arm_v_idx
+        self._damping = np.asarray(model.damping[arm_v], dtype=float)
+        self._friction = np.asarray(model.friction[arm_v], dtype=float)
+        self._dissipates = bool(np.any(self._damping) or np.any(self._friction))
 
     def tick(
         self,
@@ -313,7 +320,16 @@ class ArmLimiter:
     def _observe(
         self, q: np.ndarray, dq: np.ndarray, measured: np.ndarray, dt: float
     ) -> np.ndarray:
-        """The external torque residual from the torques that acted during the last tick."""
+        """The external torque residual from the torques that acted during the last tick.
+
+        The description's joint damping and Coulomb friction (a URDF's ``<dynamics>``) are
+        taken off the measured torques first: at 5 rad/s a Z1 joint's 1 N m s/rad and 1 N m
+        read as 6 N m of external torque, close to the contact level.
+        """
+        if self._dissipates:
+            dq_arm = dq[self.robot.arm_v]
+            measured = measured - self._damping * dq_arm
+            measured -= self._friction * np.tanh(dq_arm / FRICTION_VELOCITY)
         if not self._observer_ready:
             self.observer.reset(q, dq)
             self._observer_ready = True

@@ -149,3 +149,27 @@ def test_a_fast_free_request_is_scaled_by_the_base_and_says_so(backend: str) -> 
     request = g + np.array([40.0, 40.0, 0.0, 0.0, 0.0, 0.0])
     cmd = ctrl.arm_tick(Q0, DQ0, request, g, contact=False, t=0.001)
     assert cmd.mode == "free" and cmd.bound == "base" and 0.0 <= cmd.scale < 1.0
+
+
+def test_the_description_joint_damping_and_friction_are_not_contacts() -> None:
+    """B1-Z1's URDF damping and friction: the observer sees what a frictionless arm would."""
+    robot = load_robot("b1-z1")
+    assert np.any(robot.model.damping[robot.arm_v_idx] > 0)
+    bare = load_robot("b1-z1")
+    bare.model.damping[:] = 0.0
+    bare.model.friction[:] = 0.0
+    q = robot.pose()
+    dq = np.zeros(robot.model.nv)
+    dq[robot.arm_v_idx] = [5.0, -2.0, 1.0, 0.0, 3.0, -0.001]
+    arm = robot.arm_v_idx
+    g = robot.arm_terms(q).gravity_torques
+    lost = robot.model.damping[arm] * dq[arm] + robot.model.friction[arm] * np.tanh(dq[arm] / 0.01)
+    residuals = []
+    for r, measured in ((robot, g + lost), (bare, g)):
+        ctrl = ArmController(r, STANCE, LimiterParams())
+        ctrl.base_tick(q, None, t=0.0)
+        for k in range(1, 30):
+            cmd = ctrl.arm_tick(q, dq, measured, measured, t=0.001 * k)
+        residuals.append(cmd.residual)
+    np.testing.assert_allclose(residuals[0], residuals[1], atol=1e-9)
+    assert np.max(np.abs(lost)) > 5.0  # what the observer would have read as external
