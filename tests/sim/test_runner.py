@@ -147,3 +147,20 @@ def test_payload_force_is_its_weight() -> None:
     late = r.trace.t > 0.6
     F = r.trace.ee_force[late].mean(axis=0)
     assert np.allclose(F, [0.0, 0.0, 5.0 * 9.81], atol=2.0)
+
+
+def test_the_shipped_fast_swing_holds_with_the_limiter_and_fails_without() -> None:
+    """Issue 12's case in physics: the free swing that upsets the base off is held on.
+
+    The limiter must not see a contact (nothing is touched), and it must hold the base where
+    the same swing, unlimited, lifts a foot or slides it.
+    """
+    shipped = load_scenario(scenario_dir() / "fast-swing.yaml")
+    on = run_scenario(shipped).metrics
+    off = run_scenario(
+        dataclasses.replace(shipped, limiter=dataclasses.replace(shipped.limiter, enabled=False))
+    ).metrics
+    assert off.failed and ("lift" in off.failure or "slip" in off.failure)
+    assert not on.failed and on.max_tilt_deg < 5.0
+    assert on.false_contact_detections == 0 and on.contact_detection_delay_ms is None
+    assert on.ticks_adjusted > 0  # it held because it limited, not by luck
