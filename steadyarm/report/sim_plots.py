@@ -47,6 +47,27 @@ def plot_tilt(runs: Sequence[RunResult], path: Path) -> Path:
     return save_figure(fig, path)
 
 
+def plot_limit_scale(r: RunResult, path: Path) -> Path | None:
+    """Share of the request the limiter kept (``ArmCommand.scale``) against time; None if unused.
+
+    Free-motion ticks and contact ticks in their own colours: the free-motion scale slows the
+    task's clock (:mod:`steadyarm.sim.task_clock`), the contact scale is the task ray's.
+    """
+    tr = r.trace
+    if tr.limit_scale is None or not np.any(tr.limit_scale < 1.0):
+        return None
+    fig, ax = plt.subplots(figsize=(6, 2.8))
+    contact = tr.detected_contact
+    ax.plot(tr.t, np.where(contact, np.nan, tr.limit_scale), lw=0.8, label="free motion")
+    ax.plot(tr.t, np.where(contact, tr.limit_scale, np.nan), lw=0.8, label="contact")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_xlabel("time since the task started [s]")
+    ax.set_ylabel("request kept [-]")
+    ax.set_title(f"how much the limiter kept ({run_label(r)})", fontsize=9)
+    ax.legend(fontsize=7)
+    return save_figure(fig, path)
+
+
 def plot_feet(runs: Sequence[RunResult], path: Path) -> Path:
     """Largest foot lift and slip against time [cm]."""
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2))

@@ -25,6 +25,7 @@ from steadyarm.report.html_page import TABLE_STYLE, images, write_page
 from steadyarm.report.sim_plots import (
     plot_feet,
     plot_force,
+    plot_limit_scale,
     plot_residual,
     plot_support,
     plot_tilt,
@@ -188,6 +189,9 @@ def _scenario_plots(
         plot_torques(runs[0], folder / f"{stem}_torques.png"),
     ]
     if on is not None:
+        scale = plot_limit_scale(on, folder / f"{stem}_scale.png")
+        if scale is not None:
+            plots.append(scale)
         plots.append(plot_residual(on, folder / f"{stem}_residual.png"))
         s = plot_torque_slice(on, folder / f"{stem}_slice.png")
         if s is not None:

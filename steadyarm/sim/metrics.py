@@ -83,6 +83,8 @@ class Trace:
             not recorded.
         flagged: The controller flagged a fault on the tick (``ArmCommand.fault``), (n,); None
             when not recorded.
+        limit_scale: Share of the request the controller kept (``ArmCommand.scale``) [-],
+            (n,); None when not recorded.
         unstable: MuJoCo reported a bad acceleration (the run blew up).
         sim_time: Simulated time, settling included [s].
         wall_time: Wall-clock time of the run [s].
@@ -107,6 +109,7 @@ class Trace:
     ee_xyz: np.ndarray
     foot_tangential: np.ndarray | None = None
     flagged: np.ndarray | None = None
+    limit_scale: np.ndarray | None = None
     unstable: bool = False
     sim_time: float = 0.0
     wall_time: float = 0.0

@@ -59,6 +59,7 @@ class Recorder:
             "com_xy": np.zeros((n_samples, 2)),
             "ee_xyz": np.zeros((n_samples, 3)),
             "flagged": np.zeros(n_samples, dtype=bool),
+            "limit_scale": np.ones(n_samples),
         }
         self.samples = 0
         self.snap_every = max(1, round(1.0 / (SNAPSHOT_HZ * timestep)))
@@ -131,6 +132,7 @@ class Recorder:
         a["detected_contact"][i] = bool(cmd.contact)
         a["adjusted"][i] = bool(cmd.adjusted)
         a["flagged"][i] = cmd.fault is not None
+        a["limit_scale"][i] = cmd.scale
 
     def trace(self, *, unstable: bool, sim_time: float, wall_time: float) -> Trace:
         """The samples taken, as a trace.
