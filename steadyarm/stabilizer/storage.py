@@ -47,6 +47,8 @@ class TorqueStorage:
         self._entries: tuple[StoredModel, ...] = ()
         # stored requests stacked for a one-product nearest search, published with the entries
         self._index: tuple[np.ndarray, tuple[OptimizedTorque, ...], np.ndarray] | None = None
+        # the same per stance (id of its contact set), for the 1 kHz lookup of one stance
+        self._by_stance: dict[int, tuple[np.ndarray, np.ndarray, tuple[OptimizedTorque, ...]]] = {}
 
     def put(self, entry: StoredModel) -> None:
         """Publish a new entry (one atomic reference swap each for entries and index)."""
@@ -56,8 +58,15 @@ class TorqueStorage:
         # a stance is its contact set (cached per stance, alive while stored): same rows
         stances = np.array([id(e.base_set.contact_set) for e in kept], dtype=np.uint64)
         index = (np.array([o.request for o in optima]), optima, stances) if optima else None
+        by_stance: dict[int, tuple[np.ndarray, np.ndarray, tuple[OptimizedTorque, ...]]] = {}
+        for key in dict.fromkeys(int(k) for k in stances):
+            mine = tuple(o for o, k in zip(optima, stances, strict=True) if int(k) == key)
+            requests = np.array([o.request for o in mine])
+            # |r - x|^2 = |r|^2 - 2 r.x + |x|^2: one product per lookup, |x|^2 is common
+            by_stance[key] = (requests, np.einsum("ij,ij->i", requests, requests), mine)
         self._entries = entries
         self._index = index
+        self._by_stance = by_stance
 
     def snapshot(self) -> tuple[StoredModel, ...]:
         """All entries, newest first: an immutable snapshot."""
@@ -88,15 +97,17 @@ class TorqueStorage:
                 if d < best_d:
                     best, best_d = opt, d
             return best
+        if base_set is not None:
+            found = self._by_stance.get(id(base_set.contact_set))
+            if found is None:
+                return None
+            requests, squares, optima = found
+            if len(optima) == 1:
+                return optima[0]
+            return optima[int((squares - 2.0 * (requests @ request)).argmin())]
         index = self._index
         if index is None:
             return None
-        requests, optima, stances = index
+        requests, optima, _ = index
         diff = requests - request
-        dist = np.einsum("ij,ij->i", diff, diff)
-        if base_set is not None:
-            same = stances == id(base_set.contact_set)
-            if not same.any():
-                return None
-            dist[~same] = np.inf
-        return optima[int(dist.argmin())]
+        return optima[int(np.einsum("ij,ij->i", diff, diff).argmin())]
