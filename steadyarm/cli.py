@@ -16,11 +16,19 @@ import numpy as np
 from steadyarm.commands.exit_codes import USAGE
 from steadyarm.commands.model import DEFAULT_STANCE, run_model
 from steadyarm.errors import ConfigError
-from steadyarm.params import KINDS, MIN_FORCE_MODELS, StanceParams
+from steadyarm.params import KINDS, LOAD_SHARINGS, MIN_FORCE_MODELS, StanceParams
 from steadyarm.realtime.config import check_endpoint
 from steadyarm.robot import DEFAULT_ROBOT
 
 STANCE_OPTIONS = ("friction", "min_normal_force", "friction_sides", "min_force_model")
+"""The stance options of ``model`` and ``serve-base`` (fields of ``StanceParams``)."""
+MODEL_STANCE_OPTIONS = (
+    *STANCE_OPTIONS,
+    "max_base_displacement",
+    "leg_joint_stiffness",
+    "leg_stiffness",
+    "load_sharing",
+)
 """The model command's options that are fields of :class:`~steadyarm.params.StanceParams`."""
 
 
@@ -81,8 +89,44 @@ def _model_parser(m: argparse.ArgumentParser) -> None:
     pose = m.add_mutually_exclusive_group()
     pose.add_argument("--q", help="configuration as a JSON list (Pinocchio order)")
     pose.add_argument("--pose", help="a named pose from the configuration")
+    m.add_argument(
+        "--max-base-displacement",
+        nargs=2,
+        type=float,
+        metavar=("M", "RAD"),
+        help="claim 2: largest base translation [m] and rotation [rad] (needs a stiffness)",
+    )
+    m.add_argument(
+        "--leg-joint-stiffness",
+        type=_joint_stiffness,
+        metavar="K",
+        help='leg joints\' stiffness [N m/rad]: a number, or JSON {"joint": number, ...}',
+    )
+    m.add_argument(
+        "--leg-stiffness",
+        nargs=3,
+        type=float,
+        metavar=("KX", "KY", "KZ"),
+        help="override: every leg's stiffness at its foot along world x, y, z [N/m]",
+    )
+    m.add_argument(
+        "--load-sharing",
+        choices=LOAD_SHARINGS,
+        help="how the feet share a load once a stiffness is known (default stiffness)",
+    )
     m.add_argument("--json", action="store_true", help="print the model as JSON")
     m.add_argument("--plot", help="write a PNG plot to this file")
+
+
+def _joint_stiffness(text: str) -> float | dict[str, float]:
+    """``--leg-joint-stiffness``: a number or a JSON object of numbers (checked later)."""
+    try:
+        value = json.loads(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"a number or a JSON object, got {text!r}") from e
+    if isinstance(value, dict | int | float) and not isinstance(value, bool):
+        return value
+    raise argparse.ArgumentTypeError(f"a number or a JSON object, got {text!r}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -103,10 +147,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     return simulation.run_demo(args.report, robots, faults=not args.no_faults)
 
 
-def _stance(args: argparse.Namespace) -> StanceParams | int:
+def _stance(
+    args: argparse.Namespace, options: Sequence[str] = STANCE_OPTIONS
+) -> StanceParams | int:
     """The stance options as :class:`StanceParams`, or the usage exit code."""
+    values = {name: getattr(args, name) for name in options}
+    for name in ("max_base_displacement", "leg_stiffness"):
+        if values.get(name) is not None:
+            values[name] = tuple(values[name])
     try:
-        return StanceParams(**{name: getattr(args, name) for name in STANCE_OPTIONS})
+        return StanceParams(**values)
     except ConfigError as e:
         return _usage_error(
             f"--{e.field.replace('_', '-')}", f"got {e.value!r}; expected {e.expected}"
@@ -134,7 +184,7 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 def _model(args: argparse.Namespace) -> int:
-    stance = _stance(args)
+    stance = _stance(args, MODEL_STANCE_OPTIONS)
     if isinstance(stance, int):
         return stance
     q = None

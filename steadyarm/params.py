@@ -23,6 +23,7 @@ from typing import Any
 from steadyarm.errors import ConfigError
 from steadyarm.kernels import BACKENDS
 from steadyarm.limiter.observers.contact_detector import ContactThresholds
+from steadyarm.robot.config import joint_stiffness
 from steadyarm.validation import (
     boolean,
     check_keys,
@@ -36,6 +37,7 @@ from steadyarm.validation import (
 )
 
 MIN_FORCE_MODELS = ("exact", "reserved")
+LOAD_SHARINGS = ("stiffness", "best")
 PROJECTIONS = ("task", "euclidean")
 KINDS = ("polytope", "ellipsoid")
 OPTIMIZERS = ("exact", "sqp")
@@ -59,9 +61,19 @@ class StanceParams:
         foot_tolerance: Foot movement relative to the other feet below which the stance's
             contact set is reused [m], >= 0.
         max_base_displacement: Claim 2's metric: largest base translation [m] and rotation
-            [rad] per world axis an external wrench may cause; None for none.
-        leg_stiffness: Leg stiffness at each foot along world x, y, z [N/m]; None: the robot
-            config's. Needed for ``max_base_displacement``.
+            [rad] per world axis an external wrench may cause; None: the robot config's (none
+            when it has none). Needs a stiffness (``leg_joint_stiffness`` or ``leg_stiffness``).
+        leg_joint_stiffness: Stiffness of the leg joints (their position gains), one number
+            for every leg joint or a mapping from leg joint name to number [N m/rad]; the
+            stance compliance follows from it and the leg Jacobians at the pose
+            (:mod:`steadyarm.stabilizer.stance_compliance`). None: the robot config's.
+        leg_stiffness: Explicit override: the stiffness of every leg at its foot along world
+            x, y, z [N/m], in place of the one derived from ``leg_joint_stiffness``; None: the
+            robot config's.
+        load_sharing: How the feet share an external load once a stiffness is known:
+            ``"stiffness"`` (each foot's force as the springs share it must stay in its
+            pyramid with ``min_normal_force``) or ``"best"`` (any sharing the feet can reach,
+            the rigid quasi-static set). None: ``"stiffness"`` when a stiffness is known.
     """
 
     friction: float
@@ -71,6 +83,8 @@ class StanceParams:
     foot_tolerance: float = 1e-3
     max_base_displacement: tuple[float, float] | None = None
     leg_stiffness: tuple[float, float, float] | None = None
+    leg_joint_stiffness: float | Mapping[str, float] | None = None
+    load_sharing: str | None = None
 
     def __post_init__(self) -> None:
         """Check every field.
@@ -95,11 +109,22 @@ class StanceParams:
         if self.max_base_displacement is not None:
             d = vector("max_base_displacement", self.max_base_displacement, 2, positive=True)
             _set(self, "max_base_displacement", d)
+        if self.leg_joint_stiffness is not None:
+            _set(self, "leg_joint_stiffness", joint_stiffness(self.leg_joint_stiffness))
+        if self.load_sharing is not None:
+            choice("load_sharing", self.load_sharing, LOAD_SHARINGS)
 
     @classmethod
     def from_mapping(cls, raw: Any, where: str = "") -> StanceParams:
         """Read from a YAML mapping (keys = field names); errors name ``where.field``."""
         return _from_mapping(cls, raw, where)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # MappingProxyType does not pickle; the real-time runner sends params to its process
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        if isinstance(self.leg_joint_stiffness, Mapping):
+            values["leg_joint_stiffness"] = dict(self.leg_joint_stiffness)
+        return (_rebuild, (type(self), values))
 
 
 @dataclass(frozen=True)
@@ -185,7 +210,7 @@ class LimiterParams:
         return (_rebuild, (type(self), values))
 
 
-def _rebuild(cls: type[LimiterParams], values: dict[str, Any]) -> LimiterParams:
+def _rebuild(cls: Any, values: dict[str, Any]) -> Any:
     return cls(**values)
 
 

@@ -10,10 +10,11 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 from steadyarm.errors import ConfigError
-from steadyarm.validation import check_keys, finite_float, vector3
+from steadyarm.validation import check_keys, finite_float, vector, vector3
 from steadyarm.yaml_file import read_yaml
 
 TOP_LEVEL_KEYS = (
@@ -25,6 +26,8 @@ TOP_LEVEL_KEYS = (
     "poses",
     "default_pose",
     "leg_stiffness",
+    "leg_joint_stiffness",
+    "max_base_displacement",
     "anchors",
 )
 FOOT_KEYS = ("frame", "frame_type", "offset", "radius")
@@ -94,8 +97,13 @@ class RobotConfig:
         locked_joints: Joints fixed at a value [rad or m] (removed from the model).
         poses: Named configurations.
         default_pose: Name of the pose used when none is given.
-        leg_stiffness: Stiffness of each leg at its foot along world x, y, z [N/m], for the
-            base-displacement metric (claim 2); None when unknown.
+        leg_stiffness: Explicit override: stiffness of each leg at its foot along world x, y, z
+            [N/m], for the base-displacement metric (claim 2); None when unknown.
+        leg_joint_stiffness: Stiffness of the leg joints (their position gains), one number for
+            all or one per leg joint name [N m/rad]; the stance compliance is derived from it
+            (:mod:`steadyarm.stabilizer.stance_compliance`). None when unknown.
+        max_base_displacement: Claim 2's metric for this robot: largest base translation [m]
+            and rotation [rad] an external wrench may cause; None for none.
 
     The YAML key ``anchors`` is read and ignored: it holds YAML anchors for merge keys
     (``<<: *legs``) elsewhere in the file.
@@ -109,6 +117,8 @@ class RobotConfig:
     poses: Mapping[str, PoseConfig] = field(default_factory=dict)
     default_pose: str | None = None
     leg_stiffness: tuple[float, float, float] | None = None
+    leg_joint_stiffness: float | Mapping[str, float] | None = None
+    max_base_displacement: tuple[float, float] | None = None
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> RobotConfig:
@@ -176,8 +186,18 @@ class RobotConfig:
             if stiffness_raw is None
             else vector3("leg_stiffness", stiffness_raw, positive=True)
         )
+        joint_raw = data.get("leg_joint_stiffness")
+        joints = None if joint_raw is None else joint_stiffness(joint_raw)
+        displacement_raw = data.get("max_base_displacement")
+        displacement = (
+            None
+            if displacement_raw is None
+            else vector("max_base_displacement", displacement_raw, 2, positive=True)
+        )
         return cls(
             leg_stiffness=stiffness,
+            leg_joint_stiffness=joints,
+            max_base_displacement=displacement,  # type: ignore[arg-type]
             feet=feet,
             arm_joints=tuple(arm),
             end_effector=ee,
@@ -186,6 +206,27 @@ class RobotConfig:
             poses=poses,
             default_pose=default_pose,
         )
+
+
+def joint_stiffness(value: Any, where: str = "leg_joint_stiffness") -> float | Mapping[str, float]:
+    """A leg joint stiffness [N m/rad]: one number > 0, or a read-only mapping name -> number.
+
+    The names are checked against the robot's leg joints when a model is built.
+
+    Raises:
+        ConfigError: Not a positive finite number, or a mapping with a non-string key or a bad
+            value (the message names ``where.joint``).
+    """
+    if isinstance(value, Mapping):
+        if not value:
+            raise ConfigError(where, value, "a number or a non-empty mapping joint -> [N m/rad]")
+        out: dict[str, float] = {}
+        for k, v in value.items():
+            if not isinstance(k, str):
+                raise ConfigError(where, k, "leg joint names as keys")
+            out[k] = finite_float(f"{where}.{k}", v, positive=True)
+        return MappingProxyType(out)
+    return finite_float(where, value, positive=True)
 
 
 def _foot(where: str, raw: Any) -> FootConfig:

@@ -316,7 +316,8 @@ class Runner:
         )
         notes: list[str] = []
         wall0 = time.perf_counter()
-        with PhysicsStep(scene, self._q0) as physics, self._progress_bar(n_steps) as bar:
+        gains = sc.stance_gains  # the simulated legs (the controller is told its own)
+        with PhysicsStep(scene, self._q0, gains) as physics, self._progress_bar(n_steps) as bar:
             for k in range(n_steps):
                 t_task = (k - n_settle) * dt
                 if k == n_settle:

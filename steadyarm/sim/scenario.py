@@ -19,6 +19,12 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
     duration: 4.0                    # simulated time [s], settling included
     settle_time: 0.5                 # arm holds its start pose first; metrics start after [s]
     seed: 0                          # randomness (sensor noise, ...), passed to the tasks
+    max_base_displacement: [0.02, 0.087]  # claim 2: base translation [m], rotation [rad]
+    leg_joint_stiffness: 500         # the leg joints' gains the controller is told [N m/rad]
+                                     # (or {joint: value}); leg_stiffness: [kx, ky, kz] [N/m]
+                                     # overrides per foot; load_sharing: stiffness | best
+    stance_gains: menagerie          # the simulated legs: stiff (default) | menagerie |
+                                     # {leg_kp: 500, leg_kv: 40, arm_kp: 200, arm_kv: 5}
     limiter:                         # or just `limiter: on` / `limiter: off`
       enabled: true
       limit_fraction: 0.85           # share of the quasi-static limit the arm may use [-]
@@ -35,7 +41,8 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
       - {kind: friction, true_friction: 0.4}                     # MuJoCo's floor [-]
       - {kind: payload, mass: 2.0}                               # unknown mass at the hand [kg]
 
-``friction``, ``min_normal_force`` and ``limiter.friction_sides`` are read into
+``friction``, ``min_normal_force``, the :data:`STANCE_KEYS` and ``limiter.friction_sides`` are
+read into
 :attr:`Scenario.stance` (a :class:`~steadyarm.params.StanceParams`), the other limiter keys into
 :attr:`Scenario.limiter` (a :class:`~steadyarm.params.LimiterParams`): the controller is built
 from exactly those two.
@@ -59,6 +66,7 @@ from steadyarm.errors import ConfigError
 from steadyarm.params import LimiterParams, StanceParams
 from steadyarm.sim.faults import FAULT_KINDS as FAULT_KINDS  # the schema's fault kinds
 from steadyarm.sim.faults import Fault, parse_faults
+from steadyarm.sim.stance import StanceGains, stance_gains
 from steadyarm.validation import (
     check_keys,
     finite_float,
@@ -92,7 +100,14 @@ TOP_LEVEL_KEYS = (
     "rates",
     "impedance",
     "faults",
+    "max_base_displacement",
+    "leg_joint_stiffness",
+    "leg_stiffness",
+    "load_sharing",
+    "stance_gains",
 )
+STANCE_KEYS = ("max_base_displacement", "leg_joint_stiffness", "leg_stiffness", "load_sharing")
+"""Top-level keys read into :attr:`Scenario.stance` beside ``friction`` and ``min_normal_force``."""
 LIMITER_KEYS = ("enabled", "limit_fraction", "projection", "observer", "friction_sides")
 """Keys of the ``limiter`` block; ``friction_sides`` goes to the stance."""
 RATE_KEYS = ("physics_hz", "arm_hz", "base_hz")
@@ -258,6 +273,9 @@ class Scenario:
         impedance: Torque instructor gains.
         faults: Injected faults (:mod:`steadyarm.sim.faults`), each kind at most once.
         source: File the scenario was read from, or None.
+        stance_gains: The simulated legs' PD gains (YAML ``stance_gains``: a preset name,
+            ``stiff`` or ``menagerie``, or ``{leg_kp, leg_kv, arm_kp, arm_kv}``); what the
+            simulation does, not what the controller is told (``leg_joint_stiffness``).
     """
 
     name: str
@@ -273,6 +291,7 @@ class Scenario:
     impedance: ImpedanceSpec = field(default_factory=ImpedanceSpec)
     faults: tuple[Fault, ...] = ()
     source: Path | None = None
+    stance_gains: StanceGains = field(default_factory=StanceGains)
 
     @property
     def friction(self) -> float:
@@ -361,6 +380,7 @@ def scenario_from_dict(
         impedance=_impedance(raw.get("impedance", {})),
         faults=parse_faults(raw.get("faults", [])),
         source=source,
+        stance_gains=stance_gains(raw.get("stance_gains", "stiff")),
     )
 
 
@@ -446,6 +466,10 @@ def _stance(raw: Mapping[str, Any], limiter_raw: Any) -> StanceParams:
     block = _limiter_block(limiter_raw)
     if "friction_sides" in block:
         values["friction_sides"] = block["friction_sides"]
+    for key in STANCE_KEYS:
+        if key in raw:
+            value = raw[key]
+            values[key] = tuple(value) if isinstance(value, list) else value
     try:
         return StanceParams(**values)
     except ConfigError as e:

@@ -5,10 +5,11 @@ joint PD about the standing pose plus the torques that hold the standing pose in
 The other non-leg joints (a gripper) are held by a PD plus gravity compensation; the arm too,
 unless another controller drives it (``hold_arm=False``).
 
-Gains (``NOTES.md``): legs kp 5000 N m/rad, kv 150 N m s/rad with 0.05 kg m^2 armature
-(:class:`~steadyarm.sim.scene.SceneOptions`). With these the base fails within a few percent of
-the quasi-static limit; the Menagerie's kp 500 legs give way long before (the legs, not the
-contacts, fail).
+Gains (``NOTES.md``): by default legs kp 5000 N m/rad, kv 150 N m s/rad with 0.05 kg m^2
+armature (:class:`~steadyarm.sim.scene.SceneOptions`). With these the base fails within a few
+percent of the quasi-static limit; the Menagerie's kp 500 legs give way long before (the legs,
+not the contacts, fail). Both are presets (:data:`STANCE_GAIN_PRESETS`), chosen per scenario
+(YAML ``stance_gains``, :func:`stance_gains`).
 
 The damping is not computed as a torque: the controller adds ``kv`` to MuJoCo's joint damping
 (``model.dof_damping``) of the joints it holds, which the ``implicitfast`` integrator treats
@@ -19,7 +20,11 @@ its position actuators' ``kv``.
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -49,6 +54,55 @@ class StanceGains:
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
                 raise ConfigError(name, value, "a finite gain >= 0")
+
+
+STANCE_GAIN_PRESETS: Mapping[str, StanceGains] = MappingProxyType(
+    {
+        "stiff": StanceGains(),
+        "menagerie": StanceGains(leg_kp=500.0, leg_kv=40.0),
+    }
+)
+"""Named stance gains: ``stiff`` (the default, kp 5000 / kv 150 on the legs) and ``menagerie``
+(the stock MuJoCo Menagerie Spot position actuators, kp 500 / kv 40)."""
+
+GAIN_KEYS = ("preset", "leg_kp", "leg_kv", "arm_kp", "arm_kv")
+
+
+def stance_gains(raw: Any, where: str = "stance_gains") -> StanceGains:
+    """Stance gains from a preset name or a mapping (YAML ``stance_gains``).
+
+    ``menagerie``, ``{leg_kp: 500, leg_kv: 40}`` and ``{preset: menagerie, arm_kp: 300}`` are
+    all accepted; the fields not given keep the preset's (``stiff`` unless named).
+
+    Raises:
+        ConfigError: An unknown preset or key, or a gain that is not finite and >= 0 (the
+            message names ``where.key``).
+    """
+    if isinstance(raw, StanceGains):
+        return raw
+    if isinstance(raw, str):
+        raw = {"preset": raw}
+    if not isinstance(raw, Mapping):
+        raise ConfigError(where, raw, f"a preset ({', '.join(STANCE_GAIN_PRESETS)}) or a mapping")
+    unknown = sorted(set(raw) - set(GAIN_KEYS))
+    if unknown:
+        raise ConfigError(
+            f"{where}.{unknown[0]}", raw[unknown[0]], f"one of {', '.join(GAIN_KEYS)}"
+        )
+    preset = raw.get("preset", "stiff")
+    if preset not in STANCE_GAIN_PRESETS:
+        raise ConfigError(f"{where}.preset", preset, f"one of {', '.join(STANCE_GAIN_PRESETS)}")
+    values = {}
+    for key in GAIN_KEYS[1:]:
+        if key in raw:
+            v = raw[key]
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise ConfigError(f"{where}.{key}", v, "a finite gain >= 0")
+            values[key] = float(v)
+    try:
+        return dataclasses.replace(STANCE_GAIN_PRESETS[preset], **values)
+    except ConfigError as e:
+        raise ConfigError(f"{where}.{e.field}", e.value, e.expected) from e
 
 
 class StanceController:

@@ -25,6 +25,12 @@ from steadyarm.params import StanceParams, stance_params
 from steadyarm.robot.robot import Robot, RobotState
 from steadyarm.spatial import GRAVITY, gravity_wrench, shift_matrix
 from steadyarm.stabilizer.contact_wrench_set import MAX_EXACT_FEET, ContactWrenchSet
+from steadyarm.stabilizer.stance_compliance import (
+    LegJointStiffness,
+    StanceCompliance,
+    compliance_from_feet,
+    compliance_from_joints,
+)
 
 FEASIBILITY_TOL = 1e-9
 """The unloaded robot counts as balanced when every row's slack is above -this [N]."""
@@ -73,13 +79,17 @@ class AllowableBaseWrenchSet:
             :math:`w_o` about the reference is allowable iff :math:`-R w_o \le` offset, with
             ``R = rows`` (the contact rows, then the displacement rows if any).
         rows: Rows acting on the contact wrench about ``reference``, shape (m, 6): the contact
-            set's facets, then the base-displacement rows of claim 2.
+            set's facets (``len(contact_set.h)`` of them), then, with a stiffness known, each
+            foot's pyramid and minimum normal force on the force the stance shares to it
+            (``load_sharing="stiffness"``), then the base-displacement rows of claim 2.
         row_offsets: Their stance-only offsets, shape (m,) [N].
-        gravity_weight: Per row, 1 where the gravity wrench enters the offset (contact rows: the
-            feet carry the weight) and 0 for the displacement rows (the weight's deflection is
-            the reference the displacement is measured from), shape (m,).
+        gravity_weight: Per row, 1 where the gravity wrench enters the offset (contact and
+            shared-load rows: the feet carry the weight) and 0 for the displacement rows (the
+            weight's deflection is the reference the displacement is measured from), (m,).
         base_stiffness: 6x6 stiffness of the base on its legs about ``reference`` [N/m, N m/rad]
-            when a leg stiffness is configured, else None.
+            (gravity's tilt share included) when a leg stiffness is known, else None.
+        compliance: The stance compliance it came from (the feet's stiffness, how they share
+            a load), else None.
         friction: Coulomb coefficient [-].
         min_normal_force: Preload every foot keeps [N].
     """
@@ -99,6 +109,7 @@ class AllowableBaseWrenchSet:
     row_offsets: np.ndarray
     gravity_weight: np.ndarray
     base_stiffness: np.ndarray | None = None
+    compliance: StanceCompliance | None = None
 
     def margin(self, wrench: np.ndarray) -> float:
         """Largest row violation for an external wrench about the CoM (<= 0 allowable) [N]."""
@@ -179,16 +190,39 @@ class BaseEvaluator:
                 stance.min_force_model,
                 f"'reserved' for more than {MAX_EXACT_FEET} feet (got {len(robot.feet)})",
             )
-        stiffness = stance.leg_stiffness or robot.config.leg_stiffness
-        self.leg_stiffness = None if stiffness is None else np.array(stiffness, dtype=float)
-        self.max_base_displacement = stance.max_base_displacement
-        if self.max_base_displacement is not None and self.leg_stiffness is None:
+        config = robot.config
+        self.leg_stiffness: np.ndarray | None = None
+        self.leg_joint_stiffness: LegJointStiffness | None = None
+        # the Python API's fields first, then the robot config's; an explicit per-foot
+        # stiffness overrides the joints' from the same source
+        for per_foot, joints, where in (
+            (stance.leg_stiffness, stance.leg_joint_stiffness, "leg_joint_stiffness"),
+            (config.leg_stiffness, config.leg_joint_stiffness, "config.leg_joint_stiffness"),
+        ):
+            if per_foot is not None:
+                self.leg_stiffness = np.array(per_foot, dtype=float)
+                break
+            if joints is not None:
+                self.leg_joint_stiffness = LegJointStiffness.resolve(robot, joints, where)
+                break
+        self.max_base_displacement = stance.max_base_displacement or config.max_base_displacement
+        self.has_stiffness = self.leg_stiffness is not None or self.leg_joint_stiffness is not None
+        if self.max_base_displacement is not None and not self.has_stiffness:
             raise ConfigError(
-                "leg_stiffness", None, "a leg stiffness [N/m] when max_base_displacement is set"
+                "leg_joint_stiffness",
+                None,
+                "a leg joint stiffness [N m/rad] (or a per-foot leg_stiffness [N/m]) when "
+                "max_base_displacement is set",
             )
+        sharing = stance.load_sharing or ("stiffness" if self.has_stiffness else "best")
+        if sharing == "stiffness" and not self.has_stiffness:
+            raise ConfigError(
+                "load_sharing", sharing, "'best' unless a leg (joint) stiffness is given"
+            )
+        self.load_sharing = sharing
         self._cache: list[ContactWrenchSet] = []
         self._cache_size = cache_size
-        self._unit_weights: tuple[ContactWrenchSet, np.ndarray] | None = None
+        self._stances: list[_StanceRows] = []
         self.contact_set_builds = 0
 
     def contact_set_for(self, relative_points: np.ndarray) -> ContactWrenchSet:
@@ -208,39 +242,117 @@ class BaseEvaluator:
         del self._cache[self._cache_size :]
         return built
 
-    def _rows(
-        self, contact: ContactWrenchSet, rel: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
-        """Contact rows plus claim 2's displacement rows, acting on the contact wrench about o.
+    def _stance_rows(
+        self, contact: ContactWrenchSet, state: RobotState, o: np.ndarray
+    ) -> _StanceRows:
+        """The rows of this stance: built once per contact set, with the pose it was set at."""
+        for cached in self._stances:
+            if cached.contact is contact:
+                return cached
+        built = self._build_rows(contact, state, o)
+        self._stances.insert(0, built)
+        del self._stances[self._cache_size :]
+        return built
 
-        The displacement under an external wrench is delta = K^-1 w_ext = -K^-1 (w_c + w_grav):
-        bounding +-delta_k gives rows -+e_k K^-1 on w_c whose offsets on the end-effector wrench
-        are the limits themselves (gravity weight 0).
+    def _build_rows(
+        self, contact: ContactWrenchSet, state: RobotState, o: np.ndarray
+    ) -> _StanceRows:
+        r"""Contact rows, then the feet as the stance shares the load, then claim 2's rows.
+
+        All act on the contact wrench :math:`w_c` about o, :math:`w_c = -(w_{ext} + w_{grav})`.
+
+        - Shared load: foot i carries :math:`f_i = f_{i0} + S_i (w_c - w_{c0})` with
+          :math:`S = K_c \Phi^\top K^{-1}` (the stance compliance) and :math:`f_{i0}` the
+          weight shared as vertical forces of least norm when the stance was set (what a stand
+          controller with gravity feed-forward holds, the simulation's among them); every
+          row of its pyramid and its minimum normal force is linear in :math:`w_c`, with
+          gravity weight 1 (the centre of gravity's later moves are a load like any other).
+          With ``max_base_displacement`` set, its translation is also how far a foot may slip
+          before the base counts as moved: a foot that reaches its friction limit slides and
+          sheds force to the others, :math:`d\,u^\top K^{slip}_i u` along each pyramid face's
+          horizontal direction :math:`u` (:meth:`StanceCompliance.slip_stiffness`), so its
+          face rows are relaxed by that much. The rigid rows still bound the whole stance.
+        - Displacement: :math:`\delta = K^{-1} w_{ext} = -K^{-1} (w_c + w_{grav})`: bounding
+          :math:`\pm\delta_k` gives rows :math:`\mp e_k K^{-1}` on :math:`w_c` whose offsets
+          on the end-effector wrench are the limits themselves (gravity weight 0: the weight's
+          deflection is the reference the displacement is measured from).
         """
         H, h = contact.H, contact.h
-        if self.leg_stiffness is None:
-            # the same weights object for the same stance: the 1 kHz side keeps it warm
-            if self._unit_weights is None or self._unit_weights[0] is not contact:
-                self._unit_weights = (contact, _ro(np.ones(len(h))))
-            return H, h, self._unit_weights[1], None
-        K = np.zeros((6, 6))
-        k = np.diag(self.leg_stiffness)
-        for r in rel:
-            Phi = np.vstack([np.eye(3), shift_matrix(r)[3:, :3]])  # force at r -> wrench about o
-            K += Phi @ k @ Phi.T
-        if self.max_base_displacement is None:
-            return H, h, np.ones(len(h)), _ro(K)
-        d, rot = self.max_base_displacement
-        C = np.linalg.inv(K)
-        D = np.vstack([-C, C])
-        limits = np.concatenate([np.full(3, d), np.full(3, rot), np.full(3, d), np.full(3, rot)])
-        norms = np.linalg.norm(D, axis=1)
-        rows = np.vstack([H, D / norms[:, None]])
-        offsets = np.concatenate([h, limits / norms])
-        weight = np.concatenate([np.ones(len(h)), np.zeros(len(limits))])
-        for a in (rows, offsets, weight):
-            a.setflags(write=False)
-        return rows, offsets, weight, _ro(K)
+        compliance = self._compliance(state, o)
+        rows_list, offsets_list = [H], [h]
+        weights = [np.ones(len(h))]
+        if compliance is not None and self.load_sharing == "stiffness":
+            R, c = self._shared_rows(compliance, state, o)
+            rows_list.append(R)
+            offsets_list.append(c)
+            weights.append(np.ones(len(c)))
+        if compliance is not None and self.max_base_displacement is not None:
+            d, rot = self.max_base_displacement
+            C = np.linalg.inv(compliance.base_stiffness)
+            D = np.vstack([-C, C])
+            limits = np.concatenate([np.full(3, d), np.full(3, rot)] * 2)
+            norms = np.linalg.norm(D, axis=1)
+            rows_list.append(D / norms[:, None])
+            offsets_list.append(limits / norms)
+            weights.append(np.zeros(len(limits)))
+        rows = np.vstack(rows_list)
+        offsets = np.concatenate(offsets_list)
+        weight = np.concatenate(weights)
+        K = None if compliance is None else compliance.base_stiffness
+        return _StanceRows(contact, _ro(rows), _ro(offsets), _ro(weight), K, compliance)
+
+    def _compliance(self, state: RobotState, o: np.ndarray) -> StanceCompliance | None:
+        if self.leg_joint_stiffness is not None:
+            return compliance_from_joints(
+                self.robot, state.q, self.leg_joint_stiffness, o, state.mass, state.com
+            )
+        if self.leg_stiffness is not None:
+            feet = state.foot_points.copy()
+            feet[:, 2] = o[2]
+            return compliance_from_feet(feet, o, self.leg_stiffness, state.mass, state.com)
+        return None
+
+    def _shared_rows(
+        self, compliance: StanceCompliance, state: RobotState, o: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Rows ``R w_c <= c`` keeping every foot's shared force in its pyramid and >= f_min."""
+        n = compliance.n_feet
+        S = (
+            compliance.foot_stiffness
+            @ compliance.grasp.T
+            @ np.linalg.inv(compliance.base_stiffness)
+        )
+        f0 = least_norm_weight_sharing(state.foot_points, state.com, state.mass)  # (n, 3)
+        w_c0 = -gravity_wrench(state.mass, state.com, o)
+        k, mu, f_min = self.friction_sides, self.friction, self.min_normal_force
+        angles = (2.0 * np.arange(k) + 1.0) * np.pi / k  # face normals between the edges
+        apothem = mu * np.cos(np.pi / k)
+        faces = np.column_stack([np.cos(angles), np.sin(angles), np.full(k, -apothem)])
+        a = np.vstack([faces, [0.0, 0.0, -1.0]])  # (k + 1, 3): a f <= c
+        c = np.zeros(k + 1)
+        c[-1] = -f_min
+        if self.min_force_model == "reserved":
+            c[:k] = -apothem * f_min  # the preload f_min z carries no friction
+        slip = 0.0 if self.max_base_displacement is None else self.max_base_displacement[0]
+        u = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(k)])
+        rows, offsets = [], []
+        for i in range(n):
+            Si = S[3 * i : 3 * i + 3]
+            relax = np.zeros(k + 1)
+            if slip > 0.0:
+                # the foot may slip alone or with any one other: the least it then sheds
+                shed = [
+                    np.einsum("ij,jk,ik->i", u, compliance.slip_stiffness(i, pair), u)
+                    for pair in [(), *((j,) for j in range(n) if j != i)]
+                ]
+                relax[:k] = slip * np.maximum(np.min(shed, axis=0), 0.0)
+            # a (f0 + S (w_c - w_c0)) <= c
+            rows.append(a @ Si)
+            offsets.append(c + relax - a @ f0[i] + a @ Si @ w_c0)
+        R = np.vstack(rows)
+        off = np.concatenate(offsets)
+        norms = np.linalg.norm(R, axis=1)
+        return R / norms[:, None], off / norms
 
     def evaluate(self, state: RobotState) -> AllowableBaseWrenchSet:
         """The allowable base wrench set at ``state``.
@@ -255,7 +367,8 @@ class BaseEvaluator:
         m, c = state.mass, state.com
         gravity_force = m * GRAVITY
         w_grav = gravity_wrench(m, c, o)
-        rows, row_offsets, weight, K = self._rows(contact, feet - o)
+        stance = self._stance_rows(contact, state, o)
+        rows, row_offsets, weight = stance.rows, stance.row_offsets, stance.weight
         # the contact wrench about o is -(w_ext + w_grav); contact rows: H w <= h_c
         h = row_offsets + weight * (rows @ w_grav)
         A = -rows @ shift_matrix(c - o)
@@ -275,7 +388,8 @@ class BaseEvaluator:
             rows=rows,
             row_offsets=row_offsets,
             gravity_weight=weight,
-            base_stiffness=K,
+            base_stiffness=stance.base_stiffness,
+            compliance=stance.compliance,
         )
         worst = float(np.min(h))
         if worst < -FEASIBILITY_TOL:
@@ -302,6 +416,32 @@ class BaseEvaluator:
                 details=details,
             )
         return base
+
+
+@dataclass(frozen=True)
+class _StanceRows:
+    """One stance's rows (see :meth:`BaseEvaluator._build_rows`), kept with its contact set."""
+
+    contact: ContactWrenchSet
+    rows: np.ndarray
+    row_offsets: np.ndarray
+    weight: np.ndarray
+    base_stiffness: np.ndarray | None
+    compliance: StanceCompliance | None
+
+
+def least_norm_weight_sharing(foot_points: np.ndarray, com: np.ndarray, mass: float) -> np.ndarray:
+    """The ground's forces that hold the weight as vertical forces of least norm [N], (n, 3).
+
+    The three static equations vertical forces can meet (total weight, moments about x and y
+    at the centre of gravity), solved in the least-norm sense: the sharing the simulation's
+    stand controller feeds forward (:func:`steadyarm.sim.stance.stance_feedforward`).
+    """
+    p = foot_points - com
+    A = np.vstack([np.ones(len(p)), p[:, 1], -p[:, 0]])
+    f = np.zeros((len(p), 3))
+    f[:, 2] = np.linalg.pinv(A) @ np.array([mass * -GRAVITY[2], 0.0, 0.0])
+    return f
 
 
 def _ro(a: np.ndarray) -> np.ndarray:

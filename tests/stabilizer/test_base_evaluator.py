@@ -195,7 +195,11 @@ def test_displacement_metric_bounds_a_low_push_by_translation(tmp_path: Path) ->
 
 
 def test_displacement_metric_bounds_a_high_push_by_rotation(tmp_path: Path) -> None:
-    """Claim 2: a push at height h pitches the base F h / (4 k a^2): limit 4 k a^2 rot / h."""
+    """Claim 2: a push at height h pitches the base F h / (4 k a^2 - m g z_c).
+
+    The legs' tilt stiffness 4 k a^2 less gravity's m g z_c (the centre of gravity z_c above the
+    feet moves with the tilt): the limit is (4 k a^2 - m g z_c) rot / h.
+    """
     k, a, h, rot = 2.0e4, 0.4, 0.8, 0.002
     robot = box_robot(tmp_path, a, 0.3, h)
     model = torque_limit_model(
@@ -206,7 +210,8 @@ def test_displacement_metric_bounds_a_high_push_by_rotation(tmp_path: Path) -> N
         max_base_displacement=(1.0, rot),
         leg_stiffness=(k, k, k),
     )
-    expected = 4 * k * a**2 * rot / h
+    z_c = robot.evaluate(standing_q(robot)).com[2]
+    expected = (4 * k * a**2 - robot.mass * G * z_c) * rot / h
     assert expected < robot.mass * G * a / h  # the metric binds before tipping
     assert model.max_ee_force(np.array([1.0, 0.0, 0.0])) == pytest.approx(expected, rel=1e-6)
     delta = model.base_set.displacement(
@@ -228,3 +233,131 @@ def test_displacement_metric_needs_a_stiffness() -> None:
             min_normal_force=0.0,
             max_base_displacement=(0.01, 0.01),
         )
+
+
+def _spot_with(tmp_path: Path, **extra: object):  # type: ignore[no-untyped-def]
+    """spot-arm loaded from its shipped files with ``extra`` keys added to its YAML."""
+    import yaml
+
+    from steadyarm.robot import load_robot
+    from steadyarm.robot.builtin import builtin_paths
+
+    description, config = builtin_paths("spot-arm")
+    raw = yaml.safe_load(config.read_text())
+    raw.update(extra)
+    path = tmp_path / "spot.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return load_robot(description, path)
+
+
+def test_compliance_from_yaml_api_cli_and_scenario_is_one_model(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """leg_joint_stiffness + max_base_displacement: robot YAML, API, CLI, scenario agree."""
+    import json
+
+    from steadyarm.cli import main
+    from steadyarm.robot import load_robot
+    from steadyarm.sim.scenario import scenario_from_dict
+
+    k, bound = 500.0, (0.02, 0.087)
+    spot = load_robot("spot-arm")
+    q = spot.pose("reach")
+    api = torque_limit_model(
+        spot, q, friction=0.6, min_normal_force=15.0,
+        leg_joint_stiffness=k, max_base_displacement=bound,
+    )  # fmt: skip
+    yaml_robot = _spot_with(tmp_path, leg_joint_stiffness=k, max_base_displacement=list(bound))
+    from_yaml = torque_limit_model(yaml_robot, q, friction=0.6, min_normal_force=15.0)
+    scenario = scenario_from_dict(
+        {
+            "name": "s", "robot": "spot-arm", "task": {"kind": "push-wall"},
+            "leg_joint_stiffness": k, "max_base_displacement": list(bound),
+        }
+    )  # fmt: skip
+    from_scenario = torque_limit_model(spot, q, scenario.stance)
+    assert main(
+        ["model", "--pose", "reach", "--json", "--leg-joint-stiffness", "500",
+         "--max-base-displacement", "0.02", "0.087"]
+    ) == 0  # fmt: skip
+    cli = json.loads(capsys.readouterr().out)
+    rigid = torque_limit_model(spot, q, friction=0.6, min_normal_force=15.0)
+    assert api.base_set.rows.shape[0] > rigid.base_set.rows.shape[0]
+    for other in (from_yaml, from_scenario):
+        assert np.allclose(other.base_set.A, api.base_set.A)
+        assert np.allclose(other.base_set.b, api.base_set.b)
+    assert np.allclose(np.array(cli["base_wrench_set"]["A"]), api.base_set.A)
+    assert np.allclose(np.array(cli["base_wrench_set"]["b"]), api.base_set.b)
+
+
+def test_api_stiffness_wins_over_the_robot_config(tmp_path: Path) -> None:
+    """The Python API's fields override the YAML's; a per-foot leg_stiffness overrides joints."""
+    spot = _spot_with(tmp_path, leg_joint_stiffness=5000.0, max_base_displacement=[0.02, 0.087])
+    q = spot.pose("reach")
+    soft = BaseEvaluator(spot, friction=0.6, min_normal_force=15.0, leg_joint_stiffness=500.0)
+    stiff = BaseEvaluator(spot, friction=0.6, min_normal_force=15.0)
+    per_foot = BaseEvaluator(
+        spot, friction=0.6, min_normal_force=15.0, leg_stiffness=(1e4, 1e4, 2e4)
+    )
+    K_soft = soft.evaluate(spot.evaluate(q)).base_stiffness
+    K_stiff = stiff.evaluate(spot.evaluate(q)).base_stiffness
+    assert K_soft is not None and K_stiff is not None
+    assert K_stiff[2, 2] == pytest.approx(10 * K_soft[2, 2], rel=1e-9)
+    base = per_foot.evaluate(spot.evaluate(q))
+    assert base.compliance is not None and base.compliance.source == "leg_stiffness"
+
+
+@pytest.mark.parametrize(
+    ("fields", "field"),
+    [
+        ({"leg_joint_stiffness": -500.0}, "leg_joint_stiffness"),
+        ({"leg_joint_stiffness": {"fl_hx": 500.0, "elbow": 3.0}}, "leg_joint_stiffness"),
+        ({"max_base_displacement": (0.02, 0.087)}, "leg_joint_stiffness"),
+        ({"load_sharing": "stiffness"}, "load_sharing"),
+        ({"load_sharing": "lp"}, "load_sharing"),
+    ],
+)
+def test_bad_compliance_settings_name_the_field(fields: dict[str, object], field: str) -> None:
+    """Negative stiffness, an unknown joint, a displacement bound without any stiffness."""
+    from steadyarm import ConfigError, load_robot
+
+    robot = load_robot("spot-arm")
+    with pytest.raises(ConfigError) as e:
+        BaseEvaluator(robot, friction=0.6, min_normal_force=15.0, **fields)  # type: ignore[arg-type]
+    assert e.value.field == field
+
+
+def test_shared_load_rows_hold_the_feet_the_springs_load(tmp_path: Path) -> None:
+    """At the stiffness-shared limit a foot's shared force meets its pyramid or f_min."""
+    from steadyarm import load_robot
+    from steadyarm.spatial import shift_matrix
+
+    spot = load_robot("spot-arm")
+    q = spot.pose("reach")
+    model = torque_limit_model(
+        spot, q, friction=0.6, min_normal_force=15.0, leg_joint_stiffness=500.0
+    )
+    rigid = torque_limit_model(spot, q, friction=0.6, min_normal_force=15.0)
+    c = model.base_set.compliance
+    assert c is not None
+    angles = (2 * np.arange(8) + 1) * np.pi / 8
+    u = np.column_stack([np.cos(angles), np.sin(angles)])  # the pyramid faces' directions
+    for axis, d in zip(
+        ("+x", "+y", "-z"), (np.eye(3)[0], np.eye(3)[1], -np.eye(3)[2]), strict=True
+    ):
+        F = model.ee_force_limits()[axis]["base_limit_N"]
+        assert F <= rigid.ee_force_limits()[axis]["base_limit_N"] + 1e-6
+        # the shared force on every foot at the limit: gravity's least-norm share + the load's
+        w = shift_matrix(model.state.ee_point - c.reference) @ np.concatenate([-F * d, [0, 0, 0]])
+        f = c.foot_force_change(w)
+        f[:, 2] += _least_norm(spot, q)
+        faces = f[:, :2] @ u.T - 0.6 * np.cos(np.pi / 8) * f[:, 2:3]  # <= 0 inside
+        assert faces.max() <= 1e-6 and f[:, 2].min() >= 15.0 - 1e-6
+        assert max(faces.max(), 15.0 - f[:, 2].min()) == pytest.approx(0.0, abs=1e-6)
+
+
+def _least_norm(robot, q):  # type: ignore[no-untyped-def]
+    from steadyarm.stabilizer.base_evaluator import least_norm_weight_sharing
+
+    state = robot.evaluate(q)
+    return least_norm_weight_sharing(state.foot_points, state.com, state.mass)[:, 2]
