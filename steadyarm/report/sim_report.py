@@ -37,7 +37,6 @@ from steadyarm.report.sim_summary import headline, plot_summary
 from steadyarm.report.sim_table import failure_words, runs_table
 from steadyarm.sim.metrics import CONTACT_FORCE
 from steadyarm.sim.runner import RunResult
-from steadyarm.sim.stance import StanceGains
 
 
 def write_sim_report(
@@ -262,10 +261,13 @@ def _setup(results: Sequence[RunResult]) -> str:
     rate_text = " or ".join(
         f"{p:g} Hz physics, {a:g} Hz arm limiter, {b:g} Hz base stabilizer" for p, a, b in rates
     )
-    gains = StanceGains()  # the runner's stance controller keeps its defaults
+    gains = sorted(
+        {(r.scenario.stance_gains.leg_kp, r.scenario.stance_gains.leg_kv) for r in results}
+    )
+    gain_text = " or ".join(f"kp {kp:g} N m/rad, kv {kv:g} N m s/rad" for kp, kv in gains)
     return (
-        f"<p>Built-in robots in MuJoCo ({rate_text}; stance legs held at kp {gains.leg_kp:g} "
-        f"N m/rad, kv {gains.leg_kv:g} N m s/rad). Each scenario ran with the limiter (green) "
+        f"<p>Built-in robots in MuJoCo ({rate_text}; stance legs held at {gain_text}). "
+        "Each scenario ran with the limiter (green) "
         "and with the requested torques sent as they are, clipped only to the arm's torque "
         "limits (red). A Cartesian impedance drives the arm through each task.</p>"
     )
