@@ -25,6 +25,7 @@ from steadyarm.errors import ConfigError, SteadyArmError
 from steadyarm.report.fault_report import fault_summary
 from steadyarm.report.model_report import write_model_report
 from steadyarm.report.sim_report import demo_intro, folder_size, run_summary, write_sim_report
+from steadyarm.sim.free_motion_sweep import free_motion_cases, run_cases
 from steadyarm.sim.runner import RunResult, run_scenario
 from steadyarm.sim.scenario import (
     RobotSpec,
@@ -169,12 +170,14 @@ def run_demo(
     report_dir: str | Path = "report",
     robots: Sequence[str] = (DEMO_ROBOT, *OTHER_ROBOTS),
     faults: bool = True,
+    free_motion: bool = True,
 ) -> int:
     """``steadyarm demo [--report DIR]``: the shipped scenarios, limiter on and off.
 
     Spot with arm first, then the other built-in robots (``robots``); then, when ``faults`` and
     ``spot-arm`` is among the robots, the fault-injection scenarios on ``spot-arm`` (limiter
-    on; a table in the simulation report).
+    on; a table in the simulation report); when ``free_motion``, a small sweep of fast swings
+    and unplanned impacts on ``spot-arm``, limiter on and off (its own section).
 
     Writes ``DIR/index.html`` (the model report of the built-in robots, with a link to the
     simulation), ``DIR/sim/index.html`` and ``DIR/sim/sim.json``.
@@ -190,12 +193,16 @@ def run_demo(
     if faults and DEMO_ROBOT in robots:
         fault_runs, fault_wall = _run_all(fault_scenarios(DEMO_ROBOT), "fault scenarios")
         print(fault_summary(fault_runs, results))
+    free_runs = []
+    if free_motion and DEMO_ROBOT in robots:
+        free_runs = run_cases(free_motion_cases(DEMO_ROBOT), desc="free-motion sweep")
     index = write_sim_report(
         results,
         folder / "sim",
         title="steadyarm demo: MuJoCo simulation",
         intro=demo_intro(results, wall, fault_runs, fault_wall, DEMO_ROBOT),
         fault_results=fault_runs,
+        free_motion_runs=free_runs,
     )
     print(f"simulation report: {index}")
     try:

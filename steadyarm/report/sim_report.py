@@ -21,6 +21,7 @@ from typing import Any
 
 from steadyarm.report.clips import Clip, write_clip
 from steadyarm.report.fault_report import fault_runs_json, fault_section
+from steadyarm.report.free_motion_section import free_motion_section
 from steadyarm.report.html_page import TABLE_STYLE, images, write_page
 from steadyarm.report.sim_plots import (
     plot_feet,
@@ -35,6 +36,7 @@ from steadyarm.report.sim_plots import (
 )
 from steadyarm.report.sim_summary import headline, plot_summary
 from steadyarm.report.sim_table import failure_words, runs_table
+from steadyarm.sim.free_motion_sweep import FreeMotionRun
 from steadyarm.sim.metrics import CONTACT_FORCE
 from steadyarm.sim.runner import RunResult
 
@@ -47,6 +49,7 @@ def write_sim_report(
     intro: str = "",
     pictures: bool = True,
     fault_results: Sequence[RunResult] = (),
+    free_motion_runs: Sequence[FreeMotionRun] = (),
 ) -> Path:
     """Write ``index.html``, ``sim.json``, the PNGs and the WebP clips of ``results`` to ``folder``.
 
@@ -58,6 +61,8 @@ def write_sim_report(
         pictures: Render clips with MuJoCo (why they are missing is said in the page).
         fault_results: Fault-injection runs, shown in their own section with the table (their
             nominal runs are looked up in ``results``; no clips are rendered for them).
+        free_motion_runs: Swing and bump sweep runs (:mod:`steadyarm.sim.free_motion_sweep`),
+            shown in their own section and written to ``sim.json`` as ``free_motion_runs``.
 
     Returns:
         The path of ``index.html``.
@@ -67,6 +72,8 @@ def write_sim_report(
     data: dict[str, Any] = {"runs": [r.to_json() for r in results]}
     if fault_results:
         data["fault_runs"] = fault_runs_json(fault_results, results)
+    if free_motion_runs:
+        data["free_motion_runs"] = [r.to_json() for r in free_motion_runs]
     (folder / "sim.json").write_text(json.dumps(data, indent=1))
     sections, render_errors, clips_wall = [], set(), 0.0
     for on, off in _pairs(results):
@@ -77,6 +84,8 @@ def write_sim_report(
             clips_wall += clip.wall_s
     if fault_results:
         sections.append(fault_section(fault_results, results, folder))
+    if free_motion_runs:
+        sections.append(free_motion_section(free_motion_runs, folder))
     if results:
         sections.append(runs_table(results))
     top = _opening(results, fault_results, folder) + (
