@@ -228,7 +228,7 @@ def test_free_motion_limit_matches_numpy(robot: Robot, base_set: AllowableBaseWr
         dynamics = observer.last_dynamics if k % 2 else None
         # the base and legs measured moving: none, rocking, or beyond what the set allows
         a_other = rng.normal(size=fast.base_acceleration.shape) * [0.0, 1.0, 30.0][k % 3]
-        fast.base_acceleration[:] = ref.base_acceleration[:] = a_other
+        fast.base_acceleration = ref.base_acceleration = a_other
         a = fast.limit(q, dq, request, base_set, frac, dynamics)
         b = ref.limit(q, dq, request, base_set, frac)
         assert np.abs(a.tau - b.tau).max() <= 1e-9 * (1.0 + np.abs(b.tau).max())

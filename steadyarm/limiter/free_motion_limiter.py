@@ -92,16 +92,27 @@ class FreeMotionLimiter:
         other[robot.arm_v_idx] = False
         self._other = np.flatnonzero(other)
         self._cutoff = float(base_motion_cutoff)
-        self._dq_prev: np.ndarray | None = None
-        self.base_acceleration = np.zeros(len(self._other))
-        """Filtered acceleration of the base and leg velocities (the non-arm rows of dq)."""
+        self._dq_prev = np.zeros(robot.model.nv)
+        self._seen = False
+        # filtered, every row of dq; the arm's rows stay 0 (its accelerations are the request's)
+        self._acceleration = np.zeros(robot.model.nv)
+        self._step: tuple[float, float, np.ndarray] = (math.nan, 0.0, np.zeros(robot.model.nv))
         self._bias = np.zeros(6)
         self._grid = np.linspace(0.0, 1.0, LEAST_VIOLATION_STEPS + 1)
 
+    @property
+    def base_acceleration(self) -> np.ndarray:
+        """Filtered acceleration of the base and leg velocities (the non-arm rows of dq), a view."""
+        return self._acceleration[self._other]
+
+    @base_acceleration.setter
+    def base_acceleration(self, value: np.ndarray) -> None:
+        self._acceleration[self._other] = value
+
     def reset(self) -> None:
         """Forget the velocity history (a new episode, or a gap in the ticks)."""
-        self._dq_prev = None
-        self.base_acceleration[:] = 0.0
+        self._seen = False
+        self._acceleration[:] = 0.0
 
     def observe(self, dq: np.ndarray, dt: float) -> None:
         """Update the base and leg acceleration estimate from this tick's velocity (every tick).
@@ -110,13 +121,26 @@ class FreeMotionLimiter:
             dq: Measured velocity (nv,).
             dt: Time since the previous tick [s], > 0.
         """
-        v = dq[self._other]
-        prev, self._dq_prev = self._dq_prev, v.copy()
-        if prev is None:
+        if not self._seen:
+            self._dq_prev[:] = dq
+            self._seen = True
             return
-        raw = (v - prev) / dt
-        a = 1.0 if math.isinf(self._cutoff) else 1.0 - math.exp(-2.0 * math.pi * self._cutoff * dt)
-        self.base_acceleration += a * (raw - self.base_acceleration)
+        if dt != self._step[0]:  # a first-order filter: keep (1 - a) of the old, a of the new
+            a = (
+                1.0
+                if math.isinf(self._cutoff)
+                else 1.0 - math.exp(-2 * math.pi * self._cutoff * dt)
+            )
+            gain = np.zeros(self.robot.model.nv)
+            gain[self._other] = a / dt
+            self._step = (dt, 1.0 - a, gain)
+        _, keep, gain = self._step
+        acc = self._acceleration
+        acc *= keep
+        change = dq - self._dq_prev
+        change *= gain
+        acc += change
+        self._dq_prev[:] = dq
 
     def _contact_rows(self, base: AllowableBaseWrenchSet) -> tuple[np.ndarray, np.ndarray]:
         """The contact rows and their stance offsets, kept while the stance's arrays are."""
@@ -161,7 +185,7 @@ class FreeMotionLimiter:
         bias = self._bias
         bias[:3] = base.mass * GRAVITY
         bias[3:] = 0.0
-        bias -= Ag[:, self._other] @ self.base_acceleration
+        bias -= Ag @ self._acceleration  # zero on the arm's rows
         if self._kernel is not None:
             tau = np.empty(self.robot.n_arm)
             out = self._kernel.free_motion_limit(
