@@ -28,8 +28,8 @@ def _cells(r: FreeMotionRun) -> str:
 def _table(rows: Sequence[tuple[FreeMotionRun, FreeMotionRun]], first: str) -> str:
     head = (
         f"<tr><th rowspan=2>{first}</th><th colspan=4>limiter off</th><th colspan=4>limiter on"
-        "</th><th rowspan=2>ticks reporting contact (on)</th><th rowspan=2>ticks scaled (on)"
-        "</th><th rowspan=2>swing slowed by [s]</th></tr><tr>"
+        "</th><th rowspan=2>ticks reporting contact (on; false in a swing)</th>"
+        "<th rowspan=2>ticks scaled (on)</th><th rowspan=2>swing slowed by [s]</th></tr><tr>"
         + "<th>tilt [deg]</th><th>slip [cm]</th><th>lift [cm]</th><th></th>" * 2
         + "</tr>"
     )
@@ -62,8 +62,8 @@ def plot_free_motion(runs: Sequence[FreeMotionRun], path: Path) -> Path:
             label = f"A {amp:g} m, {'off' if which else 'on'}"
             axes[0].plot(f, [100 * p[which].slip_m for p in cases], style, marker="o", label=label)
             axes[1].plot(f, [p[which].tilt_deg for p in cases], style, marker="o", label=label)
-    axes[0].axhline(100 * HOLD_SLIP_M, ls=":", color="k")
-    axes[1].axhline(HOLD_TILT_DEG, ls=":", color="k")
+    axes[0].axhline(100 * HOLD_SLIP_M, ls=":", color="k", label="holds below")
+    axes[1].axhline(HOLD_TILT_DEG, ls=":", color="k", label="holds below")
     axes[0].set(
         xlabel="swing frequency [Hz]", ylabel="largest foot slip [cm]", title="swings: slip"
     )
