@@ -222,6 +222,26 @@ class EuclideanAdjuster(TorqueAdjuster):
         self._eye = np.eye(6)
         self._lower = np.empty(0)
 
+    def _without_rows(
+        self,
+        rows: TorqueRows,
+        terms: ArmTerms,
+        request: np.ndarray,
+        fraction: float,
+        entry: StoredModel,
+    ) -> Adjustment | None:
+        """A request inside the model is its own projection: found without building the rows.
+
+        The task limit's ratio test answers "inside?" from two products; only a request outside
+        needs the rows, the stored optimum and the active-set step.
+        """
+        _, s, margin, g_inside = rows.task_limit(
+            terms.ee_point, terms.com, terms.ee_jacobian, terms.gravity_torques, request, fraction
+        )
+        if g_inside and s >= 1.0 and margin <= 0.0:
+            return Adjustment(request, request, False, True, 0, margin)
+        return None
+
     def project(
         self,
         A: np.ndarray,
