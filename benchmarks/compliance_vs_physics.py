@@ -20,26 +20,22 @@ Run: ``.venv/bin/python benchmarks/compliance_vs_physics.py [--quick] [--gains 5
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 
 import numpy as np
 from tqdm import tqdm
 
-from steadyarm import torque_limit_model
+from steadyarm import StanceParams, torque_limit_model
 from steadyarm.robot import Robot, load_robot
 from steadyarm.sim import SceneOptions, build_scene, settle
 from steadyarm.sim.force_ramp import FailureCriteria, ForceRamp, run_force_ramp
 from steadyarm.sim.stance import StanceGains
+from steadyarm.stabilizer.torque_modeler import AXES
 
-DIRECTIONS = {
-    "+x": np.array([1.0, 0.0, 0.0]),
-    "-x": np.array([-1.0, 0.0, 0.0]),
-    "+y": np.array([0.0, 1.0, 0.0]),
-    "-y": np.array([0.0, -1.0, 0.0]),
-    "+z": np.array([0.0, 0.0, 1.0]),
-    "-z": np.array([0.0, 0.0, -1.0]),
-}
+DIRECTIONS = AXES
+"""The six world directions, from the model's own table."""
 FRICTION = 0.6
 MIN_NORMAL_FORCE = 0.0
 CRITERIA = FailureCriteria(lift=0.01, slip=0.02, tilt_deg=5.0)
@@ -67,10 +63,10 @@ def poses(robot: Robot) -> dict[str, np.ndarray]:
 
 def limits(robot: Robot, q: np.ndarray, kp: float | None) -> dict[str, float]:
     """Base limit per direction [N]: with the compliance of gain ``kp``, or rigid (None)."""
-    extra = {} if kp is None else {"leg_joint_stiffness": kp, "max_base_displacement": BOUND}
-    model = torque_limit_model(
-        robot, q, friction=FRICTION, min_normal_force=MIN_NORMAL_FORCE, **extra
-    )
+    stance = StanceParams(friction=FRICTION, min_normal_force=MIN_NORMAL_FORCE)
+    if kp is not None:
+        stance = dataclasses.replace(stance, leg_joint_stiffness=kp, max_base_displacement=BOUND)
+    model = torque_limit_model(robot, q, stance)
     return {k: float(v["base_limit_N"]) for k, v in model.ee_force_limits().items()}
 
 
@@ -84,7 +80,8 @@ def main(argv: list[str] | None = None) -> None:
     robot = load_robot("spot-arm")
     scene = build_scene(robot, SceneOptions(friction=FRICTION, actuator_limits=False))
     cases = [(kp, name, q) for kp in args.gains for name, q in poses(robot).items()]
-    lines, ratios = [], {kp: [] for kp in args.gains}
+    lines: list[str] = []
+    ratios: dict[float, list[float]] = {kp: [] for kp in args.gains}
     wall0 = time.perf_counter()
     with tqdm(total=len(cases) * len(DIRECTIONS), desc="ramps", unit="run") as bar:
         for kp, name, q0 in cases:

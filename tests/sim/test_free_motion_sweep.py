@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -40,7 +41,7 @@ def test_bump_frequency_puts_the_planned_speed_at_the_touch() -> None:
     ("changes", "holds"),
     [({}, True), ({"tilt_deg": 5.0}, False), ({"slip_m": 0.02}, False), ({"lift_m": 0.01}, False)],
 )
-def test_holds_below_5_deg_2_cm_1_cm(changes: dict[str, float], holds: bool) -> None:
+def test_holds_below_5_deg_2_cm_1_cm(changes: dict[str, Any], holds: bool) -> None:
     assert dataclasses.replace(BASE, **changes).holds is holds
 
 

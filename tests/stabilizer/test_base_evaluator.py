@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from steadyarm import InfeasibleBaseError, torque_limit_model
-from steadyarm.robot.robot import GRAVITY
+from steadyarm.robot.robot import GRAVITY, Robot
 from steadyarm.stabilizer.base_evaluator import BaseEvaluator, shift_matrix
 from tests.fixtures import box_robot, standing_q
 from tests.lp_reference import max_force_along
@@ -235,7 +235,7 @@ def test_displacement_metric_needs_a_stiffness() -> None:
         )
 
 
-def _spot_with(tmp_path: Path, **extra: object):  # type: ignore[no-untyped-def]
+def _spot_with(tmp_path: Path, **extra: object) -> Robot:
     """spot-arm loaded from its shipped files with ``extra`` keys added to its YAML."""
     import yaml
 
@@ -345,8 +345,8 @@ def test_shared_load_rows_hold_the_feet_the_springs_load(tmp_path: Path) -> None
     for axis, d in zip(
         ("+x", "+y", "-z"), (np.eye(3)[0], np.eye(3)[1], -np.eye(3)[2]), strict=True
     ):
-        F = model.ee_force_limits()[axis]["base_limit_N"]
-        assert F <= rigid.ee_force_limits()[axis]["base_limit_N"] + 1e-6
+        F = float(model.ee_force_limits()[axis]["base_limit_N"])
+        assert F <= float(rigid.ee_force_limits()[axis]["base_limit_N"]) + 1e-6
         # the shared force on every foot at the limit: gravity's least-norm share + the load's
         w = shift_matrix(model.state.ee_point - c.reference) @ np.concatenate([-F * d, [0, 0, 0]])
         f = c.foot_force_change(w)
@@ -356,7 +356,7 @@ def test_shared_load_rows_hold_the_feet_the_springs_load(tmp_path: Path) -> None
         assert max(faces.max(), 15.0 - f[:, 2].min()) == pytest.approx(0.0, abs=1e-6)
 
 
-def _least_norm(robot, q):  # type: ignore[no-untyped-def]
+def _least_norm(robot: Robot, q: np.ndarray) -> np.ndarray:
     from steadyarm.stabilizer.base_evaluator import least_norm_weight_sharing
 
     state = robot.evaluate(q)
