@@ -21,17 +21,27 @@ five directions, shared across combinations that start alike.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
-from steadyarm.errors import InfeasibleBaseError
+from steadyarm.errors import ConfigError, InfeasibleBaseError
 from steadyarm.spatial import point_force_wrench
+from steadyarm.stabilizer.contact_surfaces import ContactSurface, PointContact
+from steadyarm.stabilizer.wrench_polyhedron import (
+    MAX_DUAL_CONTACTS,
+    PolyhedronFacets,
+    polyhedron_facets,
+)
 
 DIM = 6
 MAX_EXACT_FEET = 4
-"""Above this many feet the face enumeration grows too fast for a control loop."""
+"""Above this many feet :func:`exact_facets` grows too fast (:meth:`ContactWrenchSet.from_contacts`
+has no such limit)."""
+CERTIFIED_ACCURACY = 0.02
+"""Default relative accuracy of the certified inner set for many loaded contacts [-]."""
 _TOL = 1e-9
 
 
@@ -199,6 +209,10 @@ class ContactWrenchSet:
         generators: Wrench generators ``[v_j; r_i x v_j]``, shape (n_feet * k, 6).
         min_force_model: ``"exact"`` (f in the pyramid and f_z >= f_min) or ``"reserved"``
             (f = f_min z + u with u in the pyramid: the preload carries no friction).
+        exact: True when H, h are the exact set; False for an inner set certified within
+            ``shortfall`` of it (see :meth:`from_contacts`).
+        shortfall: Largest relative gap to the exact set along any ray from an interior
+            wrench [-]; 0 when exact.
     """
 
     H: np.ndarray
@@ -206,6 +220,83 @@ class ContactWrenchSet:
     points: np.ndarray
     generators: np.ndarray
     min_force_model: str
+    exact: bool = True
+    shortfall: float = 0.0
+
+    def contains(self, wrench: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+        """Whether each wrench ``(..., 6)`` [N, N m] satisfies ``H w <= h + tol``."""
+        w = np.asarray(wrench, dtype=float)
+        return np.asarray(np.all(w @ self.H.T <= self.h + tol, axis=-1))
+
+    @classmethod
+    def from_contacts(
+        cls,
+        contacts: Sequence[ContactSurface],
+        sides: int = 8,
+        min_force_model: str = "exact",
+        accuracy: float | None = None,
+    ) -> ContactWrenchSet:
+        r"""The set for general contacts (points, spheres, soles, each on its own plane).
+
+        .. math:: W = \sum_i f_i\,\mathrm{conv}(G_i) + \mathrm{cone}(\textstyle\bigcup_i G_i)
+
+        with :math:`G_i` contact :math:`i`'s generators and :math:`f_i` its minimum normal
+        force (see :mod:`steadyarm.stabilizer.wrench_polyhedron`). ``"reserved"`` instead keeps
+        :math:`f_i` along the normal at the contact's centre, with no friction:
+        :math:`\sum_i f_i [n_i; c_i \times n_i] + \mathrm{cone}(G)`.
+
+        Args:
+            contacts: The contacts, positions relative to the reference point (world axes).
+            sides: Pyramid edges per contact [-], >= 3.
+            min_force_model: ``"exact"`` or ``"reserved"``.
+            accuracy: 0 for the exact set; :math:`\epsilon` in (0, 0.05] to accept an inner
+                set certified within :math:`\epsilon` along every ray from an interior
+                wrench (cheaper when the exact set has many facets); None: exact up to
+                ``MAX_DUAL_CONTACTS`` contacts with a minimum force, else
+                ``CERTIFIED_ACCURACY`` [-]. Up to that many the set is exact whatever is asked.
+
+        Raises:
+            ConfigError: A parameter is out of range.
+            InfeasibleBaseError: The contacts cannot hold a static stance (none, or their
+                wrenches do not span all 6 directions); the message names them.
+        """
+        contacts = tuple(contacts)
+        if min_force_model not in ("exact", "reserved"):
+            raise ConfigError("min_force_model", min_force_model, "'exact' or 'reserved'")
+        if int(sides) != sides or sides < 3:
+            raise ConfigError("friction_sides", sides, "an integer >= 3")
+        if accuracy is None:
+            loaded = sum(c.min_normal_force > 0.0 for c in contacts)
+            accuracy = 0.0 if loaded <= MAX_DUAL_CONTACTS else CERTIFIED_ACCURACY
+        if not 0.0 <= accuracy <= 0.05:
+            raise ConfigError("accuracy", accuracy, "0 (exact) or a fraction in (0, 0.05] [-]")
+        if not contacts:
+            raise InfeasibleBaseError(
+                "no contact supports the base", reason="degenerate_support", details={}
+            )
+        groups = [c.generators(int(sides)) for c in contacts]
+        G = np.vstack(groups)
+        _check_span(contacts, groups)
+        points = np.vstack([c.contact_points() for c in contacts])
+        f = np.array([c.min_normal_force for c in contacts])
+        if min_force_model == "reserved":
+            H = polyhedron_facets(groups, np.zeros(len(groups))).H
+            preload = sum(
+                (
+                    fi * np.r_[c.normal, np.cross(c.centre(), c.normal)]
+                    for c, fi in zip(contacts, f, strict=True)
+                ),
+                np.zeros(DIM),
+            )
+            result = PolyhedronFacets(H, H @ preload, True, 0.0, 0, 0)
+        else:
+            result = polyhedron_facets(groups, f, rel_tolerance=accuracy)
+        for a in (result.H, result.h, points, G):
+            a.setflags(write=False)
+        return cls(
+            H=result.H, h=result.h, points=points, generators=G,
+            min_force_model=min_force_model, exact=result.exact, shortfall=result.shortfall,
+        )  # fmt: skip
 
     @classmethod
     def build(
@@ -243,25 +334,42 @@ def _build_cached(
     min_normal_force: float,
     min_force_model: str,
 ) -> ContactWrenchSet:
-    """Build once per exact stance and parameters (the set is immutable, so sharing is safe)."""
+    """Build once per exact stance and parameters (the set is immutable, so sharing is safe).
+
+    Point feet on flat ground are :class:`PointContact` with the world-z normal, whose pyramid
+    edges are :func:`friction_pyramid_edges`; :func:`exact_facets` stays as a second,
+    independent construction of the same set (the tests compare them).
+    """
     points = np.frombuffer(points_bytes, dtype=float).reshape(shape).copy()
-    edges = friction_pyramid_edges(friction, sides)
-    G = foot_wrenches(points, edges).reshape(-1, DIM)
-    if min_force_model == "exact" and min_normal_force > 0.0:
-        H = exact_facets(points, edges)
-        per_foot = (H @ G.T).reshape(len(H), len(points), sides)
-        h = min_normal_force * per_foot.max(axis=2).sum(axis=1)
-    else:
-        H = cone_facets(points, edges)
-        z = np.array([0.0, 0.0, min_normal_force])
-        h = H @ foot_wrenches(points, z).sum(axis=0)
-    if H.shape[0] == 0:
-        raise InfeasibleBaseError(
-            "the feet do not span a full contact wrench set (fewer than 3 feet, or all on "
-            "one line)",
-            reason="degenerate_support",
-            details={"foot_points": points.tolist()},
+    contacts = [
+        PointContact(
+            position=p, friction=friction, min_normal_force=min_normal_force, name=f"foot{i}"
         )
-    for a in (H, h, points, G):
-        a.setflags(write=False)
-    return ContactWrenchSet(H=H, h=h, points=points, generators=G, min_force_model=min_force_model)
+        for i, p in enumerate(points)
+    ]
+    try:
+        return ContactWrenchSet.from_contacts(contacts, sides, min_force_model, accuracy=0.0)
+    except InfeasibleBaseError as e:
+        raise InfeasibleBaseError(
+            f"the feet do not span a full contact wrench set (fewer than 3 feet, or all on "
+            f"one line): {e}",
+            reason=e.reason,
+            details={**e.details, "foot_points": points.tolist()},
+        ) from e
+
+
+def _check_span(contacts: tuple[ContactSurface, ...], groups: list[np.ndarray]) -> None:
+    """Raise unless the contacts' wrenches span all 6 directions (a static stance)."""
+    G = np.vstack(groups)
+    tol = 1e-9 * max(1.0, float(np.abs(G).max()))
+    rank = int(np.linalg.matrix_rank(G, tol=tol))
+    if rank == DIM:
+        return
+    names = [c.name for c in contacts]
+    raise InfeasibleBaseError(
+        f"contacts {names} span only {rank} of 6 wrench directions: a static stance needs "
+        "them to resist every force and moment (e.g. three point contacts off one line, or a "
+        "sole with a length and a width)",
+        reason="degenerate_support",
+        details={"contacts": names, "rank": rank},
+    )

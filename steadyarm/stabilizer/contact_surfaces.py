@@ -1,0 +1,281 @@
+r"""Contact surfaces of a standing base: points, spheres and flat rectangular soles.
+
+All contacts derive from :class:`ContactSurface`. Positions are in world axes relative to the
+reference point the contact wrench set is taken about [m]; each contact rests on its own ground
+plane, given by its unit normal (world axes, pointing out of the ground into the foot), and has
+its own Coulomb coefficient and minimum normal force. The friction pyramid of ``sides`` edges is
+built about the contact's normal and inscribed in its Coulomb cone: edge :math:`j` is
+:math:`n + \mu (\cos\theta_j t_1 + \sin\theta_j t_2)`, :math:`\theta_j = 2\pi j / k`, with
+:math:`t_1` the contact's tangent (world x projected on the ground plane unless given) and
+:math:`t_2 = n \times t_1`. On flat ground (:math:`n = z`) these are the edges of
+:func:`steadyarm.stabilizer.contact_wrench_set.friction_pyramid_edges`.
+
+A contact's generators :math:`[v; p \times v]` (edges at each of its points :math:`p`) have unit
+normal force, so its force set is :math:`\{\sum \lambda g : \lambda \ge 0, \sum\lambda \ge
+f_{min}\}`: the minimum normal force holds for the whole contact (for a sole, the sum over its
+corners, not each corner).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from steadyarm.errors import ConfigError
+from steadyarm.spatial import point_force_wrench
+
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+def _vector(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
+    arr = np.array(value, dtype=float)
+    if arr.shape != shape or not np.all(np.isfinite(arr)):
+        raise ConfigError(name, value, f"finite values of shape {shape}")
+    arr.setflags(write=False)
+    return arr
+
+
+def _unit_normal(name: str, value: object) -> np.ndarray:
+    n = np.array(value, dtype=float)
+    if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-9:
+        raise ConfigError(name, value, "a nonzero 3-vector (world axes)")
+    n = n / np.linalg.norm(n)
+    if n[2] <= 1e-6:
+        raise ConfigError(
+            name, value, "a ground normal pointing up (world z > 0): a foot cannot stand on it"
+        )
+    n.setflags(write=False)
+    return n
+
+
+def tangent_basis(normal: np.ndarray, tangent: np.ndarray | None = None) -> np.ndarray:
+    """Rows ``t1, t2`` spanning the ground plane, ``t2 = n x t1``: shape (2, 3).
+
+    ``t1`` is ``tangent`` (world x when None) projected on the plane.
+    """
+    t = np.array([1.0, 0.0, 0.0]) if tangent is None else np.asarray(tangent, dtype=float)
+    t1 = t - (t @ normal) * normal
+    if np.linalg.norm(t1) < 1e-9:
+        t1 = np.array([0.0, 1.0, 0.0]) - normal[1] * normal
+    t1 = t1 / np.linalg.norm(t1)
+    return np.stack([t1, np.cross(normal, t1)])
+
+
+def pyramid_edges(normal: np.ndarray, basis: np.ndarray, friction: float, sides: int) -> np.ndarray:
+    r"""Pyramid edges about ``normal``, unit normal component, shape (sides, 3) [-]."""
+    angles = 2.0 * np.pi * np.arange(sides) / sides
+    tangential = np.cos(angles)[:, None] * basis[0] + np.sin(angles)[:, None] * basis[1]
+    return np.asarray(normal + friction * tangential)
+
+
+@dataclass(frozen=True, eq=False)
+class ContactSurface(ABC):
+    """One foot's contact with its ground plane.
+
+    Attributes:
+        normal: Unit ground normal, world axes, pointing into the foot [-].
+        friction: Coulomb coefficient [-], > 0.
+        min_normal_force: Normal force the whole contact keeps [N], >= 0.
+        name: Label used in error messages.
+    """
+
+    normal: np.ndarray = field(default_factory=lambda: _Z.copy())
+    friction: float = 0.6
+    min_normal_force: float = 0.0
+    name: str = "contact"
+
+    def __post_init__(self) -> None:
+        """Validate the shared fields (once, when built)."""
+        object.__setattr__(self, "normal", _unit_normal(f"{self.name}.normal", self.normal))
+        if not np.isfinite(self.friction) or self.friction <= 0.0:
+            raise ConfigError(f"{self.name}.friction", self.friction, "a coefficient > 0 [-]")
+        if not np.isfinite(self.min_normal_force) or self.min_normal_force < 0.0:
+            raise ConfigError(
+                f"{self.name}.min_normal_force", self.min_normal_force, "a force >= 0 [N]"
+            )
+
+    @abstractmethod
+    def contact_points(self) -> np.ndarray:
+        """Points where the contact can push, relative to the reference, shape (m, 3) [m]."""
+
+    @abstractmethod
+    def tangent(self) -> np.ndarray:
+        """Unit direction of the first pyramid edge's tangential part, shape (3,) [-]."""
+
+    def centre(self) -> np.ndarray:
+        """Where a preload is applied in the ``reserved`` model: the points' mean [m]."""
+        return np.asarray(self.contact_points().mean(axis=0))
+
+    def edges(self, sides: int) -> np.ndarray:
+        """Friction pyramid edges about the normal, shape (sides, 3) [-]."""
+        return pyramid_edges(
+            self.normal, tangent_basis(self.normal, self.tangent()), self.friction, sides
+        )
+
+    def generators(self, sides: int) -> np.ndarray:
+        """Wrenches ``[v; p x v]`` of every edge at every point, shape (m * sides, 6)."""
+        p = self.contact_points()
+        v = self.edges(sides)
+        r, f = np.broadcast_arrays(p[:, None, :], v[None, :, :])
+        return np.asarray(point_force_wrench(r, f).reshape(-1, 6))
+
+    def moved(self, rotation: np.ndarray, offset: np.ndarray) -> ContactSurface:
+        """This contact after ``x -> rotation x + offset`` of the whole stance (world axes)."""
+        return self._moved(np.asarray(rotation, dtype=float), np.asarray(offset, dtype=float))
+
+    @abstractmethod
+    def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> ContactSurface: ...
+
+
+@dataclass(frozen=True, eq=False)
+class PointContact(ContactSurface):
+    """A point foot at ``position`` [m] (relative to the reference, world axes).
+
+    Attributes:
+        position: Contact point, shape (3,) [m].
+        tangent_direction: First pyramid edge's direction (None: world x on the plane).
+    """
+
+    position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    tangent_direction: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        """Validate."""
+        super().__post_init__()
+        object.__setattr__(self, "position", _vector(f"{self.name}.position", self.position, (3,)))
+
+    def contact_points(self) -> np.ndarray:
+        """The point, shape (1, 3) [m]."""
+        return self.position[None, :]
+
+    def tangent(self) -> np.ndarray:
+        """The first edge's tangential direction [-]."""
+        return tangent_basis(self.normal, self.tangent_direction)[0]
+
+    def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> PointContact:
+        return PointContact(
+            normal=rotation @ self.normal, friction=self.friction,
+            min_normal_force=self.min_normal_force, name=self.name,
+            position=rotation @ self.position + offset, tangent_direction=rotation @ self.tangent(),
+        )  # fmt: skip
+
+
+@dataclass(frozen=True, eq=False)
+class SphereContact(ContactSurface):
+    """A sphere foot of ``radius`` [m] centred at ``centre_position`` [m].
+
+    It touches its ground plane at the lowest point towards the ground,
+    ``centre_position - radius * normal``.
+
+    Attributes:
+        centre_position: Sphere centre, relative to the reference, world axes, shape (3,) [m].
+        radius: Sphere radius [m], > 0.
+        tangent_direction: First pyramid edge's direction (None: world x on the plane).
+    """
+
+    centre_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    radius: float = 0.0
+    tangent_direction: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        """Validate."""
+        super().__post_init__()
+        object.__setattr__(
+            self,
+            "centre_position",
+            _vector(f"{self.name}.centre_position", self.centre_position, (3,)),
+        )
+        if not np.isfinite(self.radius) or self.radius < 0.0:
+            raise ConfigError(f"{self.name}.radius", self.radius, "a radius >= 0 [m]")
+
+    def contact_points(self) -> np.ndarray:
+        """The touching point, shape (1, 3) [m]."""
+        return np.asarray(self.centre_position - self.radius * self.normal)[None, :]
+
+    def tangent(self) -> np.ndarray:
+        """The first edge's tangential direction [-]."""
+        return tangent_basis(self.normal, self.tangent_direction)[0]
+
+    def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> SphereContact:
+        return SphereContact(
+            normal=rotation @ self.normal, friction=self.friction,
+            min_normal_force=self.min_normal_force, name=self.name,
+            centre_position=rotation @ self.centre_position + offset, radius=self.radius,
+            tangent_direction=rotation @ self.tangent(),
+        )  # fmt: skip
+
+
+@dataclass(frozen=True, eq=False)
+class SoleContact(ContactSurface):
+    """A flat rectangular sole lying on its ground plane.
+
+    The sole frame's z axis is the ground normal (``normal`` is ignored and set from
+    ``rotation``); its x axis runs along the length and is also the first pyramid edge's
+    direction, so ``sides`` 4 gives the pyramid aligned with the sole's edges.
+
+    Attributes:
+        centre_position: Sole centre, relative to the reference, world axes, shape (3,) [m].
+        rotation: Sole frame to world axes, columns x (length), y (width), z (normal), (3, 3).
+        length: Extent along the sole's x [m], > 0.
+        width: Extent along the sole's y [m], > 0.
+        pyramid_angle: First pyramid edge's angle from the sole's x axis, about the normal
+            [rad] (pi/4 with ``sides`` 4 gives the pyramid ``|f_x|, |f_y| <= mu f_z / sqrt 2``).
+    """
+
+    centre_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+    length: float = 0.0
+    width: float = 0.0
+    pyramid_angle: float = 0.0
+
+    def __post_init__(self) -> None:
+        """Validate (the normal is the sole frame's z)."""
+        R = _vector(f"{self.name}.rotation", self.rotation, (3, 3))
+        if np.max(np.abs(R.T @ R - np.eye(3))) > 1e-6 or np.linalg.det(R) < 0.0:
+            raise ConfigError(f"{self.name}.rotation", self.rotation, "a rotation matrix")
+        object.__setattr__(self, "rotation", R)
+        object.__setattr__(self, "normal", R[:, 2])
+        super().__post_init__()
+        object.__setattr__(
+            self,
+            "centre_position",
+            _vector(f"{self.name}.centre_position", self.centre_position, (3,)),
+        )
+        for attr in ("length", "width"):
+            value = getattr(self, attr)
+            if not np.isfinite(value) or value <= 0.0:
+                raise ConfigError(f"{self.name}.{attr}", value, "a length > 0 [m]")
+
+    def contact_points(self) -> np.ndarray:
+        """The 4 corners, shape (4, 3) [m]."""
+        half = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) * [self.length / 2, self.width / 2]
+        return np.asarray(self.centre_position + half @ self.rotation[:, :2].T)
+
+    def tangent(self) -> np.ndarray:
+        """The sole's x axis turned by ``pyramid_angle`` about its normal [-]."""
+        c, s = np.cos(self.pyramid_angle), np.sin(self.pyramid_angle)
+        return np.asarray(c * self.rotation[:, 0] + s * self.rotation[:, 1])
+
+    def centre(self) -> np.ndarray:
+        """The sole's centre [m]."""
+        return self.centre_position
+
+    def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> SoleContact:
+        return SoleContact(
+            friction=self.friction, min_normal_force=self.min_normal_force, name=self.name,
+            centre_position=rotation @ self.centre_position + offset,
+            rotation=rotation @ self.rotation, length=self.length, width=self.width,
+            pyramid_angle=self.pyramid_angle,
+        )  # fmt: skip
+
+
+def slope_normal(angle: float, azimuth: float = 0.0) -> np.ndarray:
+    """Unit normal of a plane tilted by ``angle`` [rad] about the horizontal axis at ``azimuth``.
+
+    The ground rises towards ``azimuth + pi`` (world angle about z [rad]); 0 gives world z.
+    """
+    return np.array(
+        [np.sin(angle) * np.cos(azimuth), np.sin(angle) * np.sin(azimuth), np.cos(angle)]
+    )

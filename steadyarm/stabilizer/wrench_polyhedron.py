@@ -1,0 +1,325 @@
+r"""Facets of a polyhedron given as a sum of scaled polytopes plus a cone, in wrench space.
+
+The contact wrench set of contacts :math:`i` with generator sets :math:`G_i` (each generator
+has unit normal force on its own contact) and minimum normal forces :math:`f_i` is
+
+.. math:: W = \sum_i f_i\,\mathrm{conv}(G_i) + \mathrm{cone}(\textstyle\bigcup_i G_i),
+
+since a contact's force set is its friction cone cut by :math:`n_i^\top f \ge f_i`, a linear
+function of the generator weights. Its support function is closed-form,
+:math:`h_W(a) = \sum_i f_i \max_{g \in G_i} a^\top g` for :math:`a` in the polar cone
+(:math:`a^\top g \le 0` for every generator), so any direction gives a valid inequality and the
+vertex of :math:`Q = \sum_i f_i \mathrm{conv}(G_i)` that attains it.
+
+:func:`polyhedron_facets` builds an inner set :math:`\mathrm{conv}(V) + \mathrm{cone}(G)` from
+a few such vertices :math:`V` (one 6-D Qhull of the homogenised points :math:`(v, 1)` and rays
+:math:`(g, 0)`), then compares each of its facets' offsets with :math:`h_W`: where the true
+support is larger, the attaining vertex joins :math:`V`. When no facet falls short the inner set
+equals :math:`W` (every facet of the inner set is then a support plane of :math:`W`). Stopping
+earlier, when every facet is within a relative tolerance of :math:`h_W` about an interior wrench
+:math:`w_0`, certifies :math:`w_0 + (1 - \epsilon)(W - w_0) \subseteq W_{in} \subseteq W`: along
+every ray from :math:`w_0` the inner boundary is at least :math:`1 - \epsilon` of the exact one.
+With every :math:`f_i = 0` the set is the cone alone (a 5-D Qhull of the generators sliced by a
+plane).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from steadyarm.errors import InfeasibleBaseError, NoSolutionFound
+
+DIM = 6
+MAX_DUAL_CONTACTS = 4
+"""Most loaded contacts given to the dual hull (its dimension is 5 + their number)."""
+_ROUND = 9  # decimals kept when merging Qhull's coplanar simplices into one facet
+
+
+@dataclass(frozen=True)
+class PolyhedronFacets:
+    r"""Facets :math:`\{w : H w \le h\}` and how they were found.
+
+    Attributes:
+        H: Unit facet normals, shape (m, 6).
+        h: Offsets, shape (m,) [N, N m mixed as the rows are].
+        exact: True when every facet's offset equals the true support (within tolerance).
+        shortfall: Largest relative gap :math:`(h_W(a) - h(a)) / (h_W(a) - a^\top w_0)` over
+            the facets [-]; 0 for an exact set.
+        n_vertices: Vertices of :math:`Q` used [-].
+        iterations: Hull refinements [-].
+    """
+
+    H: np.ndarray
+    h: np.ndarray
+    exact: bool
+    shortfall: float
+    n_vertices: int
+    iterations: int
+
+
+def support(H: np.ndarray, groups: list[np.ndarray], scales: np.ndarray) -> np.ndarray:
+    r""":math:`h_W(a) = \sum_i f_i \max_{g \in G_i} a^\top g` for each row ``a`` of ``H``."""
+    h = np.zeros(len(H))
+    for G, f in zip(groups, scales, strict=True):
+        if f != 0.0:
+            h += f * (H @ G.T).max(axis=1)
+    return h
+
+
+def _argmax_vertices(A: np.ndarray, groups: list[np.ndarray], scales: np.ndarray) -> np.ndarray:
+    """The vertex of Q attaining the support in each direction (row of ``A``): (len(A), 6)."""
+    V = np.zeros((len(A), DIM))
+    for G, f in zip(groups, scales, strict=True):
+        if f != 0.0:
+            V += f * G[np.argmax(A @ G.T, axis=1)]
+    return V
+
+
+def slicing_direction(G: np.ndarray) -> np.ndarray:
+    r"""A unit :math:`c` with :math:`c^\top g > 0` for every generator (the cone is pointed).
+
+    Raises:
+        InfeasibleBaseError: No such direction: the contact forces can cancel (the cone holds a
+            line), which this construction does not represent.
+    """
+    unit = G / np.linalg.norm(G, axis=1, keepdims=True)
+    c = unit.mean(axis=0)
+    c /= np.linalg.norm(c)
+    if np.min(unit @ c) > 1e-6:
+        return np.asarray(c)
+    from scipy.optimize import linprog
+
+    # max t s.t. unit c >= t, -1 <= c <= 1
+    res = linprog(
+        np.r_[np.zeros(DIM), -1.0],
+        A_ub=np.hstack([-unit, np.ones((len(unit), 1))]),
+        b_ub=np.zeros(len(unit)),
+        bounds=[(-1.0, 1.0)] * DIM + [(None, 1.0)],
+        method="highs",
+    )
+    if res.status != 0 or -res.fun <= 1e-9:
+        raise InfeasibleBaseError(
+            "the contact forces can cancel each other (their wrench cone holds a line)",
+            reason="not_pointed",
+        )
+    c = res.x[:DIM]
+    return np.asarray(c / np.linalg.norm(c))
+
+
+def _hull_normals(X: np.ndarray, c: np.ndarray, options: str | None = None) -> np.ndarray:
+    r"""Outward normals :math:`\nu` (:math:`\nu^\top x \le 0` for all rows) of ``cone(X)``.
+
+    The rows are scaled onto the plane :math:`c^\top x = 1`, written in an orthonormal basis of
+    it and hulled by Qhull; a hull facet :math:`e^\top y + e_0 \le 0` is the cone facet
+    :math:`\nu = B e + e_0 c`. Qhull can return a wrong hull without an error on degenerate
+    input, so every input point is checked against every facet.
+
+    Raises:
+        scipy.spatial.QhullError: Qhull failed, or its hull leaves an input point outside.
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    d = X.shape[1]
+    basis = np.linalg.svd(np.eye(d) - np.outer(c, c))[0][:, : d - 1]  # (d, d-1), orthogonal to c
+    Y = (X / (X @ c)[:, None]) @ basis
+    hull = ConvexHull(Y, qhull_options=options)
+    eq = hull.equations
+    spread = float(np.ptp(Y, axis=0).max())
+    if np.max(Y @ eq[:, :-1].T + eq[:, -1]) > 1e-9 * max(1.0, spread):
+        raise QhullError("the hull leaves an input point outside a facet")
+    nu = eq[:, :-1] @ basis.T + eq[:, -1:] * c
+    return np.asarray(nu)
+
+
+def _unique_rows(A: np.ndarray) -> np.ndarray:
+    R = np.ascontiguousarray(np.round(A, _ROUND) + 0.0)  # + 0.0 folds -0.0 into 0.0
+    _, first = np.unique(
+        R.view(np.dtype((np.void, R.dtype.itemsize * R.shape[1]))), return_index=True
+    )
+    return A[np.sort(first)]
+
+
+def cone_facets(G: np.ndarray, options: str | None = None) -> np.ndarray:
+    """Unit facet normals of ``cone(G)``, rows ``a`` with ``a . g <= 0``: (m, 6).
+
+    Raises:
+        scipy.spatial.QhullError: Qhull failed.
+    """
+    nu = _hull_normals(G, slicing_direction(G), options)
+    a = nu / np.linalg.norm(nu, axis=1, keepdims=True)
+    return _unique_rows(a)
+
+
+def dual_facets(
+    groups: list[np.ndarray], scales: np.ndarray, options: str | None = None
+) -> PolyhedronFacets:
+    r"""The exact facets from the extreme rays of the dual cone, by one Qhull in :math:`5 + n`-D.
+
+    By Farkas' lemma :math:`w \in W` iff :math:`a^\top w \le -\sum_i f_i y_i` for every
+    :math:`(a, y)` with :math:`y \ge 0` and :math:`a^\top g + y_i \le 0` for each generator
+    :math:`g` of contact :math:`i` (one :math:`y_i` per contact with :math:`f_i > 0`). That cone
+    is the polar of the cone of the rows :math:`(g, e_i)` and :math:`(0, -e_i)`, so its extreme
+    rays are that cone's facets. An extreme ray with :math:`y_i = -\max_{g \in G_i} a^\top g`
+    for every loaded contact is a facet of :math:`W` (its face's directions leave only
+    :math:`a` orthogonal); the others are dominated and dropped. Cost grows quickly with the
+    number of loaded contacts (the dimension), not with the facets of the Minkowski sum.
+
+    Args:
+        groups: Each contact's generators, shape (k_i, 6) (unit normal force each).
+        scales: Minimum normal force of each contact, shape (n,) [N].
+        options: Qhull options (None: scipy's defaults, which merge coplanar facets).
+
+    Raises:
+        scipy.spatial.QhullError: Qhull failed (the caller falls back to the primal hull).
+    """
+    loaded = [i for i, f in enumerate(scales) if f > 0.0]
+    n = len(loaded)
+    G = np.vstack(groups)
+    c_w = slicing_direction(G)
+    rows, slack = [], []
+    for i, g in enumerate(groups):
+        e = np.zeros((len(g), n))
+        if i in loaded:
+            e[:, loaded.index(i)] = 1.0
+            slack.append(float(np.min(g @ c_w)))
+        rows.append(np.hstack([g, e]))
+    rows.append(np.hstack([np.zeros((n, DIM)), -np.eye(n)]))
+    B = np.vstack(rows)
+    c = np.r_[c_w, -0.5 * np.array(slack)]
+    c /= np.linalg.norm(c)
+    nu = _hull_normals(B, c, options)
+    a, y = nu[:, :DIM], nu[:, DIM:]
+    norm = np.linalg.norm(a, axis=1)
+    keep = norm > 1e-9 * np.linalg.norm(nu, axis=1)
+    a, y = a[keep] / norm[keep, None], y[keep] / norm[keep, None]
+    m = np.stack([(a @ groups[i].T).max(axis=1) for i in loaded], axis=1)  # (rows, n)
+    scale = max(1.0, float(np.abs(G).max()))
+    tight = np.all(np.abs(y + m) <= 1e-7 * scale, axis=1) & np.all(m <= 1e-9 * scale, axis=1)
+    H = _unique_rows(a[tight])
+    return PolyhedronFacets(H, support(H, groups, scales), True, 0.0, 0, 1)
+
+
+def polyhedron_facets(
+    groups: list[np.ndarray],
+    scales: np.ndarray,
+    *,
+    rel_tolerance: float = 0.0,
+    max_dual_contacts: int = MAX_DUAL_CONTACTS,
+) -> PolyhedronFacets:
+    r"""Facets of :math:`\sum_i f_i \mathrm{conv}(G_i) + \mathrm{cone}(\bigcup G_i)`.
+
+    The cone alone (every :math:`f_i = 0`) by a 5-D Qhull; up to ``max_dual_contacts`` loaded
+    contacts the exact set by :func:`dual_facets` (Qhull without pre-merging first, which is
+    fastest and is checked; with scipy's merging if that fails; :func:`primal_facets` last);
+    more contacts by :func:`primal_facets` with ``rel_tolerance``.
+
+    Args:
+        groups: Each contact's generators, shape (k_i, 6) (unit normal force each).
+        scales: Minimum normal force of each contact :math:`f_i`, shape (n,) [N].
+        rel_tolerance: 0 for the exact set; :math:`\epsilon > 0` accepts an inner set
+            certified within :math:`\epsilon` (see the module) [-].
+        max_dual_contacts: Most loaded contacts solved by the dual hull [-].
+
+    Raises:
+        InfeasibleBaseError: The generators do not span a full-dimensional pointed cone.
+        NoSolutionFound: Every method failed numerically.
+    """
+    from scipy.spatial import QhullError
+
+    G = np.vstack(groups)
+    scales = np.asarray(scales, dtype=float)
+    if np.linalg.matrix_rank(G, tol=1e-9 * max(1.0, float(np.abs(G).max()))) < DIM:
+        raise InfeasibleBaseError(
+            "the contacts do not span a full contact wrench set", reason="degenerate_support"
+        )
+    errors = []
+    if not np.any(scales > 0.0):
+        for options in ("Q0", None):
+            try:
+                H = cone_facets(G, options)
+                return PolyhedronFacets(H, np.zeros(len(H)), True, 0.0, 0, 0)
+            except QhullError as e:
+                errors.append(str(e))
+    elif int(np.sum(scales > 0.0)) <= max_dual_contacts:
+        for options in ("Q0", None):
+            try:
+                return dual_facets(groups, scales, options)
+            except QhullError as e:
+                errors.append(str(e))
+    try:
+        return primal_facets(groups, scales, rel_tolerance=rel_tolerance)
+    except QhullError as e:
+        errors.append(str(e))
+    raise NoSolutionFound("contact wrench set", "every hull failed", result=errors)
+
+
+def primal_facets(
+    groups: list[np.ndarray],
+    scales: np.ndarray,
+    *,
+    rel_tolerance: float = 0.0,
+    max_iterations: int = 50,
+    n_directions: int = 96,
+    seed: int = 0,
+) -> PolyhedronFacets:
+    r"""The set by the homogenised primal hull, refined by the support function (see the module).
+
+    Args:
+        groups: Each contact's generators, shape (k_i, 6) (unit normal force each).
+        scales: Minimum normal force of each contact :math:`f_i`, shape (n,) [N].
+        rel_tolerance: 0 for the exact set; :math:`\epsilon > 0` to stop as soon as the inner
+            set is certified within :math:`\epsilon` of the exact one (see the module) [-].
+        max_iterations: Hull refinements allowed before giving up [-].
+        n_directions: Random directions used to pick the first vertices [-].
+        seed: Seed of those directions.
+
+    Raises:
+        NoSolutionFound: The refinement did not converge in ``max_iterations``.
+        scipy.spatial.QhullError: Qhull failed.
+    """
+    G = np.vstack(groups)
+    scales = np.asarray(scales, dtype=float)
+    c = slicing_direction(G)
+    scale = float(np.sum(scales))
+    tol = 1e-9 * scale * max(1.0, float(np.abs(G).max()))
+    # an interior wrench: the mean generator of each contact, pressed twice its minimum
+    w0 = sum((2.0 * f + 1e-3 * scale) * g.mean(axis=0) for g, f in zip(groups, scales, strict=True))
+    rng = np.random.default_rng(seed)
+    A = np.vstack([rng.normal(size=(n_directions, DIM)), np.eye(DIM), -np.eye(DIM)])
+    V = _unique_rows(_argmax_vertices(A, groups, scales))
+    # homogenise: vertices (v, s), rays (g, 0); slice by c7 positive on all of them
+    shift = max(0.0, -float(np.min(V @ c))) + scale
+    c7 = np.r_[c, shift / scale]
+    c7 /= np.linalg.norm(c7)
+    rays = np.hstack([G, np.zeros((len(G), 1))])
+    for iteration in range(1, max_iterations + 1):
+        X = np.vstack([np.hstack([V, np.full((len(V), 1), scale)]), rays])
+        if np.min(X @ c7) <= 0.0:  # a new vertex fell behind the slicing plane: tilt it
+            shift = max(0.0, -float(np.min(V @ c))) + scale
+            c7 = np.r_[c, shift / scale]
+            c7 /= np.linalg.norm(c7)
+        nu = _hull_normals(X, c7)
+        a = nu[:, :DIM]
+        norm = np.linalg.norm(a, axis=1)
+        keep = norm > 1e-9 * np.linalg.norm(nu, axis=1)  # drops the facet t >= 0
+        H = _unique_rows(a[keep] / norm[keep, None])
+        h_in = (H @ V.T).max(axis=1)
+        h_true = support(H, groups, scales)
+        gap = h_true - h_in
+        depth = np.maximum(h_true - H @ w0, tol)
+        ratio = np.maximum(gap, 0.0) / depth
+        worst = float(ratio.max())
+        short = gap > tol
+        if not np.any(short):
+            return PolyhedronFacets(H, h_true, True, 0.0, len(V), iteration)
+        if rel_tolerance > 0.0 and worst <= rel_tolerance:
+            return PolyhedronFacets(H, h_in, False, worst, len(V), iteration)
+        new = _unique_rows(_argmax_vertices(H[short], groups, scales))
+        V = _unique_rows(np.vstack([V, new]))
+    raise NoSolutionFound(
+        "contact wrench set",
+        f"the hull refinement did not converge in {max_iterations} iterations",
+        result={"n_vertices": len(V)},
+    )

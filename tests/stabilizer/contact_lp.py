@@ -1,0 +1,70 @@
+"""Independent second formulation: LPs with each contact point's force as variables.
+
+The friction pyramid is written by its faces (H-representation) about each contact's own
+normal, and the minimum normal force as one row per contact (summed over a sole's corners), so
+nothing here shares the generator construction of the model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linprog
+
+from steadyarm.stabilizer.contact_surfaces import ContactSurface, tangent_basis
+
+
+def _problem(
+    contacts: list[ContactSurface], sides: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Rows A_ub f <= b_ub of every contact, and the map f -> wrench (6, 3m)."""
+    blocks, rhs, maps = [], [], []
+    n_var = sum(len(c.contact_points()) for c in contacts) * 3
+    col = 0
+    mid = 2.0 * np.pi * (np.arange(sides) + 0.5) / sides
+    for c in contacts:
+        t1, t2 = tangent_basis(c.normal, c.tangent())
+        apothem = c.friction * np.cos(np.pi / sides)
+        # faces: (cos(mid) t1 + sin(mid) t2) . f - apothem n . f <= 0
+        faces = np.cos(mid)[:, None] * t1 + np.sin(mid)[:, None] * t2 - apothem * c.normal
+        n_cols = []
+        for p in c.contact_points():
+            row = np.zeros((sides, n_var))
+            row[:, col : col + 3] = faces
+            blocks.append(row)
+            rhs.append(np.zeros(sides))
+            M = np.zeros((6, n_var))
+            M[:3, col : col + 3] = np.eye(3)
+            M[3:, col : col + 3] = np.array([[0, -p[2], p[1]], [p[2], 0, -p[0]], [-p[1], p[0], 0]])
+            maps.append(M)
+            n_cols.append(col)
+            col += 3
+        row = np.zeros((1, n_var))
+        for k in n_cols:
+            row[0, k : k + 3] = -c.normal
+        blocks.append(row)
+        rhs.append(np.array([-c.min_normal_force]))
+    return np.vstack(blocks), np.concatenate(rhs), np.sum(maps, axis=0), n_var
+
+
+def feasible(contacts: list[ContactSurface], sides: int, wrench: np.ndarray) -> bool:
+    """Can the contacts produce ``wrench`` [N, N m] (about the reference)?"""
+    A, b, M, n = _problem(contacts, sides)
+    res = linprog(np.zeros(n), A_ub=A, b_ub=b, A_eq=M, b_eq=wrench, bounds=(None, None))
+    return bool(res.status == 0)
+
+
+def ray_limit(
+    contacts: list[ContactSurface], sides: int, w0: np.ndarray, direction: np.ndarray
+) -> float:
+    """Largest t with ``w0 + t direction`` producible (inf if unbounded) [-]."""
+    A, b, M, n = _problem(contacts, sides)
+    # variables (f, t): maximise t, M f - t d = w0
+    A_ub = np.hstack([A, np.zeros((len(A), 1))])
+    A_eq = np.hstack([M, -direction[:, None]])
+    c = np.zeros(n + 1)
+    c[-1] = -1.0
+    res = linprog(c, A_ub=A_ub, b_ub=b, A_eq=A_eq, b_eq=w0, bounds=(None, None))
+    if res.status == 3:
+        return float("inf")
+    assert res.status == 0, res.message
+    return float(res.x[-1])
