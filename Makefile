@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml setup.py steadyarm/_kernels.c $(wildcard steadyarm/csrc/*.c steadyarm/csrc/*.h)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e ".[sim,dev,remote]"
+	$(BIN)/python -m pip install -q -e ".[sim,dev,remote,ray]"
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -53,6 +53,23 @@ def _parser() -> argparse.ArgumentParser:
     f = sub.add_parser("faults", help="the fault-injection scenarios on spot-arm, as a report")
     f.add_argument("--report", default="report/faults", help="output folder")
     _serve_parser(sub.add_parser("serve-base", help="the base stabilizer serving models on Zenoh"))
+    w = sub.add_parser("sweep", help="randomized runs of one scenario, limiter on and off")
+    w.add_argument("--scenario", required=True, help="shipped scenario name or YAML file")
+    w.add_argument("--robot", help="built-in robot (default: the scenario's)")
+    w.add_argument("--runs", type=int, default=20, help="random draws (default 20)")
+    w.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
+    w.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="friction=LO:HI, true_friction=LO:HI (x told), payload=LO:HI [kg], "
+        "limit_fraction=LO:HI, direction=cone:DEG, stance=PRESET,PRESET (repeatable)",
+    )
+    w.add_argument("--json", dest="json_path", help="JSON-lines file of runs (resumed if present)")
+    w.add_argument("--report", dest="report_dir", help="write an HTML report into this folder")
+    w.add_argument("--workers", type=int, help="local processes (default: the CPU count)")
+    w.add_argument("--ray", dest="ray_address", help="run on Ray: auto, local or an address")
     return p
 
 
@@ -143,6 +160,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return simulation.run_sim(args.scenario, args.limiter, args.json_path, args.report_dir)
     if args.command == "faults":
         return simulation.run_fault_demo(args.report)
+    if args.command == "sweep":
+        from steadyarm.commands.sweep import run_sweep_command
+
+        return run_sweep_command(
+            args.scenario, args.robot, args.runs, args.seed, args.vary, args.json_path,
+            args.report_dir, args.workers, args.ray_address,
+        )  # fmt: skip
     robots = args.robots or (simulation.DEMO_ROBOT, *simulation.OTHER_ROBOTS)
     return simulation.run_demo(args.report, robots, faults=not args.no_faults)
 

@@ -1,0 +1,116 @@
+"""Randomized sweeps: draws, parameters, resuming, local against Ray, the summary's rates.
+
+Draws are a function of (seed, index); parameters reach the scenario; an interrupted sweep
+resumes; local processes and Ray give the same records.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from steadyarm.errors import ConfigError
+from steadyarm.sim.sweep import SweepSpec, draw, parse_vary, scenario_raw
+from steadyarm.sim.sweep_executor import read_records, run_sweep
+from steadyarm.sim.sweep_summary import summarize, wilson_interval
+
+SHORT = (
+    "name: short-push\nrobot: spot-arm\n"
+    "task: {kind: push-wall, wall_distance: 0.02, push_force: 40.0, ramp_time: 0.2}\n"
+    "duration: 0.5\nsettle_time: 0.2\n"
+)
+
+
+def short_spec(tmp_path: Path, runs: int = 2) -> SweepSpec:
+    path = tmp_path / "short-push.yaml"
+    path.write_text(SHORT)
+    varies = tuple(parse_vary(v) for v in ("friction=0.5:0.8", "payload=0:1", "direction=cone:20"))
+    return SweepSpec(str(path), None, runs, 7, varies)
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ("friction", "vary"),
+        ("friction=0.9:0.4", "vary.friction"),
+        ("friction=0:0.4", "vary.friction"),
+        ("payload=a:b", "vary.payload"),
+        ("direction=ball:30", "vary.direction"),
+        ("stance=stiff,wobbly", "vary.stance"),
+        ("gravity=0:1", "vary"),
+    ],
+)
+def test_bad_vary_names_the_field(text: str, field: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        parse_vary(text)
+    assert info.value.field == field
+
+
+def test_draws_depend_only_on_seed_and_index(tmp_path: Path) -> None:
+    """Same (seed, index) -> same draw; in range; the direction within its cone."""
+    spec = short_spec(tmp_path)
+    a, b = draw(spec, 3), draw(spec, 3)
+    assert a == b and draw(spec, 4) != a
+    for i in range(50):
+        p = draw(spec, i)
+        assert (
+            0.5 <= p["friction"] <= 0.8
+            and p["friction"] <= p["true_friction"] <= 1.3 * p["friction"]
+        )
+        assert 0.0 <= p["payload"] <= 1.0
+        assert math.degrees(math.acos(np.clip(p["direction"][0], -1, 1))) <= 20.0 + 1e-9
+    raw = scenario_raw(spec, a, limiter=False)
+    assert raw["limiter"]["enabled"] is False and raw["friction"] == a["friction"]
+    assert raw["task"]["direction"] == a["direction"]
+    kinds = {f["kind"]: f for f in raw["faults"]}
+    assert kinds["friction"]["true_friction"] == a["true_friction"]
+
+
+def test_a_sweep_resumes_and_ray_gives_the_same_records(tmp_path: Path) -> None:
+    """Two runs locally into a file; a rerun skips them; the same draws on Ray are equal."""
+    spec = short_spec(tmp_path)
+    out = tmp_path / "sweep.jsonl"
+    first = run_sweep(spec, out, workers=1, progress=False)
+    assert [r["index"] for r in first] == [0, 1] and len(out.read_text().splitlines()) == 2
+    again = run_sweep(spec, out, workers=1, progress=False)
+    assert again == first and len(out.read_text().splitlines()) == 2  # nothing rerun
+    assert json.loads(out.read_text().splitlines()[0])["params"] == draw(spec, 0)
+    pytest.importorskip("ray")
+    on_ray = run_sweep(spec, None, ray_address="local", progress=False)
+    assert on_ray == first
+
+
+def test_records_of_another_seed_are_refused(tmp_path: Path) -> None:
+    out = tmp_path / "sweep.jsonl"
+    out.write_text(json.dumps({"schema": "steadyarm.sweep/1", "seed": 1, "index": 0}) + "\n")
+    with pytest.raises(ConfigError):
+        read_records(out, short_spec(tmp_path))
+
+
+def test_wilson_interval_and_summary() -> None:
+    """0 of 200 -> [0, 1.9 %]; 60 of 200 -> about [24, 37] %; rates and the worst runs."""
+    assert wilson_interval(0, 200) == pytest.approx((0.0, 0.0188), abs=1e-4)
+    lo, hi = wilson_interval(60, 200)
+    assert lo == pytest.approx(0.240, abs=2e-3) and hi == pytest.approx(0.368, abs=2e-3)
+
+    def outcome(failed: bool, tilt: float, used: float) -> dict[str, object]:
+        return {"failed": failed, "failure": ["tip"] if failed else [], "max_tilt_deg": tilt,
+                "max_foot_slip_m": 0.0, "max_foot_lift_m": 0.0, "limit_fraction_used": used,
+                "limit_bound_by": "base"}  # fmt: skip
+
+    recs = [
+        {
+            "index": i,
+            "on": outcome(i == 2, float(i), 0.8 + 0.01 * i),
+            "off": outcome(i < 3, 20.0, 1.2),
+        }
+        for i in range(5)
+    ]
+    s = summarize(recs)
+    assert (s.failed_on, s.failed_off, s.base_bound_runs) == (1, 3, 5)
+    assert s.worst[:2] == (2, 4) and s.force_used_median == pytest.approx(0.82)
+    assert s.rate_on[0] == pytest.approx(0.2) and s.rate_on[1] < 0.2 < s.rate_on[2]
