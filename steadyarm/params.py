@@ -22,7 +22,7 @@ from typing import Any
 
 from steadyarm.errors import ConfigError
 from steadyarm.kernels import BACKENDS
-from steadyarm.limiter.observers.contact_detector import ContactThresholds
+from steadyarm.limiter.observers.contact_detector import ContactLevels, ContactThresholds
 from steadyarm.robot.config import joint_stiffness
 from steadyarm.validation import (
     boolean,
@@ -141,8 +141,11 @@ class LimiterParams:
         optimizer: Low-speed method of the Euclidean projection, ``"exact"`` or ``"sqp"``.
         observer: External torque observer by registry name (``"momentum"``, ``"expected"``).
         observer_options: Keyword arguments of the observer (e.g. ``{"gain": 50.0}``).
-        thresholds: Contact detector levels; None: 8 N m on / 4 N m off per joint, 3 ticks on,
-            50 ticks off.
+        thresholds: Contact detector levels: a :class:`ContactThresholds` (every joint's,
+            used as given), a :class:`ContactLevels` (some joints' by name, the others derived)
+            or None: derived from the robot (its torque limits, torque-limit model and observer
+            noise, :mod:`steadyarm.limiter.observers.contact_levels`; the robot YAML's
+            ``contact_levels`` on top), release at half the level, 3 ticks on, 50 ticks off.
         stale_after: Age of the newest base tick beyond which the arm limiter goes
             conservative [s], > 0.
         stale_fraction: Extra factor on ``limit_fraction`` while stale, in (0, 1].
@@ -162,7 +165,7 @@ class LimiterParams:
     optimizer: str = "exact"
     observer: str = "momentum"
     observer_options: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
-    thresholds: ContactThresholds | None = None
+    thresholds: ContactThresholds | ContactLevels | None = None
     stale_after: float = 0.025
     stale_fraction: float = 0.5
     storage_capacity: int = 8
@@ -185,8 +188,12 @@ class LimiterParams:
             raise ConfigError("observer", self.observer, "an observer name, e.g. momentum")
         options = mapping("observer_options", self.observer_options)
         _set(self, "observer_options", MappingProxyType(dict(options)))
-        if self.thresholds is not None and not isinstance(self.thresholds, ContactThresholds):
-            raise ConfigError("thresholds", self.thresholds, "a ContactThresholds or None")
+        if self.thresholds is not None and not isinstance(
+            self.thresholds, ContactThresholds | ContactLevels
+        ):
+            raise ConfigError(
+                "thresholds", self.thresholds, "a ContactThresholds, a ContactLevels or None"
+            )
         _set(self, "stale_after", finite_float("stale_after", self.stale_after, positive=True))
         _set(self, "stale_fraction", fraction("stale_fraction", self.stale_fraction))
         _set(

@@ -34,6 +34,7 @@ from steadyarm.diagnostics import FaultLog
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.free_motion_limiter import FreeMotionLimiter
 from steadyarm.limiter.observers.contact_detector import ContactDetector, ContactThresholds
+from steadyarm.limiter.observers.contact_levels import derive_contact_levels
 from steadyarm.limiter.observers.torque_observer import OBSERVERS, TorqueObserver, make_observer
 from steadyarm.limiter.torque_adjuster import Adjustment, make_adjuster
 from steadyarm.limiter.torque_rows import TorqueRows
@@ -128,14 +129,21 @@ def make_torque_observer(robot: Robot, params: LimiterParams) -> TorqueObserver:
 
 
 def make_detector(robot: Robot, params: LimiterParams) -> ContactDetector:
-    """The contact detector with the thresholds of ``params`` (default 8 / 4 N m, 3 / 50 ticks).
+    """The contact detector with the levels of ``params``, else levels scaled to the robot.
+
+    ``params.thresholds`` a :class:`ContactThresholds`: those levels as they are. Otherwise (None
+    or a :class:`ContactLevels`) the levels are derived from the robot's torque limits, its
+    torque-limit model at the default pose and its observer noise, the robot YAML's
+    ``contact_levels`` and the :class:`ContactLevels` applied on top
+    (:func:`~steadyarm.limiter.observers.contact_levels.derive_contact_levels`).
 
     Raises:
-        ConfigError: Thresholds for another number of joints.
+        ConfigError: Thresholds for another number of joints, a level for a joint that is not an
+            arm joint, or levels that cannot be derived (the base cannot hold the default pose).
     """
     thresholds = params.thresholds
-    if thresholds is None:
-        thresholds = ContactThresholds.uniform(robot.n_arm, 8.0, 4.0, on_ticks=3, off_ticks=50)
+    if not isinstance(thresholds, ContactThresholds):
+        thresholds = derive_contact_levels(robot, thresholds).thresholds
     if thresholds.n_arm != robot.n_arm:
         raise ConfigError("thresholds", thresholds.n_arm, f"levels for {robot.n_arm} joints")
     return ContactDetector(thresholds, params.backend)

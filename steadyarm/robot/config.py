@@ -28,6 +28,8 @@ TOP_LEVEL_KEYS = (
     "leg_stiffness",
     "leg_joint_stiffness",
     "max_base_displacement",
+    "contact_levels",
+    "observer_noise",
     "anchors",
 )
 FOOT_KEYS = ("frame", "frame_type", "offset", "radius")
@@ -104,6 +106,11 @@ class RobotConfig:
             (:mod:`steadyarm.stabilizer.stance_compliance`). None when unknown.
         max_base_displacement: Claim 2's metric for this robot: largest base translation [m]
             and rotation [rad] an external wrench may cause; None for none.
+        contact_levels: Contact detector levels of some arm joints by name [N m], replacing
+            the derived ones (:mod:`steadyarm.limiter.observers.contact_levels`); empty for none.
+        observer_noise: Largest external-torque estimate the observer gives in free motion,
+            one number for every arm joint or one per arm joint name [N m]; no derived contact
+            level is below 3 times it. None when unknown (no floor).
 
     The YAML key ``anchors`` is read and ignored: it holds YAML anchors for merge keys
     (``<<: *legs``) elsewhere in the file.
@@ -119,6 +126,8 @@ class RobotConfig:
     leg_stiffness: tuple[float, float, float] | None = None
     leg_joint_stiffness: float | Mapping[str, float] | None = None
     max_base_displacement: tuple[float, float] | None = None
+    contact_levels: Mapping[str, float] = field(default_factory=dict)
+    observer_noise: float | Mapping[str, float] | None = None
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> RobotConfig:
@@ -194,7 +203,10 @@ class RobotConfig:
             if displacement_raw is None
             else vector("max_base_displacement", displacement_raw, 2, positive=True)
         )
+        contact_levels, observer_noise = _contact_keys(data, tuple(arm))
         return cls(
+            contact_levels=contact_levels,
+            observer_noise=observer_noise,
             leg_stiffness=stiffness,
             leg_joint_stiffness=joints,
             max_base_displacement=displacement,  # type: ignore[arg-type]
@@ -227,6 +239,36 @@ def joint_stiffness(value: Any, where: str = "leg_joint_stiffness") -> float | M
             out[k] = finite_float(f"{where}.{k}", v, positive=True)
         return MappingProxyType(out)
     return finite_float(where, value, positive=True)
+
+
+def _contact_keys(
+    data: Mapping[str, Any], arm: tuple[str, ...]
+) -> tuple[Mapping[str, float], float | Mapping[str, float] | None]:
+    """``contact_levels`` ({arm joint: N m > 0}) and ``observer_noise`` (N m >= 0, or per joint).
+
+    Raises:
+        ConfigError: A name that is not an arm joint, or a bad number (the field is named).
+    """
+    levels: dict[str, float] = {}
+    raw = data.get("contact_levels")
+    if raw is not None:
+        levels = _name_to_float("contact_levels", raw, positive=True)
+        unknown = sorted(set(levels) - set(arm))
+        if unknown:
+            raise ConfigError("contact_levels", unknown, f"names from arm_joints {list(arm)}")
+    raw = data.get("observer_noise")
+    noise: float | Mapping[str, float] | None = None
+    if isinstance(raw, Mapping):
+        per_joint = _name_to_float("observer_noise", raw)
+        unknown = sorted(set(per_joint) - set(arm))
+        if unknown:
+            raise ConfigError("observer_noise", unknown, f"names from arm_joints {list(arm)}")
+        for k, v in per_joint.items():
+            finite_float(f"observer_noise.{k}", v, nonneg=True)
+        noise = MappingProxyType(per_joint)
+    elif raw is not None:
+        noise = finite_float("observer_noise", raw, nonneg=True)
+    return MappingProxyType(levels), noise
 
 
 def _foot(where: str, raw: Any) -> FootConfig:

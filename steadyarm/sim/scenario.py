@@ -31,6 +31,9 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
       projection: task               # task | euclidean
       observer: momentum             # external torque observer by name
       friction_sides: 8
+      contact_levels: {arm_wr0: 1.5} # contact detector level of some arm joints [N m]; the
+                                     # others are derived from the robot (README "Contact
+                                     # detection levels"), the robot YAML's on top
     rates: {physics_hz: 1000, arm_hz: 1000, base_hz: 200}
     impedance: {stiffness: [800, 800, 800], damping: [80, 80, 80],
                 rot_stiffness: [30, 30, 30], rot_damping: [2, 2, 2], joint_damping: 0.5}
@@ -63,6 +66,7 @@ from types import MappingProxyType
 from typing import Any
 
 from steadyarm.errors import ConfigError
+from steadyarm.limiter.observers.contact_detector import ContactLevels, joint_levels
 from steadyarm.params import LimiterParams, StanceParams
 from steadyarm.sim.faults import FAULT_KINDS as FAULT_KINDS  # the schema's fault kinds
 from steadyarm.sim.faults import Fault, parse_faults
@@ -108,8 +112,17 @@ TOP_LEVEL_KEYS = (
 )
 STANCE_KEYS = ("max_base_displacement", "leg_joint_stiffness", "leg_stiffness", "load_sharing")
 """Top-level keys read into :attr:`Scenario.stance` beside ``friction`` and ``min_normal_force``."""
-LIMITER_KEYS = ("enabled", "limit_fraction", "projection", "observer", "friction_sides")
-"""Keys of the ``limiter`` block; ``friction_sides`` goes to the stance."""
+LIMITER_KEYS = (
+    "enabled",
+    "limit_fraction",
+    "projection",
+    "observer",
+    "friction_sides",
+    "contact_levels",
+)
+"""Keys of the ``limiter`` block; ``friction_sides`` goes to the stance, ``contact_levels`` to
+``LimiterParams.thresholds`` (a
+:class:`~steadyarm.limiter.observers.contact_detector.ContactLevels`)."""
 RATE_KEYS = ("physics_hz", "arm_hz", "base_hz")
 IMPEDANCE_KEYS = ("stiffness", "damping", "rot_stiffness", "rot_damping", "joint_damping")
 DEFAULT_FRICTION = 0.6
@@ -453,8 +466,16 @@ def _limiter_block(raw: Any) -> Mapping[str, Any]:
 
 
 def _limiter(raw: Any) -> LimiterParams:
-    block = {k: v for k, v in _limiter_block(raw).items() if k != "friction_sides"}
-    return LimiterParams.from_mapping(block, where="limiter")
+    block = _limiter_block(raw)
+    params = {k: v for k, v in block.items() if k not in ("friction_sides", "contact_levels")}
+    limiter = LimiterParams.from_mapping(params, where="limiter")
+    if "contact_levels" not in block:
+        return limiter
+    try:
+        levels = ContactLevels(joint_levels("contact_levels", block["contact_levels"]))
+    except ConfigError as e:
+        raise renamed("limiter", e) from e
+    return dataclasses.replace(limiter, thresholds=levels)
 
 
 def _stance(raw: Mapping[str, Any], limiter_raw: Any) -> StanceParams:

@@ -51,6 +51,12 @@ def with_(**changes: Any) -> dict[str, Any]:
         (with_(default_pose="missing"), "default_pose"),
         (with_(poses={"p": {"base": [0, 0, 0, 0, 0, 0, 2]}}), "poses.p.base"),
         (with_(locked_joints={"arm_sh0": 0.0}), "locked_joints"),
+        (with_(contact_levels={"arm_sh0": 0.0}), "contact_levels.arm_sh0"),
+        (with_(contact_levels={"fl_hx": 2.0}), "contact_levels"),
+        (with_(contact_levels=[1.0]), "contact_levels"),
+        (with_(observer_noise=-0.1), "observer_noise"),
+        (with_(observer_noise={"arm_wr0": float("nan")}), "observer_noise.arm_wr0"),
+        (with_(observer_noise={"nope": 0.1}), "observer_noise"),
     ],
 )
 def test_bad_config_names_the_field(data: dict[str, Any], field: str) -> None:
@@ -237,3 +243,12 @@ def test_frame_type_that_matches_no_frame_of_the_name() -> None:
     with pytest.raises(InvalidFrame, match=r"fixed_joint .*, body ") as info:
         load_robot(Z1_URDF, z1_config({"frame": "gripperStator", "frame_type": "op_frame"}))
     assert info.value.field == "end_effector.frame_type"
+
+
+def test_contact_level_keys_are_read() -> None:
+    """contact_levels by arm joint name and observer_noise (one number or per joint) load."""
+    c = RobotConfig.from_dict(with_(contact_levels={"arm_wr0": 1.5}, observer_noise=0.2))
+    assert dict(c.contact_levels) == {"arm_wr0": 1.5} and c.observer_noise == 0.2
+    c = RobotConfig.from_dict(with_(observer_noise={"arm_sh0": 0.3}))
+    assert dict(c.observer_noise) == {"arm_sh0": 0.3}  # type: ignore[arg-type]
+    assert dict(RobotConfig.from_dict(GOOD).contact_levels) == {}

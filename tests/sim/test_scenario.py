@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from steadyarm.errors import ConfigError
+from steadyarm.limiter.observers.contact_detector import ContactLevels
 from steadyarm.params import LimiterParams, StanceParams
 from steadyarm.sim.scenario import (
     TASK_KINDS,
@@ -139,6 +140,8 @@ def test_stance_and_limiter_params_are_read() -> None:
         (_with(limiter={"kind": "ellipsoid"}), "limiter.kind"),
         (_with(min_normal_force=-1.0), "min_normal_force"),
         (_with(limiter="maybe"), "limiter"),
+        (_with(limiter={"contact_levels": {"arm_wr0": -1.0}}), "limiter.contact_levels.arm_wr0"),
+        (_with(limiter={"contact_levels": [1.0]}), "limiter.contact_levels"),
     ],
 )
 def test_params_errors_name_the_yaml_field(raw: dict[str, Any], field: str) -> None:
@@ -146,3 +149,11 @@ def test_params_errors_name_the_yaml_field(raw: dict[str, Any], field: str) -> N
     with pytest.raises(ConfigError) as info:
         scenario_from_dict(raw)
     assert info.value.field == field
+
+
+def test_limiter_contact_levels_are_read_by_joint_name() -> None:
+    """limiter.contact_levels becomes LimiterParams.thresholds, a ContactLevels by joint name."""
+    s = scenario_from_dict(_with(limiter={"contact_levels": {"arm_wr0": 1.5}}))
+    assert isinstance(s.limiter.thresholds, ContactLevels)
+    assert dict(s.limiter.thresholds.contact_on) == {"arm_wr0": 1.5}
+    assert scenario_from_dict(BASE).limiter.thresholds is None

@@ -6,17 +6,31 @@ reported in contact once any latch has been set for ``on_ticks`` consecutive upd
 again once every latch has been clear for ``off_ticks`` consecutive updates. A second, higher
 level ``collision`` (Franka's two-level scheme: contact reported, collision reflex) latches
 :attr:`ContactDetector.in_collision` until :meth:`ContactDetector.reset`.
+
+The levels come as :class:`ContactThresholds` (every joint's level given) or as
+:class:`ContactLevels` (some joints' levels by name, the others derived from the robot by
+:mod:`steadyarm.limiter.observers.contact_levels`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
 from steadyarm import kernels
 from steadyarm.errors import ConfigError
+from steadyarm.validation import finite_float, integer
+
+RELEASE_RATIO = 0.5
+"""``contact_off / contact_on`` of levels given by name or derived [-] (the hysteresis band)."""
+ON_TICKS = 3
+"""Default debounce before contact is reported [ticks]."""
+OFF_TICKS = 50
+"""Default debounce before contact ends [ticks]."""
 
 
 def _levels(field: str, value: float | Sequence[float] | np.ndarray, n: int | None) -> np.ndarray:
@@ -49,8 +63,8 @@ class ContactThresholds:
     contact_on: np.ndarray
     contact_off: np.ndarray
     collision: np.ndarray | None = None
-    on_ticks: int = 3
-    off_ticks: int = 50
+    on_ticks: int = ON_TICKS
+    off_ticks: int = OFF_TICKS
 
     def __post_init__(self) -> None:
         """Convert the levels to read-only arrays and check them.
@@ -70,11 +84,11 @@ class ContactThresholds:
             collision = _levels("collision", self.collision, n)
             if np.any(collision <= on):
                 raise ConfigError("collision", self.collision, f"levels > contact_on = {on}")
-        for field in ("on_ticks", "off_ticks"):
-            value = getattr(self, field)
+        for name in ("on_ticks", "off_ticks"):
+            value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-                raise ConfigError(field, value, "an int >= 1 [ticks]")
-            object.__setattr__(self, field, int(value))
+                raise ConfigError(name, value, "an int >= 1 [ticks]")
+            object.__setattr__(self, name, int(value))
         object.__setattr__(self, "contact_on", on)
         object.__setattr__(self, "contact_off", off)
         object.__setattr__(self, "collision", collision)
@@ -91,8 +105,8 @@ class ContactThresholds:
         contact_on: float,
         contact_off: float,
         collision: float | None = None,
-        on_ticks: int = 3,
-        off_ticks: int = 50,
+        on_ticks: int = ON_TICKS,
+        off_ticks: int = OFF_TICKS,
     ) -> ContactThresholds:
         """The same levels on every joint.
 
@@ -119,6 +133,60 @@ class ContactThresholds:
             on_ticks=on_ticks,
             off_ticks=off_ticks,
         )
+
+
+@dataclass(frozen=True)
+class ContactLevels:
+    """Contact levels of some joints by name; the others' are derived from the robot.
+
+    What the robot YAML's ``contact_levels``, a scenario's ``limiter.contact_levels`` and
+    ``LimiterParams(thresholds=ContactLevels(...))`` give. Each named joint's release level is
+    ``RELEASE_RATIO`` times its contact level.
+
+    Attributes:
+        contact_on: Arm joint name -> contact level [N m], each > 0 (read-only mapping; the
+            names are checked against the robot's arm joints when the detector is built).
+        on_ticks: Consecutive updates over a level before contact is reported [-], >= 1.
+        off_ticks: Consecutive updates under every release level before contact ends [-], >= 1.
+    """
+
+    contact_on: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+    on_ticks: int = ON_TICKS
+    off_ticks: int = OFF_TICKS
+
+    def __post_init__(self) -> None:
+        """Check the levels and counts; store the levels as a read-only mapping.
+
+        Raises:
+            ConfigError: A name is not a string, a level not a number > 0, a count not an
+                int >= 1; the message names ``contact_on.<joint>``.
+        """
+        object.__setattr__(self, "contact_on", joint_levels("contact_on", self.contact_on))
+        for name in ("on_ticks", "off_ticks"):
+            object.__setattr__(
+                self, name, integer(name, getattr(self, name), minimum=1, unit="ticks")
+            )
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # MappingProxyType does not pickle; the real-time runner sends params to its process
+        return (type(self), (dict(self.contact_on), self.on_ticks, self.off_ticks))
+
+
+def joint_levels(where: str, value: Any) -> Mapping[str, float]:
+    """A read-only mapping arm joint name -> level [N m] > 0.
+
+    Raises:
+        ConfigError: Not a mapping, a key not a string, or a value not a finite number > 0
+            (the message names ``where.<joint>``).
+    """
+    if not isinstance(value, Mapping):
+        raise ConfigError(where, value, "a mapping from arm joint name to a level [N m]")
+    out: dict[str, float] = {}
+    for k, v in value.items():
+        if not isinstance(k, str):
+            raise ConfigError(where, k, "arm joint names as keys")
+        out[k] = finite_float(f"{where}.{k}", v, positive=True)
+    return MappingProxyType(out)
 
 
 class ContactDetector:
