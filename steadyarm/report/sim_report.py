@@ -134,15 +134,29 @@ def _size_note(folder: Path, clips_wall: float | None) -> str:
 
 
 def run_summary(r: RunResult) -> str:
-    """One line: held or failed, tilt, lift, slip, force against the limit, real-time factor."""
+    """One line: held, failed or no contact, tilt, lift, slip, force against the limit, cost.
+
+    A contact task whose end effector never touched its object is ``NO CONTACT`` (its force is
+    not reported as a held 0 N).
+    """
     m = r.metrics
-    state = "FAILED (" + ", ".join(m.failure) + ")" if m.failed else "held"
+    if m.failed:
+        state = "FAILED (" + ", ".join(m.failure) + ")"
+    elif m.verdict == "no contact":
+        state = "NO CONTACT (the end effector never reached its contact)"
+    else:
+        state = "held"
+    force = (
+        f"limit {m.quasi_static_limit_N:.0f} N"
+        if m.contact_reached is False
+        else f"force {m.sustained_ee_force_N:.0f} N of {m.quasi_static_limit_N:.0f} N "
+        f"({m.limit_fraction_used:.2f})"
+    )
     return (
         f"{r.scenario.name} [{r.scenario.robot.label}, limiter "
         f"{'on' if r.scenario.limiter.enabled else 'off'}]: {state}; tilt "
         f"{m.max_tilt_deg:.1f} deg, lift {100 * m.max_foot_lift_m:.1f} cm, slip "
-        f"{100 * m.max_foot_slip_m:.1f} cm, force {m.sustained_ee_force_N:.0f} N of "
-        f"{m.quasi_static_limit_N:.0f} N ({m.limit_fraction_used:.2f}); "
+        f"{100 * m.max_foot_slip_m:.1f} cm, {force}; "
         f"real-time factor {m.real_time_factor:.2f}"
     )
 

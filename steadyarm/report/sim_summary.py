@@ -29,16 +29,24 @@ def _count(n: int, word: str) -> str:
 def _outcome(runs: Sequence[RunResult], which: str) -> str:
     """``with the limiter on, every run held`` or ``..., 2 of 6 failed (x on y tipped over; ...)``.
 
-    Each failed run is named with its most severe reason (the table has them all).
+    Each failed run is named with its most severe reason (the table has them all); a contact
+    task that never touched its object is counted apart, as no contact, not as held.
     """
     failed = [r for r in runs if r.metrics.failed]
-    if not failed:
+    untouched = [r for r in runs if r.metrics.verdict == "no contact"]
+    if not failed and not untouched:
         return f"with {which}, {'the run' if len(runs) == 1 else 'every run'} held"
-    what = "; ".join(
-        f"{r.scenario.name} on {r.scenario.robot.label} {failure_words(r, worst_only=True)}"
-        for r in failed
-    )
-    return f"with {which}, {len(failed)} of {len(runs)} failed ({what})"
+    parts = []
+    if failed:
+        what = "; ".join(
+            f"{r.scenario.name} on {r.scenario.robot.label} {failure_words(r, worst_only=True)}"
+            for r in failed
+        )
+        parts.append(f"{len(failed)} of {len(runs)} failed ({what})")
+    if untouched:
+        what = "; ".join(f"{r.scenario.name} on {r.scenario.robot.label}" for r in untouched)
+        parts.append(f"{len(untouched)} of {len(runs)} never reached their contact ({what})")
+    return f"with {which}, " + " and ".join(parts)
 
 
 def headline(results: Sequence[RunResult], fault_results: Sequence[RunResult] = ()) -> str:
@@ -74,8 +82,9 @@ AXIS_CAP = 250.0
 def plot_summary(results: Sequence[RunResult], path: Path) -> Path:
     """One panel per robot: per scenario, the peak force over the limit, limiter on and off.
 
-    Bars are green when the run held and red when it failed (the reason written beside);
-    the limiter-off bar is hatched. The dashed line is the limit (100 %).
+    Bars are green when the run held, red when it failed (the reason written beside) and
+    orange when the hand never reached its contact; the limiter-off bar is hatched. The
+    dashed line is the limit (100 %).
     """
     robots = list(dict.fromkeys(r.scenario.robot.label for r in results))
     scenarios = list(dict.fromkeys(r.scenario.name for r in results))
@@ -101,7 +110,7 @@ def _robot_panel(ax: Any, runs: Sequence[RunResult], scenarios: Sequence[str]) -
         x = max(0.0, 100 * frac) if math.isfinite(frac) else 0.0
         shown = min(x, AXIS_CAP)
         ends.append(shown)
-        colour = "tab:red" if r.metrics.failed else "tab:green"
+        colour = {"held": "tab:green", "no contact": "tab:orange"}.get(r.metrics.verdict, "tab:red")
         hatch = None if r.scenario.limiter.enabled else "///"
         ax.barh(y, shown, height=0.38, color=colour, hatch=hatch, edgecolor="white")
         ax.plot(0, y, "s", color=colour, ms=7, clip_on=False)  # the state, even at no force

@@ -23,6 +23,8 @@ FAILURE_WORDS = {
     "unstable": "the simulation went unstable",
 }
 """Each failure reason of :class:`~steadyarm.sim.metrics.RunMetrics` in words."""
+NO_CONTACT_WORDS = "no contact: the hand never reached its object"
+"""A contact task whose end effector never touched what it was meant to (verdict ``no contact``)."""
 
 THRESHOLDS = {
     "tip": f"tilt over {TIP_TILT_DEG:g} deg",
@@ -33,7 +35,9 @@ THRESHOLDS = {
 
 
 def failure_words(r: RunResult, worst_only: bool = False) -> str:
-    """``held``, or what went wrong in words (``worst_only``: the first, most severe reason)."""
+    """``held``, ``no contact ...``, or what went wrong (``worst_only``: the most severe reason)."""
+    if r.metrics.verdict == "no contact":
+        return "no contact" if worst_only else NO_CONTACT_WORDS
     if not r.metrics.failed:
         return "held"
     reasons = r.metrics.failure[:1] if worst_only else r.metrics.failure
@@ -74,7 +78,8 @@ COLUMNS = (
         "min foot load [N]",
         1.0,
         0,
-        "smallest normal force on a foot (0: a foot carries nothing)",
+        "smallest normal force on a configured foot, counting the configured contacts only "
+        "(0: a foot carries nothing)",
     ),
     Column("peak_ee_force_N", "peak force [N]", 1.0, 0, "largest force of the hand on the world"),
     Column(
@@ -137,7 +142,7 @@ def runs_table(results: Sequence[RunResult]) -> str:
         m = r.metrics.to_json()
         cells = "".join(f"<td class='n'>{_cell(m[c.key], c)}</td>" for c in COLUMNS)
         rows.append(
-            f"<tr class='{'bad' if r.metrics.failed else 'good'}'>"
+            f"<tr class='{'good' if r.metrics.verdict == 'held' else 'bad'}'>"
             f"<td>{html.escape(r.scenario.name)}</td><td>{html.escape(r.scenario.robot.label)}"
             f"</td><td>{'on' if r.scenario.limiter.enabled else 'off'}</td>"
             f"<td>{html.escape(failure_words(r))}</td>"
@@ -158,7 +163,9 @@ GLOSSARY_HEAD: tuple[tuple[str, str], ...] = (
     (
         "result",
         "held, or why the run failed: "
-        + "; ".join(f"{FAILURE_WORDS[k]} ({v})" for k, v in THRESHOLDS.items()),
+        + "; ".join(f"{FAILURE_WORDS[k]} ({v})" for k, v in THRESHOLDS.items())
+        + f"; {NO_CONTACT_WORDS} (a task meant to touch an object never pushed on it with more "
+        "than 2 N; free-motion tasks are not judged on contact)",
     ),
     (
         "limit bound by",

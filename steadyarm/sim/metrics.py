@@ -11,6 +11,12 @@ Definitions (all from the end of settling on, task time ``t >= 0``):
   foot slip: horizontal travel of the material point at the bottom of each foot sphere.
 * tipped: tilt above :data:`TIP_TILT_DEG`, or the simulation went unstable.
 * failed: tipped, or slip above :data:`MAX_SLIP`, or lift above :data:`MAX_LIFT`.
+* contact reached: a contact task's end effector pushed on its object with more than
+  :data:`CONTACT_FORCE` on at least one tick (None for a free-motion task).
+* verdict: ``"failed"`` when the base failed; else ``"no contact"`` when a contact task never
+  reached its contact (a hand that stopped short of the wall held nothing); else ``"held"``.
+* foot load: the normal forces on the configured feet only (their contact geoms; the scene keeps
+  the robot's other geoms off the floor, :mod:`steadyarm.sim.contact_settings`).
 * end-effector force: the force the robot exerts on the task's objects (wall, table, handle,
   obstacle, payload), world axes. Its direction is the mean direction while in contact; the
   quasi-static limit along it is the torque-limit model's ``max_ee_force`` at the start pose
@@ -44,6 +50,8 @@ MAX_SLIP = 0.02
 """Foot slip above which a run fails [m]."""
 MAX_LIFT = 0.01
 """Foot lift above which a run fails [m]."""
+VERDICTS = ("held", "failed", "no contact")
+"""Values of :attr:`RunMetrics.verdict`."""
 CONTACT_FORCE = 2.0
 """End-effector force above which the hand is truly in contact [N]."""
 FALSE_CONTACT_WINDOW = 0.1
@@ -126,7 +134,8 @@ class RunMetrics:
         max_tilt_deg: Largest base tilt [deg].
         max_foot_lift_m: Largest gap under a foot, >= 0 [m].
         max_foot_slip_m: Largest foot slip [m].
-        min_foot_normal_force_N: Smallest normal force on a foot [N].
+        min_foot_normal_force_N: Smallest normal force on a configured foot (the configured
+            contacts only) [N].
         max_friction_used: Largest summed tangential / summed normal force on the feet [-];
             NaN when the trace has no tangential forces.
         peak_ee_force_N: Largest end-effector force magnitude [N].
@@ -147,6 +156,11 @@ class RunMetrics:
         sim_time_s: Simulated time [s].
         wall_time_s: Wall-clock time [s].
         real_time_factor: Simulated per wall-clock time [-].
+        contact_task: The task is meant to touch something (False: free motion).
+        contact_reached: A contact task's end effector touched its object (force above
+            :data:`CONTACT_FORCE` on a tick); None for a free-motion task.
+        verdict: ``"held"``, ``"failed"`` (the base failed) or ``"no contact"`` (a contact task
+            whose end effector never reached its contact, the base held).
     """
 
     tipped: bool
@@ -172,6 +186,9 @@ class RunMetrics:
     sim_time_s: float
     wall_time_s: float
     real_time_factor: float
+    contact_task: bool = True
+    contact_reached: bool | None = None
+    verdict: str = "held"
 
     def to_json(self) -> dict[str, Any]:
         """The metrics as a JSON-ready dict (NaN and infinities become None)."""
@@ -192,6 +209,8 @@ def compute_metrics(
     trace: Trace,
     nominal_direction: np.ndarray,
     limit_along: Callable[[np.ndarray], float] | None = None,
+    *,
+    contact_task: bool = True,
 ) -> RunMetrics:
     """Summarise a run.
 
@@ -201,6 +220,8 @@ def compute_metrics(
         limit_along: The quasi-static limit [N] along a unit world direction (e.g. the start
             model's ``max_ee_force``); None takes the trace's ``limit_along_task`` at the first
             sample (along the nominal direction).
+        contact_task: The task is meant to touch something; a run that never did is
+            reported ``"no contact"``. False for free motion (``fast-swing``).
 
     Returns:
         The metrics.
@@ -222,6 +243,8 @@ def compute_metrics(
     margin = trace.model_margin[keep]
     violations = int(np.sum(np.nan_to_num(margin, nan=-1.0) > VIOLATION_MARGIN))
     rtf = trace.sim_time / trace.wall_time if trace.wall_time > 0 else math.inf
+    reached = bool(trace.true_contact[keep].any()) if contact_task else None
+    verdict = "failed" if base.failure else ("no contact" if reached is False else "held")
     return RunMetrics(
         tipped=bool(base.tipped),
         failed=bool(base.failure),
@@ -246,6 +269,9 @@ def compute_metrics(
         sim_time_s=float(trace.sim_time),
         wall_time_s=float(trace.wall_time),
         real_time_factor=float(rtf),
+        contact_task=bool(contact_task),
+        contact_reached=reached,
+        verdict=verdict,
     )
 
 

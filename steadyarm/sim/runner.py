@@ -317,7 +317,8 @@ class Runner:
         notes: list[str] = []
         wall0 = time.perf_counter()
         gains = sc.stance_gains  # the simulated legs (the controller is told its own)
-        with PhysicsStep(scene, self._q0, gains) as physics, self._progress_bar(n_steps) as bar:
+        physics_step = PhysicsStep(scene, self._q0, gains, balance=sc.balance)
+        with physics_step as physics, self._progress_bar(n_steps) as bar:
             for k in range(n_steps):
                 t_task = (k - n_settle) * dt
                 if k == n_settle:
@@ -430,7 +431,10 @@ class Runner:
         """Metrics and the run's evidence; controller counters only with the limiter on."""
         start = self._start_model
         limit_along = start.max_ee_force if start is not None else None
-        metrics = compute_metrics(trace, self.task.direction, limit_along)
+        # a task with objects (wall, table, handle, obstacle, payload) is meant to touch them;
+        # one without (fast-swing) is free motion, where "no contact" is no failure
+        touches = bool(self.task._geoms)
+        metrics = compute_metrics(trace, self.task.direction, limit_along, contact_task=touches)
         ctrl = self.controller
         on = self.scenario.limiter.enabled
         level = ctrl.detector.thresholds.contact_on if on else None

@@ -10,8 +10,13 @@ from steadyarm.report.model_report import write_model_report
 from steadyarm.sim.runner import RunResult, run_scenario
 from steadyarm.sim.scenario import load_scenario, scenario_dir
 
-SHORT = (("duration: 4.0", "duration: 0.6"), ("settle_time: 0.5", "settle_time: 0.2"))
-"""push-wall cut to 0.2 s of settling and 0.4 s of pushing."""
+SHORT = (
+    ("duration: 4.0", "duration: 0.6"),
+    ("settle_time: 0.5", "settle_time: 0.2"),
+    ("wall_distance: 0.08", "wall_distance: 0.01"),
+)
+"""push-wall cut to 0.2 s of settling and 0.4 s of pushing, the wall 1 cm from the hand (at 8 cm
+the hand would not reach it in 0.4 s: a "no contact" run)."""
 
 
 @pytest.fixture(scope="package")

@@ -63,8 +63,10 @@ def test_page_opens_with_the_answer_and_the_summary_figure(
     assert body.startswith("<h1>t</h1><p class='answer' id='answer'>2 runs in MuJoCo: ")
     assert body.index("id='answer'") < body.index("id='summary'") < body.index("<h2>")
     rgb = (255 * plt.imread(tmp_path / "summary.png")[..., :3]).round()
-    for r in (on, off):  # a bar in the run's colour: tab:red failed, tab:green held
-        colour = (214, 39, 40) if r.metrics.failed else (44, 160, 44)
+    # a bar in the run's colour: tab:red failed, tab:green held, tab:orange no contact
+    colours = {"failed": (214, 39, 40), "held": (44, 160, 44), "no contact": (255, 127, 14)}
+    for r in (on, off):
+        colour = colours[r.metrics.verdict]
         assert (np.abs(rgb - colour).max(axis=-1) < 2).sum() > 20
     files = [p for p in tmp_path.iterdir() if p.is_file()]
     mb = sum(p.stat().st_size for p in files) / 1e6
@@ -108,3 +110,17 @@ def test_table_rounds_with_units_and_explains_every_column(
     for c in COLUMNS:
         assert f"<th>{c.heading}</th>" in table and f"<dt>{c.heading}</dt>" in table
     assert "[" in COLUMNS[0].heading and "sim.json" in table
+
+
+def test_a_run_that_never_touched_says_no_contact(wall_runs: tuple[RunResult, RunResult]) -> None:
+    """A contact task that never reached its contact is "no contact" in the line and the table."""
+    on, _ = wall_runs
+    untouched = dataclasses.replace(
+        on, metrics=dataclasses.replace(on.metrics, contact_reached=False, verdict="no contact")
+    )
+    line = run_summary(untouched)
+    assert "NO CONTACT" in line and "held" not in line and "force 0 N" not in line
+    assert failure_words(untouched).startswith("no contact")
+    assert "<tr class='bad'>" in runs_table([untouched])
+    assert "never reached their contact (push-wall on spot-arm)" in headline([untouched])
+    assert on.metrics.verdict == "held" and on.metrics.contact_reached  # the fixture touched

@@ -137,3 +137,32 @@ def test_json_is_plain() -> None:
     data = json.loads(json.dumps(m.to_json()))
     assert data["quasi_static_limit_N"] is None
     assert data["failure"] == []
+
+
+def test_contact_task_that_never_touched_is_no_contact() -> None:
+    """A contact task whose hand never pushed on its object is "no contact", not held."""
+    m = compute_metrics(_trace(), np.array([1.0, 0, 0]))
+    assert not m.failed
+    assert m.contact_task and m.contact_reached is False and m.verdict == "no contact"
+    assert m.to_json()["verdict"] == "no contact"
+
+
+def test_free_motion_is_not_judged_on_contact() -> None:
+    """A free-motion task (contact_task False) that touched nothing held; reached is None."""
+    m = compute_metrics(_trace(), np.array([1.0, 0, 0]), contact_task=False)
+    assert m.verdict == "held" and m.contact_reached is None and not m.contact_task
+
+
+def test_a_touch_makes_a_held_contact_run_and_a_failure_wins() -> None:
+    """One tick over the contact force makes the contact reached; a base failure is "failed"."""
+    n = 1000
+    true = np.zeros(n, dtype=bool)
+    true[500:] = True
+    F = np.zeros((n, 3))
+    F[500:, 0] = 50.0
+    held = compute_metrics(_trace(ee_force=F, true_contact=true), np.array([1.0, 0, 0]))
+    assert held.contact_reached and held.verdict == "held"
+    tilt = np.zeros(n)
+    tilt[700:] = 20.0
+    failed = compute_metrics(_trace(tilt_deg=tilt), np.array([1.0, 0, 0]))
+    assert failed.verdict == "failed" and failed.contact_reached is False
