@@ -26,15 +26,30 @@ ran at tangential / normal = 0.424 = 0.6 / sqrt 2, the pyramid's limit between i
 How much a model creeps with the defaults depends on its contacts' softness (``solimp``,
 ``solref``): a 10 kg box on the Spot feet's contact parameters creeps 0.35 cm/s at 0.25
 ``mu m g``, on MuJoCo's default ones 0.05 cm/s (the box of ``tests/sim/test_contact_settings.py``).
+
+Which geoms touch the ground is set here too (:func:`keep_off_ground`): the quasi-static model
+supports the robot on its configured feet only, so in the simulation only the configured feet's
+geoms meet the floor. The robot's other collision shapes (a humanoid's sole spheres beside the
+configured sole points, wheel cylinders, knees, the body) pass through it, and still meet the
+task's objects and each other as the description says. One source of truth for the support: the
+robot config's ``feet``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import mujoco
 
 from steadyarm.validation import finite_float, integer
+
+GROUND_BIT = 1 << 3
+"""Collision bit of the ground: the floor (and any ground geometry a scene adds) has only this
+``conaffinity`` and no ``contype``; a configured foot has it in its ``contype``; no other geom of
+the robot has it. MuJoCo collides two geoms when ``contype`` of one and ``conaffinity`` of the
+other share a bit, so the ground meets the feet and nothing else of the robot (the task's
+objects use bit 4, :mod:`steadyarm.sim.tasks`)."""
 
 NOSLIP_ITERATIONS = 10
 """Noslip solver iterations :func:`apply_recommended` sets unless told otherwise [-]."""
@@ -117,3 +132,27 @@ def apply_recommended(
         ConfigError: ``noslip_iterations`` is not an integer >= 0.
     """
     ContactSettings(noslip_iterations=noslip_iterations).apply(target)
+
+
+def make_ground(geom: mujoco.MjsGeom) -> None:
+    """Make ``geom`` (of a spec, before compiling) ground: it meets the configured feet only."""
+    geom.contype, geom.conaffinity = 0, GROUND_BIT
+
+
+def keep_off_ground(robot_geoms: Iterable[mujoco.MjsGeom], foot_names: Iterable[str]) -> None:
+    """Let only the configured feet of the robot's geoms touch the ground (:data:`GROUND_BIT`).
+
+    The other bits of every geom are kept, so the description's own contacts (self-collision,
+    the task's objects) are unchanged.
+
+    Args:
+        robot_geoms: Every geom of the robot, in a spec before compiling.
+        foot_names: Names of the configured feet's contact geoms.
+    """
+    feet = set(foot_names)
+    for g in robot_geoms:
+        if g.name in feet:
+            g.contype = g.contype | GROUND_BIT
+        else:
+            g.contype = g.contype & ~GROUND_BIT
+            g.conaffinity = g.conaffinity & ~GROUND_BIT

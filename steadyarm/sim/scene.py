@@ -1,7 +1,10 @@
 """A MuJoCo scene for a steadyarm :class:`~steadyarm.robot.Robot`, and the state maps between them.
 
 An MJCF description is used as it is (its actuators are replaced by torque motors and a floor is
-added when it has none). A URDF is compiled by MuJoCo after its mesh geoms are dropped: the
+added when it has none). In either, only the configured feet's geoms touch the floor (every
+plane of the world): the robot's other collision shapes are kept off it
+(:func:`~steadyarm.sim.contact_settings.keep_off_ground`), so the simulated support is the one
+the model assumes. A URDF is compiled by MuJoCo after its mesh geoms are dropped: the
 primitive collision shapes stay, a free joint goes on the root link and fixed links stay bodies
 (``fusestatic`` off) so that every Pinocchio frame has a MuJoCo body to hang forces on.
 
@@ -30,7 +33,12 @@ import pinocchio as pin
 from steadyarm.errors import ConfigError, RobotDescriptionError
 from steadyarm.robot import Robot
 from steadyarm.robot.builtin import BUILTIN_ROBOTS, builtin_paths
-from steadyarm.sim.contact_settings import NOSLIP_ITERATIONS, apply_recommended
+from steadyarm.sim.contact_settings import (
+    NOSLIP_ITERATIONS,
+    apply_recommended,
+    keep_off_ground,
+    make_ground,
+)
 from steadyarm.sim.mujoco_state import JointMap, joint_map, quat_wxyz_to_matrix
 
 MIN_FOOT_RADIUS = 1e-3
@@ -238,13 +246,18 @@ def build_scene(
     root_id = int(mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, root.name))
     locate = _FrameLocator(robot, mj_model, joints, root_id)
     foot_names = _add_feet(spec, robot, options, locate)
+    robot_geoms = [g for b in spec.worldbody.find_all(mujoco.mjtObj.mjOBJ_BODY) for g in b.geoms]
     if not options.self_collision and path.suffix.lower() == ".urdf":
-        # bit 2: robot geoms meet the floor only, never each other
-        for body in spec.worldbody.find_all(mujoco.mjtObj.mjOBJ_BODY):
-            for g in body.geoms:
-                g.contype, g.conaffinity = 2, 0
+        # bit 2: robot geoms meet the world's own geoms, never each other
+        for g in robot_geoms:
+            g.contype, g.conaffinity = 2, 0
         for g in spec.worldbody.geoms:
             g.contype, g.conaffinity = 1, 2
+    # only the configured feet touch the floor: the support the model assumes
+    keep_off_ground(robot_geoms, foot_names)
+    for g in spec.worldbody.geoms:
+        if g.type == mujoco.mjtGeom.mjGEOM_PLANE:
+            make_ground(g)
     ee_body, ee_point = locate(robot.ee_frame_id, robot.ee_offset)
     if edit_spec is not None:
         edit_spec(spec)

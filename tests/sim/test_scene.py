@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -23,7 +24,10 @@ from steadyarm.sim import (
     settle,
 )
 from steadyarm.sim.force_ramp import ForceRamp, apply_ee_force, run_force_ramp
+from steadyarm.sim.physics import PhysicsStep
+from steadyarm.sim.scene import ARM_ARMATURE
 from steadyarm.sim.stance import StanceController
+from tests.fixtures import BOX_CONFIG, box_robot_urdf
 
 ROBOTS = ("spot-arm", "b1-z1", "anymal-kinova")
 
@@ -179,3 +183,70 @@ def test_locked_joints_are_fixed_at_their_value() -> None:
     state = robot.evaluate(q)
     assert np.allclose(scene.foot_points_world(), state.foot_points, atol=1e-9)
     assert float(np.sum(scene.model.body_mass)) == pytest.approx(robot.mass, rel=1e-9)
+
+
+def _weight_on_feet(scene: Scene, seconds: float = 0.5) -> tuple[float, float]:
+    """Settle, stand (arm held) ``seconds`` [s]; mean summed foot normal force [N] and m g [N]."""
+    m = scene.model
+    q = settle(scene)
+    loads = []
+    with PhysicsStep(scene, q, hold_arm=True) as physics:
+        n = round(seconds / m.opt.timestep)
+        for k in range(n):
+            physics.step()
+            if k >= n - 100:
+                loads.append(float(physics.foot_forces()[0].sum()))
+    return float(np.mean(loads)), float(np.sum(m.body_mass)) * -float(m.opt.gravity[2])
+
+
+def test_configured_feet_carry_the_weight(scene: Scene) -> None:
+    """Standing, the configured feet's contacts carry the robot's weight to 1 %."""
+    carried, weight = _weight_on_feet(scene)
+    assert carried == pytest.approx(weight, rel=0.01)
+
+
+def test_only_the_configured_feet_can_touch_the_floor(scene: Scene) -> None:
+    """By the collision masks, the floor meets the foot geoms and no other geom of the robot."""
+    m = scene.model
+    floor = [g for g in range(m.ngeom) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE]
+    robot_geoms = np.flatnonzero(m.body_rootid[m.geom_bodyid] == scene.root_body_id)
+    feet = set(scene.foot_geom_ids.tolist())
+    assert floor and feet < set(robot_geoms.tolist())
+    for f in floor:
+        for g in robot_geoms:
+            meets = bool(m.geom_contype[g] & m.geom_conaffinity[f]) or bool(
+                m.geom_contype[f] & m.geom_conaffinity[g]
+            )
+            assert meets == (g in feet), m.geom(g).name
+
+
+SOLE = (
+    '<collision><origin xyz="0.03 0 0.019"/>'  # lowest point level with the 1 mm foot sphere's
+    '<geometry><sphere radius="0.02"/></geometry></collision>'
+)
+
+
+def test_a_sole_sphere_beside_a_foot_point_carries_nothing(tmp_path: Path) -> None:
+    """Sole spheres touching the floor beside the configured point feet carry nothing.
+
+    Like a humanoid's sole spheres beside the configured sole points: kept off the floor, so
+    the configured points carry the whole weight.
+    """
+    text = box_robot_urdf(0.2, 0.15, 0.5)
+    for name in ("fl", "fr", "hl", "hr"):
+        head = f'<link name="foot_{name}">'
+        start = text.index(head)
+        end = text.index("</link>", start)
+        text = text[:end] + SOLE + text[end:]
+    path = tmp_path / "soles.urdf"
+    path.write_text(text)
+    robot = load_robot(path, RobotConfig.from_dict(BOX_CONFIG))
+    scene = build_scene(robot, SceneOptions(arm_armature=ARM_ARMATURE), description=path)
+    spheres = [
+        g
+        for g in range(scene.model.ngeom)
+        if scene.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE and g not in scene.foot_geom_ids
+    ]
+    assert len(spheres) == 4  # the soles are in the scene
+    carried, weight = _weight_on_feet(scene)
+    assert carried == pytest.approx(weight, rel=0.01)
