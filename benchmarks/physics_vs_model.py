@@ -28,6 +28,7 @@ from scipy.optimize import linprog
 
 from steadyarm.robot import GRAVITY, Robot, RobotState, load_robot
 from steadyarm.sim import SceneOptions, build_scene, settle
+from steadyarm.sim.balance_stance import BalanceGains
 from steadyarm.sim.force_ramp import FailureCriteria, ForceRamp, run_force_ramp
 from steadyarm.sim.stance import StanceGains
 
@@ -101,13 +102,26 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="the stock Menagerie leg gains (kp 500, kv 40) instead of the stiff stance",
     )
+    parser.add_argument(
+        "--balance",
+        action="store_true",
+        help="the torque-controlled balance stance (steadyarm.sim.balance_stance) instead",
+    )
+    parser.add_argument(
+        "--balance-frequency", type=float, default=None, help="its body-pose PD frequency [Hz]"
+    )
     args = parser.parse_args(argv)
     gains = StanceGains(leg_kp=500.0, leg_kv=40.0) if args.soft else StanceGains()
+    balance = None
+    if args.balance:
+        f = args.balance_frequency
+        balance = BalanceGains() if f is None else BalanceGains(frequency=f)
     settle_time, ramp_time = (0.5, 3.0) if args.quick else (1.0, 5.0)
     print(
         f"friction {FRICTION}, f_min {MIN_NORMAL_FORCE} N, ramp 0 -> 2 x predicted over "
         f"{ramp_time} s after {settle_time} s; failure: lift > 5 mm, slip > "
-        f"{1000 * args.slip:g} mm, tilt > 3 deg; legs kp {gains.leg_kp:g} kv {gains.leg_kv:g}"
+        f"{1000 * args.slip:g} mm, tilt > 3 deg; legs "
+        + (f"balance stance {balance}" if balance else f"kp {gains.leg_kp:g} kv {gains.leg_kv:g}")
     )
     header = (
         f"{'robot':14s} {'pose':15s} {'dir':3s} {'sim [N]':>8s} {'model [N]':>9s} "
@@ -141,8 +155,9 @@ def main(argv: list[str] | None = None) -> None:
                 ramp = ForceRamp(d, 2.0 * predicted, settle_time, ramp_time)
                 t0 = time.perf_counter()
                 res = run_force_ramp(
-                    scene, q, ramp, criteria=FailureCriteria(slip=args.slip), gains=gains
-                )
+                    scene, q, ramp, criteria=FailureCriteria(slip=args.slip), gains=gains,
+                    balance=balance,
+                )  # fmt: skip
                 total_wall += time.perf_counter() - t0
                 total_sim += res.sim_time
                 ratio = res.failure_force / predicted if res.failed else math.nan

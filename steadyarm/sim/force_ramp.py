@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from steadyarm.errors import ConfigError
+from steadyarm.sim.balance_stance import BalanceGains
 from steadyarm.sim.physics import PhysicsStep
 from steadyarm.sim.scene import Scene, settle
 from steadyarm.sim.stance import StanceGains
@@ -172,6 +173,7 @@ def run_force_ramp(
     *,
     criteria: FailureCriteria | None = None,
     gains: StanceGains | None = None,
+    balance: BalanceGains | None = None,
     arm_feedforward: bool = True,
     stop_on_failure: bool = True,
     trace_period: float = 0.01,
@@ -184,6 +186,7 @@ def run_force_ramp(
         ramp: The force profile.
         criteria: Failure thresholds; :class:`FailureCriteria` defaults when None.
         gains: Stance gains; :class:`StanceGains` defaults when None.
+        balance: Stand on the balance stance with these gains instead of the PD (None).
         arm_feedforward: Add :math:`J^T F` to the arm so that it exerts the force and holds its
             pose; without it the arm's PD alone resists and the arm deflects.
         stop_on_failure: End the run at the first failure.
@@ -202,7 +205,7 @@ def run_force_ramp(
     trace: list[tuple[float, float, float, float, float]] = []
     ee0 = _ee_in_base(scene)
     wall0 = time.perf_counter()
-    with PhysicsStep(scene, q, gains, hold_arm=True) as physics:
+    with PhysicsStep(scene, q, gains, hold_arm=True, balance=balance) as physics:
         for k in range(n_steps):
             t = k * dt
             s = push.apply(t)

@@ -24,6 +24,7 @@ from types import TracebackType
 import mujoco
 import numpy as np
 
+from steadyarm.sim.balance_stance import BalanceGains, BalanceStance
 from steadyarm.sim.scene import Scene
 from steadyarm.sim.stance import StanceController, StanceGains
 
@@ -44,6 +45,7 @@ class PhysicsStep:
         *,
         hold_arm: bool = False,
         track_slip: bool = True,
+        balance: BalanceGains | None = None,
     ) -> None:
         """Hold the stance at ``q_stand``; take the current state as the reference.
 
@@ -55,9 +57,16 @@ class PhysicsStep:
                 :meth:`step` are then added on top); False: the arm gets only those torques.
             track_slip: Integrate the foot slip every step (a few microseconds; the real-time
                 backend does without).
+            balance: Stand on the torque-controlled balance stance with these gains
+                (:mod:`steadyarm.sim.balance_stance`; ``gains`` is then not used); None: the
+                joint PD stance.
         """
         self.scene = scene
-        self.stance = StanceController(scene, q_stand, gains, hold_arm=hold_arm)
+        self.stance = (
+            StanceController(scene, q_stand, gains, hold_arm=hold_arm)
+            if balance is None
+            else BalanceStance(scene, q_stand, balance, hold_arm=hold_arm)
+        )
         m = scene.model
         self.track_slip = track_slip
         self._feet = np.asarray(scene.foot_geom_ids)

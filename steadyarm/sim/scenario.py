@@ -25,6 +25,8 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
                                      # overrides per foot; load_sharing: stiffness | best
     stance_gains: menagerie          # the simulated legs: stiff (default) | menagerie |
                                      # {leg_kp: 500, leg_kv: 40, arm_kp: 200, arm_kv: 5}
+    stance_controller: pd            # or balance, or {kind: balance, frequency: 2.0, ...}:
+                                     # a torque-controlled stance (steadyarm.sim.balance_stance)
     limiter:                         # or just `limiter: on` / `limiter: off`
       enabled: true
       limit_fraction: 0.85           # share of the quasi-static limit the arm may use [-]
@@ -68,6 +70,7 @@ from typing import Any
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.observers.contact_detector import ContactLevels, joint_levels
 from steadyarm.params import LimiterParams, StanceParams
+from steadyarm.sim.balance_stance import BalanceGains, stance_controller
 from steadyarm.sim.faults import FAULT_KINDS as FAULT_KINDS  # the schema's fault kinds
 from steadyarm.sim.faults import Fault, parse_faults
 from steadyarm.sim.stance import StanceGains, stance_gains
@@ -109,6 +112,7 @@ TOP_LEVEL_KEYS = (
     "leg_stiffness",
     "load_sharing",
     "stance_gains",
+    "stance_controller",
 )
 STANCE_KEYS = ("max_base_displacement", "leg_joint_stiffness", "leg_stiffness", "load_sharing")
 """Top-level keys read into :attr:`Scenario.stance` beside ``friction`` and ``min_normal_force``."""
@@ -289,6 +293,10 @@ class Scenario:
         stance_gains: The simulated legs' PD gains (YAML ``stance_gains``: a preset name,
             ``stiff`` or ``menagerie``, or ``{leg_kp, leg_kv, arm_kp, arm_kv}``); what the
             simulation does, not what the controller is told (``leg_joint_stiffness``).
+        balance: The simulated legs' torque-controlled balance stance (YAML
+            ``stance_controller: balance`` or ``{kind: balance, frequency: ..., ...}``,
+            :mod:`steadyarm.sim.balance_stance`); None (``pd``, the default): the joint PD of
+            ``stance_gains``.
     """
 
     name: str
@@ -305,6 +313,7 @@ class Scenario:
     faults: tuple[Fault, ...] = ()
     source: Path | None = None
     stance_gains: StanceGains = field(default_factory=StanceGains)
+    balance: BalanceGains | None = None
 
     @property
     def friction(self) -> float:
@@ -394,6 +403,7 @@ def scenario_from_dict(
         faults=parse_faults(raw.get("faults", [])),
         source=source,
         stance_gains=stance_gains(raw.get("stance_gains", "stiff")),
+        balance=stance_controller(raw.get("stance_controller", "pd")),
     )
 
 
