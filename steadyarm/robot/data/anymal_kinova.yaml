@@ -18,3 +18,7 @@ poses:
              j2s6s200_joint_1: 4.71238898038469, j2s6s200_joint_2: 3.665191429188092,
              j2s6s200_joint_3: 1.0471975511965976, j2s6s200_joint_5: 2.0943951023931953}
 default_pose: standing_arm_up
+# Largest |external torque estimate| of the momentum observer in free motion (fast-swing,
+# 1.25-2 Hz, 0.12-0.22 m, limiter on, measured 2026-12-16: 0.46 N m on joint 1): no derived
+# contact level goes below 3 x this (README "Contact detection levels").
+observer_noise: 0.5

@@ -20,3 +20,7 @@ poses:
              RL_thigh_joint: 0.8, RL_calf_joint: -1.6, RR_thigh_joint: 0.8, RR_calf_joint: -1.6,
              joint2: 1.2, joint3: -1.0, joint5: -0.2}
 default_pose: reach
+# Largest |external torque estimate| of the momentum observer in free motion per joint
+# (fast-swing, 1.25-2 Hz, 0.12-0.22 m, limiter on, measured 2026-12-16); no derived contact level
+# goes below 3 x this (README "Contact detection levels").
+observer_noise: {joint1: 0.9, joint2: 1.8, joint3: 0.9, joint4: 1.0, joint5: 1.0, joint6: 1.05}

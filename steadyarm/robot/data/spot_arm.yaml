@@ -27,3 +27,7 @@ poses:
     joints: {fl_hy: 1.04, fl_kn: -1.8, fr_hy: 1.04, fr_kn: -1.8, hl_hy: 1.04, hl_kn: -1.8,
              hr_hy: 1.04, hr_kn: -1.8, arm_sh1: -1.2, arm_el0: 1.9, arm_wr0: -0.7}
 default_pose: reach
+# Largest |external torque estimate| of the momentum observer in free motion (fast-swing,
+# 1.25-2 Hz, 0.12-0.22 m, limiter on, measured 2026-12-16: 0.24 N m on SH0): no derived contact
+# level goes below 3 x this (README "Contact detection levels").
+observer_noise: 0.25
