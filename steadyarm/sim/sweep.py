@@ -8,7 +8,8 @@ A sweep is a scenario, a robot, a number of runs, a seed and what varies::
     payload=0:3             an unknown mass in the hand [kg], uniform (0: none)
     direction=cone:30       the task's push/pull/swing direction, uniform in a cone of 30 deg
                             about the scenario's
-    stance=stiff,menagerie  the simulated legs' gains (steadyarm.sim.stance presets), uniform
+    stance=stiff,balance    the simulated legs: a PD gains preset (stiff, menagerie) or the
+                            torque-controlled balance stance (balance), uniform
     limit_fraction=0.7:0.9  the limiter's share of the quasi-static limit [-]
 
 Run ``i`` draws its parameters from ``numpy.random.default_rng([seed, i])``: the same seed gives
@@ -44,6 +45,8 @@ DEFAULT_TRUE_FRICTION = (1.0, 1.3)
 """The floor's friction as a multiple of the told one, when not varied [-]."""
 DIRECTION_KEYS = ("direction", "axis")
 """Task parameters holding the task's direction (the first one the task has)."""
+BALANCE = "balance"
+"""The ``stance`` choice that stands the robot on :mod:`steadyarm.sim.balance_stance`."""
 
 
 @dataclass(frozen=True)
@@ -76,11 +79,9 @@ def parse_vary(text: str) -> Vary:
         raise ConfigError("vary", text, "NAME=VALUE, e.g. friction=0.4:0.9")
     if name == "stance":
         choices = tuple(c.strip() for c in value.split(",") if c.strip())
-        unknown = [c for c in choices if c not in STANCE_GAIN_PRESETS]
-        if not choices or unknown:
-            raise ConfigError(
-                field, value, f"comma-separated presets of {sorted(STANCE_GAIN_PRESETS)}"
-            )
+        known = [*STANCE_GAIN_PRESETS, BALANCE]
+        if not choices or any(c not in known for c in choices):
+            raise ConfigError(field, value, f"comma-separated names among {known}")
         return Vary(name, choices=choices)
     if name == "direction":
         kind, _, deg = value.partition(":")
@@ -231,7 +232,9 @@ def scenario_raw(spec: SweepSpec, params: Mapping[str, Any], limiter: bool) -> d
         key = next(k for k in DIRECTION_KEYS if k in _task_keys(task["kind"]))
         task[key] = params["direction"]
         raw["task"] = task
-    if params["stance"] is not None:
+    if params["stance"] == BALANCE:
+        raw["stance_controller"] = BALANCE
+    elif params["stance"] is not None:
         raw["stance_gains"] = params["stance"]
     limiter_raw = dict(raw.get("limiter", {}))
     limiter_raw["enabled"] = limiter

@@ -50,6 +50,16 @@ def test_bad_vary_names_the_field(text: str, field: str) -> None:
     assert info.value.field == field
 
 
+def test_the_stance_choice_picks_gains_or_the_balance_stance(tmp_path: Path) -> None:
+    spec = short_spec(tmp_path)
+    params = {**draw(spec, 0), "stance": "balance"}
+    assert scenario_raw(spec, params, limiter=True)["stance_controller"] == "balance"
+    params["stance"] = "menagerie"
+    raw = scenario_raw(spec, params, limiter=True)
+    assert raw["stance_gains"] == "menagerie" and "stance_controller" not in raw
+    assert parse_vary("stance=stiff,balance").choices == ("stiff", "balance")
+
+
 def test_draws_depend_only_on_seed_and_index(tmp_path: Path) -> None:
     """Same (seed, index) -> same draw; in range; the direction within its cone."""
     spec = short_spec(tmp_path)
