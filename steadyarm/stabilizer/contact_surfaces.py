@@ -104,6 +104,24 @@ class ContactSurface(ABC):
     def tangent(self) -> np.ndarray:
         """Unit direction of the first pyramid edge's tangential part, shape (3,) [-]."""
 
+    def key(self) -> tuple[object, ...]:
+        """What determines this contact's wrenches (kind, points, normal, tangent, mu, f_min).
+
+        Computed once per contact (the contact is immutable), so a cache lookup is cheap.
+        """
+        cached = self.__dict__.get("_key")
+        if cached is None:
+            cached = (
+                type(self).__name__,
+                np.round(self.contact_points(), 12).tobytes(),
+                np.round(self.normal, 12).tobytes(),
+                np.round(self.tangent(), 12).tobytes(),
+                float(self.friction),
+                float(self.min_normal_force),
+            )
+            object.__setattr__(self, "_key", cached)
+        return cached
+
     def centre(self) -> np.ndarray:
         """Where a preload is applied in the ``reserved`` model: the points' mean [m]."""
         return np.asarray(self.contact_points().mean(axis=0))

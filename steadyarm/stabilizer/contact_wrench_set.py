@@ -21,6 +21,7 @@ five directions, shared across combinations that start alike.
 from __future__ import annotations
 
 import itertools
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -274,6 +275,11 @@ class ContactWrenchSet:
             raise InfeasibleBaseError(
                 "no contact supports the base", reason="degenerate_support", details={}
             )
+        key = (tuple(c.key() for c in contacts), int(sides), min_force_model, accuracy)
+        cached = _FROM_CONTACTS_CACHE.get(key)
+        if cached is not None:
+            _FROM_CONTACTS_CACHE.move_to_end(key)
+            return cached
         groups = [c.generators(int(sides)) for c in contacts]
         G = np.vstack(groups)
         _check_span(contacts, groups)
@@ -293,10 +299,14 @@ class ContactWrenchSet:
             result = polyhedron_facets(groups, f, rel_tolerance=accuracy)
         for a in (result.H, result.h, points, G):
             a.setflags(write=False)
-        return cls(
+        built = cls(
             H=result.H, h=result.h, points=points, generators=G,
             min_force_model=min_force_model, exact=result.exact, shortfall=result.shortfall,
         )  # fmt: skip
+        _FROM_CONTACTS_CACHE[key] = built
+        while len(_FROM_CONTACTS_CACHE) > _CACHE_SIZE:
+            _FROM_CONTACTS_CACHE.popitem(last=False)
+        return built
 
     @classmethod
     def build(
@@ -356,6 +366,11 @@ def _build_cached(
             reason=e.reason,
             details={**e.details, "foot_points": points.tolist()},
         ) from e
+
+
+_CACHE_SIZE = 32
+_FROM_CONTACTS_CACHE: OrderedDict[tuple[object, ...], ContactWrenchSet] = OrderedDict()
+"""The last stances built by :meth:`ContactWrenchSet.from_contacts` (sets are immutable)."""
 
 
 def _check_span(contacts: tuple[ContactSurface, ...], groups: list[np.ndarray]) -> None:

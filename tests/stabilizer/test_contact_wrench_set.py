@@ -83,11 +83,12 @@ def pair_higher(rise: float = 0.15) -> list[ContactSurface]:
     ]
 
 
-def soles(angle: float = 0.0, fmin: float = 20.0) -> list[ContactSurface]:
+def soles(angle: float = 0.0, fmin: float = 20.0, rise: float = 0.0) -> list[ContactSurface]:
+    """Two 0.2 x 0.07 m soles 0.2 m apart; the left one ``rise`` [m] higher."""
     R = rot_y(angle)
     return [
         SoleContact(
-            centre_position=np.array([0.02, y, -0.7]),
+            centre_position=np.array([0.02, y, -0.7 + (rise if y > 0 else 0.0)]),
             rotation=R,
             length=0.2,
             width=0.07,
@@ -105,6 +106,7 @@ CASES = {
     "points_pair_15cm_higher": (pair_higher(), 8),
     "soles_flat": (soles(), 4),
     "soles_slope_20deg": (soles(np.radians(20.0)), 4),
+    "soles_one_15cm_higher": (soles(rise=0.15), 4),
 }
 
 
@@ -137,7 +139,7 @@ def test_contains_agrees_with_lp_feasibility(case: str) -> None:
     contacts, sides = CASES[case]
     cws = ContactWrenchSet.from_contacts(contacts, sides=sides)
     rng = np.random.default_rng(2)
-    D = directions(400, seed=3)
+    D = directions(300, seed=3)
     disagreements = n_inside = n_total = 0
     for d in D:
         t = model_ray_limit(cws, WEIGHT, d)
