@@ -102,6 +102,9 @@ def test_limiter_off_builds_the_model_at_its_low_rate() -> None:
     assert ticks == int(s.duration * LIMITER_OFF_MODEL_HZ) + 1
     assert r.start_model is not None
     assert np.isfinite(r.trace.model_margin).all()
+    # free motion touches nothing and is not judged on contact
+    assert not r.metrics.contact_task and r.metrics.contact_reached is None
+    assert r.metrics.verdict == "held"
 
 
 def _heavy_push(limiter: bool) -> Scenario:
