@@ -42,6 +42,8 @@ class SweepSummary:
             where the base binds the limit (NaN when none) [-].
         base_bound_runs: Limiter-on runs whose limit the base binds [-].
         worst: Indices of the limiter-on runs that failed, then of the highest tilt, at most 5.
+        by_stance: Per stance choice (``params["stance"]``; ``"scenario"`` when not varied):
+            ``(runs, failed_on, failed_off)`` [-].
     """
 
     runs: int
@@ -52,6 +54,7 @@ class SweepSummary:
     force_used_median: float
     base_bound_runs: int
     worst: tuple[int, ...]
+    by_stance: tuple[tuple[str, int, int, int], ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """The summary as a JSON object (NaN as null)."""
@@ -65,6 +68,9 @@ class SweepSummary:
             "force_used_median": None if math.isnan(med) else med,
             "base_bound_runs": self.base_bound_runs,
             "worst": list(self.worst),
+            "by_stance": {
+                k: {"runs": n, "failed_on": a, "failed_off": b} for k, n, a, b in self.by_stance
+            },
         }
 
     def text(self) -> str:
@@ -81,6 +87,9 @@ class SweepSummary:
             f"force used / quasi-static limit, limiter on, where the base binds "
             f"({self.base_bound_runs} runs): median {used}\n"
             f"worst limiter-on runs (failed, then by tilt): {worst}"
+            + "".join(
+                f"\n  stance {k}: {n} runs, failed on {a}, off {b}" for k, n, a, b in self.by_stance
+            )
         )
 
 
@@ -102,4 +111,15 @@ def summarize(records: Sequence[dict[str, Any]]) -> SweepSummary:
         force_used_median=float(np.median(base)) if base else math.nan,
         base_bound_runs=len(base),
         worst=tuple(worst[:5]),
+        by_stance=tuple(
+            (k, len(rs), sum(r["on"]["failed"] for r in rs), sum(r["off"]["failed"] for r in rs))
+            for k, rs in _by_stance(records).items()
+        ),
     )
+
+
+def _by_stance(records: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
+    out: dict[str, list[dict[str, Any]]] = {}
+    for r in records:
+        out.setdefault(r.get("params", {}).get("stance") or "scenario", []).append(r)
+    return dict(sorted(out.items()))

@@ -124,3 +124,4 @@ def test_wilson_interval_and_summary() -> None:
     assert (s.failed_on, s.failed_off, s.base_bound_runs) == (1, 3, 5)
     assert s.worst[:2] == (2, 4) and s.force_used_median == pytest.approx(0.82)
     assert s.rate_on[0] == pytest.approx(0.2) and s.rate_on[1] < 0.2 < s.rate_on[2]
+    assert s.by_stance == (("scenario", 5, 1, 3),)
