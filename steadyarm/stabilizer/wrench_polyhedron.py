@@ -133,6 +133,23 @@ def _hull_normals(X: np.ndarray, c: np.ndarray, options: str | None = None) -> n
     return np.asarray(nu)
 
 
+def _hull_any(X: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """:func:`_hull_normals` with scipy's options, then other merging rules if Qhull fails.
+
+    6-D hulls of many contacts' Minkowski vertices can stop on a wide merge (QH6271); another
+    rule usually gets through, and every hull is checked against its input either way.
+    """
+    from scipy.spatial import QhullError
+
+    errors = []
+    for options in (None, "Q0", "C-0", "Q14"):
+        try:
+            return _hull_normals(X, c, options)
+        except QhullError as e:
+            errors.append(f"{options}: {e}")
+    raise QhullError("; ".join(errors))
+
+
 def _unique_rows(A: np.ndarray) -> np.ndarray:
     R = np.ascontiguousarray(np.round(A, _ROUND) + 0.0)  # + 0.0 folds -0.0 into 0.0
     _, first = np.unique(
@@ -300,7 +317,7 @@ def primal_facets(
             shift = max(0.0, -float(np.min(V @ c))) + scale
             c7 = np.r_[c, shift / scale]
             c7 /= np.linalg.norm(c7)
-        nu = _hull_normals(X, c7)
+        nu = _hull_any(X, c7)
         a = nu[:, :DIM]
         norm = np.linalg.norm(a, axis=1)
         keep = norm > 1e-9 * np.linalg.norm(nu, axis=1)  # drops the facet t >= 0
