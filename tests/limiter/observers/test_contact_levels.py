@@ -21,6 +21,7 @@ from steadyarm.limiter.observers.contact_levels import (
     NOISE_MARGIN,
     REFERENCE_FRICTION,
     derive_contact_levels,
+    noise_levels,
 )
 from steadyarm.params import LimiterParams, StanceParams
 from steadyarm.robot import Robot, load_robot
@@ -54,8 +55,9 @@ def test_a_contact_at_the_fraction_of_the_limit_crosses_a_level(robot: Robot) ->
 
 
 def test_levels_scale_with_the_torque_limits(robot: Robot) -> None:
-    """Without a noise floor binding, every level is the same share of its joint's limit."""
+    """With no noise floor binding (none does on the built-ins), levels share their limits'."""
     levels = derive_contact_levels(robot)
+    assert np.all(levels.thresholds.contact_on > NOISE_MARGIN * noise_levels(robot))
     share = levels.thresholds.contact_on / robot.torque_limits
     assert np.allclose(share, levels.scale)
     assert np.allclose(levels.thresholds.contact_off, RELEASE_RATIO * levels.thresholds.contact_on)
@@ -68,8 +70,9 @@ def test_weaker_actuators_never_raise_the_levels(robot: Robot) -> None:
     the halved actuators bind first, the model's limit falls, and the levels with it.
     """
     limits = dict(zip(robot.arm_joints, 0.5 * robot.torque_limits, strict=True))
-    weak = derive_contact_levels(_with_config(robot, torque_limits=limits))
-    base = derive_contact_levels(robot).thresholds.contact_on
+    quiet = _with_config(robot, observer_noise=None)  # no noise floor: the scaling alone
+    weak = derive_contact_levels(_with_config(quiet, torque_limits=limits))
+    base = derive_contact_levels(quiet).thresholds.contact_on
     assert np.all(weak.thresholds.contact_on <= base + 1e-9)
     assert np.allclose(weak.thresholds.contact_on / (0.5 * robot.torque_limits), weak.scale)
     assert weak.worst_detected_at == pytest.approx(DETECTION_FRACTION)
