@@ -12,6 +12,7 @@ and print one summary line per run.
 from __future__ import annotations
 
 import dataclasses
+import html
 import json
 import sys
 import time
@@ -25,6 +26,7 @@ from steadyarm.errors import ConfigError, SteadyArmError
 from steadyarm.report.fault_report import fault_summary
 from steadyarm.report.model_report import write_model_report
 from steadyarm.report.sim_report import demo_intro, folder_size, run_summary, write_sim_report
+from steadyarm.report.sweep_report import write_sweep_report
 from steadyarm.sim.free_motion_sweep import free_motion_cases, run_cases
 from steadyarm.sim.runner import RunResult, run_scenario
 from steadyarm.sim.scenario import (
@@ -35,9 +37,16 @@ from steadyarm.sim.scenario import (
     shipped_fault_scenarios,
     shipped_scenarios,
 )
+from steadyarm.sim.sweep import SweepSpec, parse_vary
+from steadyarm.sim.sweep_executor import run_sweep
+from steadyarm.sim.sweep_summary import summarize
 
 DEMO_ROBOT = "spot-arm"
 OTHER_ROBOTS = ("b1-z1", "anymal-kinova")
+DEMO_SWEEP_RUNS = 6
+"""Draws of the demo's randomized sweep (each limiter on and off: about a minute on 2 cores)."""
+DEMO_SWEEP_VARY = ("friction=0.4:0.9", "payload=0:3", "direction=cone:30", "stance=stiff,balance")
+"""What the demo's sweep varies (``steadyarm sweep --vary``)."""
 """Also run by the demo: their arms are weak next to their bases (the report says where)."""
 
 
@@ -165,19 +174,31 @@ def run_fault_demo(report_dir: str | Path = "report/faults", robot: str = DEMO_R
     return RUN_FAILED if any(r.metrics.failed for r in nominal) else OK
 
 
+def _demo_sweep(folder: Path, runs: int) -> Path:
+    """The demo's randomized sweep of push-wall on the demo robot; the report's index."""
+    spec = SweepSpec("push-wall", DEMO_ROBOT, runs, 0, tuple(map(parse_vary, DEMO_SWEEP_VARY)))
+    records = run_sweep(spec, None)
+    summary = summarize(records)
+    print(summary.text())
+    title = f"steadyarm demo: randomized sweep of push-wall on {DEMO_ROBOT}"
+    return write_sweep_report(records, summary, title, folder)
+
+
 @exits_on_error
 def run_demo(
     report_dir: str | Path = "report",
     robots: Sequence[str] = (DEMO_ROBOT, *OTHER_ROBOTS),
     faults: bool = True,
     free_motion: bool = True,
+    sweep_runs: int = DEMO_SWEEP_RUNS,
 ) -> int:
     """``steadyarm demo [--report DIR]``: the shipped scenarios, limiter on and off.
 
     Spot with arm first, then the other built-in robots (``robots``); then, when ``faults`` and
     ``spot-arm`` is among the robots, the fault-injection scenarios on ``spot-arm`` (limiter
     on; a table in the simulation report); when ``free_motion``, a small sweep of fast swings
-    and unplanned impacts on ``spot-arm``, limiter on and off (its own section).
+    and unplanned impacts on ``spot-arm``, limiter on and off (its own section); with
+    ``sweep_runs`` > 0, a randomized sweep of that many draws (``DIR/sweep/``, linked).
 
     Writes ``DIR/index.html`` (the model report of the built-in robots, with a link to the
     simulation), ``DIR/sim/index.html`` and ``DIR/sim/sim.json``.
@@ -196,11 +217,21 @@ def run_demo(
     free_runs = []
     if free_motion and DEMO_ROBOT in robots:
         free_runs = run_cases(free_motion_cases(DEMO_ROBOT), desc="free-motion sweep")
+    sweep_link = ""
+    if sweep_runs > 0 and DEMO_ROBOT in robots:
+        _demo_sweep(folder / "sweep", sweep_runs)
+        vary = " ".join(f"--vary {html.escape(v)}" for v in DEMO_SWEEP_VARY)
+        sweep_link = (
+            f"<p>A small randomized sweep ({sweep_runs} draws of push-wall on {DEMO_ROBOT}, "
+            "each limiter on and off, <code>steadyarm sweep --scenario push-wall --robot "
+            f"{DEMO_ROBOT} --runs {sweep_runs} {vary}</code>): "
+            "<a href='../sweep/index.html'>its report</a>.</p>"
+        )
     index = write_sim_report(
         results,
         folder / "sim",
         title="steadyarm demo: MuJoCo simulation",
-        intro=demo_intro(results, wall, fault_runs, fault_wall, DEMO_ROBOT),
+        intro=demo_intro(results, wall, fault_runs, fault_wall, DEMO_ROBOT) + sweep_link,
         fault_results=fault_runs,
         free_motion_runs=free_runs,
     )
