@@ -122,6 +122,13 @@ COLUMNS = (
         "ticks on which the torque sent lay outside the model (0 expected with the limiter on)",
     ),
     Column(
+        "undetected_contact_violations",
+        "outside model, contact undetected",
+        1.0,
+        0,
+        "of those, ticks in a real contact the observer had not yet detected",
+    ),
+    Column(
         "real_time_factor", "real-time factor", 1.0, 2, "simulated seconds per wall-clock second"
     ),
 )

@@ -32,6 +32,9 @@ Definitions (all from the end of settling on, task time ``t >= 0``):
   at the floor's coefficient every foot slides.
 * model violations: arm ticks whose sent torque is outside the current torque-limit model by
   more than :data:`VIOLATION_MARGIN` (the polytope's signed margin).
+* undetected contact violations: model violations on ticks with a true contact that the
+  controller had not detected (the contact pushed the torques out before the limiter was on its
+  contact path); the longest run of them [ms] should not exceed the detection delay.
 """
 
 from __future__ import annotations
@@ -153,6 +156,8 @@ class RunMetrics:
         ticks: Arm ticks evaluated [-].
         ticks_adjusted: Ticks on which the request was limited [-].
         model_violations: Ticks on which the sent torque was outside the model [-].
+        undetected_contact_violations: Model violations in a true contact not yet detected [-].
+        longest_undetected_contact_violation_ms: Longest run of them [ms]; 0 for none.
         sim_time_s: Simulated time [s].
         wall_time_s: Wall-clock time [s].
         real_time_factor: Simulated per wall-clock time [-].
@@ -189,6 +194,8 @@ class RunMetrics:
     contact_task: bool = True
     contact_reached: bool | None = None
     verdict: str = "held"
+    undetected_contact_violations: int = 0
+    longest_undetected_contact_violation_ms: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
         """The metrics as a JSON-ready dict (NaN and infinities become None)."""
@@ -241,7 +248,9 @@ def compute_metrics(
         trace.t[keep], trace.true_contact[keep], trace.detected_contact[keep]
     )
     margin = trace.model_margin[keep]
-    violations = int(np.sum(np.nan_to_num(margin, nan=-1.0) > VIOLATION_MARGIN))
+    outside = np.nan_to_num(margin, nan=-1.0) > VIOLATION_MARGIN
+    violations = int(np.sum(outside))
+    undetected = outside & trace.true_contact[keep] & ~trace.detected_contact[keep]
     rtf = trace.sim_time / trace.wall_time if trace.wall_time > 0 else math.inf
     reached = bool(trace.true_contact[keep].any()) if contact_task else None
     verdict = "failed" if base.failure else ("no contact" if reached is False else "held")
@@ -272,7 +281,19 @@ def compute_metrics(
         contact_task=bool(contact_task),
         contact_reached=reached,
         verdict=verdict,
+        undetected_contact_violations=int(undetected.sum()),
+        longest_undetected_contact_violation_ms=_longest_run_ms(trace.t[keep], undetected),
     )
+
+
+def _longest_run_ms(t: np.ndarray, flags: np.ndarray) -> float:
+    """Longest run of consecutive set ``flags`` as time [ms] (one sample = one tick); 0 if none."""
+    if not flags.any():
+        return 0.0
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    edges = np.diff(np.concatenate([[0], flags.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return 1e3 * dt * float(np.max(ends - starts))
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from steadyarm.sim.metrics import Trace, compute_metrics
 
@@ -166,3 +167,23 @@ def test_a_touch_makes_a_held_contact_run_and_a_failure_wins() -> None:
     tilt[700:] = 20.0
     failed = compute_metrics(_trace(tilt_deg=tilt), np.array([1.0, 0, 0]))
     assert failed.verdict == "failed" and failed.contact_reached is False
+
+
+def test_violations_in_an_undetected_contact_are_counted_with_their_longest_run() -> None:
+    """Outside the model in a true contact before detection: counted; the longest run in ms."""
+    n = 1000
+    true = np.zeros(n, dtype=bool)
+    true[300:] = True
+    det = np.zeros(n, dtype=bool)
+    det[320:] = True
+    margin = np.full(n, -1.0)
+    margin[200:210] = 0.5  # free motion: a violation, not a contact's
+    margin[305:315] = 0.5  # in contact, 10 ticks before the detection at 320
+    margin[400:450] = 0.5  # detected: the limiter is on its contact path
+    m = compute_metrics(
+        _trace(true_contact=true, detected_contact=det, model_margin=margin), np.array([1.0, 0, 0])
+    )
+    assert m.model_violations == 70
+    assert m.undetected_contact_violations == 10
+    assert m.longest_undetected_contact_violation_ms == pytest.approx(10.0)
+    assert m.contact_detection_delay_ms == pytest.approx(20.0)
