@@ -11,10 +11,10 @@ gravity, :math:`m` the mass and :math:`I_G` the centroidal inertia (at the stand
 
 .. math::
     F^\star = m g\,\hat z + m\omega^2 (p_0 - p) - 2\zeta m\omega\,\dot p, \qquad
-    N^\star = I_G(\omega^2 \log(R_0 R^\top) - 2\zeta\omega\,\Omega)
+    N^\star = I_G(\omega_r^2 \log(R_0 R^\top) - 2\zeta\omega_r\,\Omega)
 
-(body-pose PD at natural frequency :math:`\omega` and damping ratio :math:`\zeta`, about the
-centre of gravity), then
+(body-pose PD at natural frequencies :math:`\omega` in translation and :math:`\omega_r` in
+rotation, damping ratio :math:`\zeta`, about the centre of gravity), then
 
 .. math::
     \min_f \| A f - [F^\star; N^\star] \|^2_S + \lambda \|f\|^2 \quad\text{s.t.}\quad
@@ -58,6 +58,8 @@ class BalanceGains:
         frequency: Natural frequency of the body-pose PD [Hz], > 0. At 2 Hz Spot's body tilts
             3 deg under a push long before its feet slide; at 4 Hz (the default) the base
             fails at the model's limit (``benchmarks/physics_vs_model.py --balance``).
+        rotation_frequency: Natural frequency of the body-orientation PD [Hz], > 0 (about the
+            centroidal inertia at the standing pose).
         damping_ratio: Its damping ratio [-], > 0.
         friction: Friction coefficient the stance QP assumes [-], > 0 (less than the floor's).
         min_force: Least normal force per foot [N], >= 0.
@@ -67,6 +69,7 @@ class BalanceGains:
     """
 
     frequency: float = 4.0
+    rotation_frequency: float = 4.0
     damping_ratio: float = 1.0
     friction: float = 0.5
     min_force: float = 5.0
@@ -75,7 +78,10 @@ class BalanceGains:
     regularization: float = 1e-4
 
     def __post_init__(self) -> None:
-        for name in ("frequency", "damping_ratio", "friction", "max_force", "regularization"):
+        for name in (
+            "frequency", "rotation_frequency", "damping_ratio", "friction", "max_force",
+            "regularization",
+        ):  # fmt: skip
             finite_float(name, getattr(self, name), positive=True)
         for name in ("min_force", "leg_damping"):
             finite_float(name, getattr(self, name), nonneg=True)
@@ -153,6 +159,8 @@ class BalanceStance(StanceController):
         self._m = robot.mass
         w = 2.0 * math.pi * b.frequency
         self._kp, self._kd = w * w, 2.0 * b.damping_ratio * w
+        w = 2.0 * math.pi * b.rotation_frequency
+        self._kr, self._kw = w * w, 2.0 * b.damping_ratio * w
         n_f = len(robot.feet)
         self._n_f = n_f
         mu = b.friction
@@ -195,7 +203,7 @@ class BalanceStance(StanceController):
         omega = R @ v[3:6]
         kp, kd = self._kp, self._kd
         F = self._m * (-GRAVITY + kp * (self._p0 - p) - kd * v_world)
-        N = self._I @ (kp * pin.log3(self._R0 @ R.T) - kd * omega)
+        N = self._I @ (self._kr * pin.log3(self._R0 @ R.T) - self._kw * omega)
         W = np.concatenate([F, N])
         feet = np.empty((self._n_f, 3))
         for i, foot in enumerate(robot.feet):  # the lowest point of each foot sphere
