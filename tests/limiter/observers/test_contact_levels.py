@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import pickle
+from typing import Any
 
 import numpy as np
 import pytest
@@ -35,7 +36,7 @@ def robot(request: pytest.FixtureRequest) -> Robot:
     return load_robot(request.param)
 
 
-def _with_config(robot: Robot, **changes: object) -> Robot:
+def _with_config(robot: Robot, **changes: Any) -> Robot:
     return load_robot(robot.name, dataclasses.replace(robot.config, **changes))
 
 
