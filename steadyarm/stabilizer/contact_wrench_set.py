@@ -30,11 +30,13 @@ import numpy as np
 
 from steadyarm.errors import ConfigError, InfeasibleBaseError
 from steadyarm.spatial import point_force_wrench
+from steadyarm.stabilizer import coplanar_points
 from steadyarm.stabilizer.contact_surfaces import ContactSurface, PointContact
 from steadyarm.stabilizer.wrench_polyhedron import (
     MAX_DUAL_CONTACTS,
     PolyhedronFacets,
     polyhedron_facets,
+    support,
 )
 
 DIM = 6
@@ -242,7 +244,10 @@ class ContactWrenchSet:
         .. math:: W = \sum_i f_i\,\mathrm{conv}(G_i) + \mathrm{cone}(\textstyle\bigcup_i G_i)
 
         with :math:`G_i` contact :math:`i`'s generators and :math:`f_i` its minimum normal
-        force (see :mod:`steadyarm.stabilizer.wrench_polyhedron`). ``"reserved"`` instead keeps
+        force. Up to 4 point contacts on one plane, each with :math:`f_i > 0`, get their exact
+        facets by direct enumeration (:mod:`steadyarm.stabilizer.coplanar_points`); any other
+        stance by a checked hull (:mod:`steadyarm.stabilizer.wrench_polyhedron`). ``"reserved"``
+        instead keeps
         :math:`f_i` along the normal at the contact's centre, with no friction:
         :math:`\sum_i f_i [n_i; c_i \times n_i] + \mathrm{cone}(G)`.
 
@@ -296,7 +301,11 @@ class ContactWrenchSet:
             )
             result = PolyhedronFacets(H, H @ preload, True, 0.0, 0, 0)
         else:
-            result = polyhedron_facets(groups, f, rel_tolerance=accuracy)
+            direct = coplanar_points.facets(list(contacts), int(sides)) if np.all(f > 0) else None
+            if direct is not None and len(direct):
+                result = PolyhedronFacets(direct, support(direct, groups, f), True, 0.0, 0, 0)
+            else:
+                result = polyhedron_facets(groups, f, rel_tolerance=accuracy)
         for a in (result.H, result.h, points, G):
             a.setflags(write=False)
         built = cls(

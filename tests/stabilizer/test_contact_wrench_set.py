@@ -327,3 +327,45 @@ def test_bad_parameters_are_config_errors(kwargs: dict[str, object], field: str)
     """Out-of-range parameters name their field."""
     with pytest.raises(ConfigError, match=field):
         ContactWrenchSet.from_contacts(pair_higher(), **kwargs)  # type: ignore[arg-type]
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    n=st.sampled_from([3, 4]),
+    sides=st.sampled_from([4, 8]),
+    tilt=st.one_of(st.just(0.0), st.floats(np.radians(1.0), np.radians(20.0))),
+    azimuth=st.floats(-np.pi, np.pi),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_direct_enumeration_on_one_plane_equals_the_dual_hull(
+    n: int, sides: int, tilt: float, azimuth: float, seed: int
+) -> None:
+    """Coplanar point feet: the hull-free enumeration finds exactly the dual hull's facets."""
+    from steadyarm.stabilizer import coplanar_points
+    from steadyarm.stabilizer.wrench_polyhedron import polyhedron_facets, support
+
+    rng = np.random.default_rng(seed)
+    normal = slope_normal(tilt, azimuth)
+    # (a tilt below ~1e-6 rad makes the stance near-degenerate for the hull, not for the
+    # enumeration: the hull then returns near-duplicate facets, so the comparison skips it)
+    t1 = np.cross(normal, [0.0, 0.0, 1.0]) if tilt > 0.0 else np.array([1.0, 0.0, 0.0])
+    t1 = t1 / np.linalg.norm(t1)
+    t2 = np.cross(normal, t1)
+    angles = 2.0 * np.pi * (np.arange(n) + rng.uniform(-0.3, 0.3, n)) / n
+    contacts: list[ContactSurface] = [
+        PointContact(
+            position=-0.4 * normal + 0.3 * np.cos(a) * t1 + 0.2 * np.sin(a) * t2,
+            normal=normal, friction=float(rng.uniform(0.3, 1.0)),
+            min_normal_force=float(rng.uniform(1.0, 40.0)),
+            tangent_direction=rng.normal(size=3),
+        )
+        for a in angles
+    ]  # fmt: skip
+    groups = [c.generators(sides) for c in contacts]
+    f = np.array([c.min_normal_force for c in contacts])
+    H = coplanar_points.facets(contacts, sides)
+    assert H is not None
+    hull = polyhedron_facets(groups, f)
+    direct = ContactWrenchSet(H, support(H, groups, f), np.zeros((0, 3)), np.zeros((0, 6)), "exact")
+    dual = ContactWrenchSet(hull.H, hull.h, np.zeros((0, 3)), np.zeros((0, 6)), "exact")
+    assert_same_set(dual, direct)

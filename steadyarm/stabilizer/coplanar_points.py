@@ -1,0 +1,240 @@
+r"""Exact facets for up to 4 point contacts on one plane, by direct enumeration (no hull).
+
+In a frame whose z is the plane's normal, feet at :math:`(x_i, y_i, z_0)` and a facet normal
+:math:`a = (a_f, a_m)` split into :math:`\xi = (a_{fx} + z_0 a_{my}, a_{fy} - z_0 a_{mx},
+a_{mz})` and :math:`g = (a_{fz}, a_{mx}, a_{my})`, so that for the pyramid edge
+:math:`v = (\mu u_j, 1)` at foot :math:`i`
+
+.. math:: a^\top [v; p_i \times v] = \mu_i u_j^\top A_i \xi + l_i^\top g, \quad
+          A_i = \begin{bmatrix} 1 & 0 & -y_i \\ 0 & 1 & x_i \end{bmatrix}, \quad
+          l_i = (1, y_i, -x_i).
+
+Which edge of foot :math:`i` maximises this depends on the direction of :math:`A_i \xi` only.
+A facet's face has rank 5, given by equations of two kinds: a *tie* (foot :math:`i`'s maximum
+on two edges: :math:`A_i \xi` along a sector bisector, one equation on :math:`\xi`;
+:math:`A_i \xi = 0`, two) and a *tight* foot (its maximum is 0, one equation on
+:math:`(\xi, g)`). At most two independent ties leave :math:`\xi \ne 0`, so every facet is one of
+
+- :math:`\xi = 0`, two tight feet: :math:`g = \pm l_i \times l_j` (tipping about a line);
+- two ties fixing the direction of :math:`\xi`, three tight feet fixing :math:`g` (a vertex of
+  the 3-D polyhedron :math:`\{g : l_k^\top g \le -\mu_k s_k(\xi)\}`);
+- one tie (a great circle of :math:`\xi`), four tight feet, on an arc of that circle where each
+  foot's maximising edge is fixed (linear equations there);
+- no tie, five tight feet: impossible with at most 4 feet.
+
+Candidates are kept if they are in the polar cone and their face has rank 5 (Gram
+eigenvalues), deduplicated; offsets come from the support function.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from steadyarm.stabilizer.contact_surfaces import ContactSurface
+
+DIM = 6
+MAX_FEET = 4
+_TOL = 1e-9
+
+
+def plane_frame(contacts: list[ContactSurface], tol: float = 1e-9) -> np.ndarray | None:
+    """Rotation world -> plane frame (rows), if every contact is one point on one plane."""
+    if len(contacts) > MAX_FEET or any(len(c.contact_points()) != 1 for c in contacts):
+        return None
+    n = contacts[0].normal
+    if any(np.max(np.abs(c.normal - n)) > tol for c in contacts):
+        return None
+    heights = np.array([c.contact_points()[0] @ n for c in contacts])
+    if np.ptp(heights) > tol:
+        return None
+    t1 = np.array([1.0, 0.0, 0.0]) - n[0] * n
+    if np.linalg.norm(t1) < 1e-6:
+        t1 = np.array([0.0, 1.0, 0.0]) - n[1] * n
+    t1 /= np.linalg.norm(t1)
+    return np.stack([t1, np.cross(n, t1), n])
+
+
+def coplanar_facets(contacts: list[ContactSurface], sides: int, R: np.ndarray) -> np.ndarray:
+    """Unit facet normals (world axes) of the set of coplanar point ``contacts``, (m, 6).
+
+    Args:
+        contacts: Point-like contacts (one point each) on one plane, at most 4.
+        sides: Pyramid edges [-].
+        R: Rotation world -> plane frame (rows t1, t2, n), from :func:`plane_frame`.
+    """
+    q = np.array([R @ c.contact_points()[0] for c in contacts])  # (n, 3) plane frame
+    x, y, z0 = q[:, 0], q[:, 1], float(q[0, 2])
+    n = len(contacts)
+    mu = np.array([c.friction for c in contacts])
+    phi = np.array([np.arctan2(*(R @ c.tangent())[1::-1]) for c in contacts])
+    theta = phi[:, None] + 2.0 * np.pi * np.arange(sides) / sides  # (n, k) edge angles
+    U = np.stack([np.cos(theta), np.sin(theta)], axis=2)  # (n, k, 2)
+    psi = theta + np.pi / sides  # bisectors between edge j and j+1
+    D = np.stack([np.cos(psi), np.sin(psi)], axis=2)  # (n, k, 2)
+    A = np.zeros((n, 2, 3))
+    A[:, 0, 0] = A[:, 1, 1] = 1.0
+    A[:, 0, 2], A[:, 1, 2] = -y, x
+    L = np.stack([np.ones(n), y, -x], axis=1)  # (n, 3)
+    Dperp = np.stack([-D[..., 1], D[..., 0]], axis=2)
+    N = np.einsum("ikc,icd->ikd", Dperp, A).reshape(-1, 3)  # tie-plane normals, (n k, 3)
+    owner = np.repeat(np.arange(n), sides)
+    pos = np.einsum("ikc,icd->ikd", D, A).reshape(-1, 3)  # positivity rows of each tie
+
+    def support(xi: np.ndarray) -> np.ndarray:
+        """s_i(xi) = max_j u_j . A_i xi, (m, n)."""
+        t = np.einsum("icd,md->mic", A, xi)  # (m, n, 2)
+        return np.asarray(np.einsum("ikc,mic->mik", U, t).max(axis=2))
+
+    cands = []
+    # xi = 0: tipping about the line through two feet
+    for i, j in itertools.combinations(range(n), 2):
+        g = np.cross(L[i], L[j])
+        for s in (1.0, -1.0):
+            cands.append(np.r_[0.0, 0.0, 0.0, s * g])
+    # two ties: intersections of tie planes of two different feet, and A_i xi = 0
+    pairs = np.array([(a, b) for a, b in itertools.combinations(range(n * sides), 2)
+                      if owner[a] != owner[b]])  # fmt: skip
+    xi2 = np.cross(N[pairs[:, 0]], N[pairs[:, 1]])
+    xi2 = np.vstack([xi2, -xi2, np.stack([y, -x, np.ones(n)], axis=1),
+                     -np.stack([y, -x, np.ones(n)], axis=1)])  # fmt: skip
+    pp = np.vstack([pairs, pairs])
+    keep = np.linalg.norm(xi2, axis=1) > _TOL
+    ok_pos = np.ones(len(xi2), dtype=bool)
+    ok_pos[: len(pp)] = (np.einsum("md,md->m", pos[pp[:, 0]], xi2[: len(pp)]) > _TOL) & (
+        np.einsum("md,md->m", pos[pp[:, 1]], xi2[: len(pp)]) > _TOL
+    )
+    xi2 = xi2[keep & ok_pos]
+    xi2 /= np.linalg.norm(xi2, axis=1, keepdims=True)
+    S = support(xi2) * mu  # (m, n)
+    for tri in itertools.combinations(range(n), 3):
+        Lt = L[list(tri)]
+        if abs(np.linalg.det(Lt)) < _TOL:
+            continue
+        g = -np.linalg.solve(Lt, S[:, list(tri)].T).T  # (m, 3)
+        valid = np.all(g @ L.T + S <= 1e-9, axis=1)
+        cands.extend(np.hstack([xi2[valid], g[valid]]))
+    # one tie, four tight feet, on arcs of the tie's great circle
+    C = np.array(cands)
+    if n == 4:
+        C = np.vstack([C, _arc_candidates(N, pos, owner, A, U, L, mu)])
+    # back to a = (a_f, a_m) in the plane frame, then world axes
+    xi, g = C[:, :3], C[:, 3:]
+    a_plane = np.stack(
+        [xi[:, 0] - z0 * g[:, 2], xi[:, 1] + z0 * g[:, 1], g[:, 0], g[:, 1], g[:, 2], xi[:, 2]],
+        axis=1,
+    )
+    T = np.kron(np.eye(2), R)  # world -> plane on wrenches
+    a = a_plane @ T
+    return np.asarray(a / np.linalg.norm(a, axis=1, keepdims=True))
+
+
+def _arc_candidates(
+    N: np.ndarray,
+    pos: np.ndarray,
+    owner: np.ndarray,
+    A: np.ndarray,
+    U: np.ndarray,
+    L: np.ndarray,
+    mu: np.ndarray,
+) -> np.ndarray:
+    r"""Candidates with one tie plane and all four feet tight (see the module), (m, 6).
+
+    All tie planes at once: each plane's circle is cut where any foot's :math:`A_k \xi`
+    crosses a sector bisector; on each arc every foot's maximising edge is fixed, so the four
+    tight equations are linear in the circle coordinates and :math:`g`.
+    """
+    n, P = len(L), len(N)
+    Nu = N / np.linalg.norm(N, axis=1, keepdims=True)
+    helper = np.where(np.abs(Nu[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    e1 = np.cross(Nu, helper)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(Nu, e1)  # (P, 3)
+    c1, c2 = e1 @ N.T, e2 @ N.T  # (P, rows): N_r . xi(f) = c1 cos f + c2 sin f
+    f = np.arctan2(-c1, c2)
+    f = np.concatenate([f, f + np.pi], axis=1)  # (P, 2 rows)
+    rows = np.tile(np.arange(len(N)), 2)
+    xi_f = np.cos(f)[..., None] * e1[:, None, :] + np.sin(f)[..., None] * e2[:, None, :]
+    good = np.einsum("rd,prd->pr", pos[rows], xi_f) > 0.0
+    # where xi turns about a foot (A_k xi = 0 when xi is along (y_k, -x_k, 1)) that foot's
+    # maximising edge can jump without crossing a bisector, and the tie's own positive half
+    # ends: the projections of those directions on each circle are breakpoints too
+    pivots = np.stack([L[:, 1], L[:, 2], np.ones(n)], axis=1)  # (y_k, -x_k, 1)
+    turn = np.arctan2(e2 @ pivots.T, e1 @ pivots.T)  # (P, n)
+    f = np.concatenate([f, turn, turn + np.pi], axis=1)
+    good = np.concatenate([good, np.ones((P, 2 * n), dtype=bool)], axis=1)
+    breaks = np.where(good, np.mod(f, 2.0 * np.pi), np.inf)
+    breaks.sort(axis=1)
+    count = good.sum(axis=1)  # (P,)
+    width = breaks.shape[1]
+    idx = np.arange(width)
+    nxt = np.where(
+        idx[None, :] + 1 < count[:, None],
+        np.take_along_axis(breaks, np.minimum(idx + 1, width - 1)[None, :].repeat(P, 0), 1),
+        breaks[:, :1] + 2.0 * np.pi,
+    )
+    valid = idx[None, :] < count[:, None]
+    lo = np.where(valid, breaks, 0.0)
+    hi = np.where(valid, nxt, 0.0)
+    mid = (lo + hi) / 2.0
+    xi_m = np.cos(mid)[..., None] * e1[:, None, :] + np.sin(mid)[..., None] * e2[:, None, :]
+    valid &= np.einsum("pd,pad->pa", pos, xi_m) > 0.0  # the tie's own positive half
+    pp, aa = np.nonzero(valid)
+    if len(pp) == 0:
+        return np.zeros((0, 6))
+    xi_m, lo, hi = xi_m[pp, aa], lo[pp, aa], hi[pp, aa]
+    E = np.stack([e1[pp], e2[pp]], axis=2)  # (m, 3, 2)
+    t = np.einsum("icd,md->mic", A, xi_m)
+    jstar = np.einsum("ikc,mic->mik", U, t).argmax(axis=2)  # (m, n)
+    u = U[np.arange(n)[None, :], jstar]  # (m, n, 2)
+    AE = np.einsum("icd,mde->mice", A, E)  # (m, n, 2, 2)
+    coef = mu[None, :, None] * np.einsum("mic,mice->mie", u, AE)  # (m, n, 2)
+    M = np.concatenate([coef, np.broadcast_to(L, (len(pp), n, 3))], axis=2)  # (m, 4, 5)
+    # null vector of each 4 x 5 system: signed 4 x 4 minors (the generalized cross product)
+    minors = np.stack([np.delete(M, col, axis=2) for col in range(5)], axis=1)  # (m,5,4,4)
+    z = np.linalg.det(minors) * np.array([1.0, -1.0, 1.0, -1.0, 1.0])
+    zn = np.linalg.norm(z, axis=1)
+    keep = zn > 1e-12
+    z, lo, hi, E = z[keep] / zn[keep, None], lo[keep], hi[keep], E[keep]
+    ang = np.arctan2(z[:, 1], z[:, 0])
+    out = []
+    for sgn, turn in ((1.0, 0.0), (-1.0, np.pi)):
+        inside = np.mod(ang + turn - lo, 2.0 * np.pi) <= (hi - lo) + 1e-9
+        zz = sgn * z[inside]
+        xi = np.einsum("mde,me->md", E[inside], zz[:, :2])
+        out.append(np.hstack([xi, zz[:, 2:]]))
+    return np.vstack(out)
+
+
+def facets(contacts: list[ContactSurface], sides: int) -> np.ndarray | None:
+    """Unit facet normals (world axes) for coplanar point contacts; None if they are not.
+
+    Each candidate is kept if it is in the polar cone of the generators and its face has
+    rank 5: the differences between each foot's maximising generators and, for a foot whose
+    maximum is 0, those generators themselves, span the 5 directions orthogonal to it.
+    """
+    R = plane_frame(contacts)
+    if R is None:
+        return None
+    G = np.stack([c.generators(sides) for c in contacts])  # (n, k, 6)
+    Gf = G.reshape(-1, DIM)
+    a = coplanar_facets(contacts, sides, R)
+    a = a[(a @ Gf.T).max(axis=1) <= 1e-9]
+    R9 = np.ascontiguousarray(np.round(a, 8) + 0.0)
+    _, first = np.unique(R9.view(np.dtype((np.void, 8 * DIM))), return_index=True)
+    a = a[np.sort(first)]
+    vals = (a @ Gf.T).reshape(len(a), *G.shape[:2])
+    top = vals.max(axis=2, keepdims=True)
+    scale = max(1.0, float(np.abs(G).max()))
+    mask = vals >= top - 1e-9 * scale  # (m, n, k)
+    tight = (top >= -1e-9 * scale) & mask
+    jstar = vals.argmax(axis=2)  # (m, n)
+    best = G[np.arange(len(G))[None, :], jstar]  # (m, n, 6)
+    diff = (G[None] - best[:, :, None, :]) * mask[..., None]
+    ray = G[None] * tight[..., None]
+    rows = np.concatenate([diff, ray], axis=2).reshape(len(a), -1, DIM)
+    gram = np.matmul(rows.transpose(0, 2, 1), rows)
+    eig = np.linalg.eigvalsh(gram)  # ascending
+    rank5 = eig[:, 1] > 1e-9 * np.maximum(eig[:, -1], 1e-300)
+    return np.asarray(a[rank5])
