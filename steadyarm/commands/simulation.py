@@ -67,8 +67,8 @@ def run_sim(
         report_dir: Write an HTML report into this folder.
 
     Returns:
-        0 when the run held (or the limiter was off), 3 when it failed with the limiter on,
-        1 on a steadyarm error (message on stderr).
+        0 when the run held (or the limiter was off), 3 when it failed with the limiter on or
+        never reached its contact ("no contact"), 1 on a steadyarm error (message on stderr).
     """
     scenario = _scenario(scenario_path, limiter)
     result = run_scenario(scenario, progress=True)
@@ -100,8 +100,14 @@ def _scenario(scenario_path: str | Path, limiter: str | None) -> Scenario:
 
 
 def _failed_with_limiter(results: Sequence[RunResult]) -> bool:
-    """A run with the limiter on failed (fault runs are not passed here: theirs is a result)."""
-    return any(r.scenario.limiter.enabled and r.metrics.failed for r in results)
+    """A run with the limiter on failed, or never reached its contact (then it showed nothing).
+
+    Fault runs are not passed here: theirs is a result.
+    """
+    return any(
+        r.scenario.limiter.enabled and r.metrics.verdict in ("failed", "no contact")
+        for r in results
+    )
 
 
 def _on_robot(scenario: Scenario, robot: str) -> Scenario:

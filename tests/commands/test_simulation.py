@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from steadyarm.commands.exit_codes import ERROR, OK
+from steadyarm.commands.exit_codes import ERROR, OK, RUN_FAILED
 
 sim = pytest.importorskip("steadyarm.commands.simulation", reason="needs the sim extra")
 
@@ -33,6 +33,18 @@ def test_run_sim_writes_json_and_report(tmp_path: Path) -> None:
     assert not data["metrics"]["failed"]
     assert (tmp_path / "report" / "index.html").is_file()
     assert (tmp_path / "report" / "sim.json").is_file()
+
+
+def test_run_sim_that_never_reaches_its_contact_is_exit_3(tmp_path: Path) -> None:
+    """A push whose wall is out of reach showed nothing: "no contact", exit 3 with the limiter."""
+    path = _short_scenario(
+        tmp_path,
+        "name: far-wall\nrobot: spot-arm\ntask: {kind: push-wall, wall_distance: 1.0, "
+        "target_depth: 0.0, ramp_time: 0.2}\nduration: 0.5\nsettle_time: 0.2\n",
+    )
+    out = tmp_path / "run.json"
+    assert sim.run_sim(path, "on", out) == RUN_FAILED
+    assert json.loads(out.read_text())["metrics"]["verdict"] == "no contact"
 
 
 def test_run_sim_bad_scenario_is_exit_1(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
