@@ -20,13 +20,26 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
 from steadyarm.errors import ConfigError
-from steadyarm.spatial import point_force_wrench
 
 _Z = np.array([0.0, 0.0, 1.0])
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis of 3-vectors (broadcast; cheaper than ``np.cross``)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
 
 
 def _vector(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
@@ -60,14 +73,22 @@ def tangent_basis(normal: np.ndarray, tangent: np.ndarray | None = None) -> np.n
     if np.linalg.norm(t1) < 1e-9:
         t1 = np.array([0.0, 1.0, 0.0]) - normal[1] * normal
     t1 = t1 / np.linalg.norm(t1)
-    return np.stack([t1, np.cross(normal, t1)])
+    return np.stack([t1, cross(normal, t1)])
 
 
 def pyramid_edges(normal: np.ndarray, basis: np.ndarray, friction: float, sides: int) -> np.ndarray:
     r"""Pyramid edges about ``normal``, unit normal component, shape (sides, 3) [-]."""
+    cos_sin = _unit_circle(sides)  # (sides, 2)
+    return np.asarray(normal + friction * (cos_sin @ basis))
+
+
+@lru_cache(maxsize=16)
+def _unit_circle(sides: int) -> np.ndarray:
+    """(cos, sin) of the edge angles 2 pi j / sides, shape (sides, 2), read-only."""
     angles = 2.0 * np.pi * np.arange(sides) / sides
-    tangential = np.cos(angles)[:, None] * basis[0] + np.sin(angles)[:, None] * basis[1]
-    return np.asarray(normal + friction * tangential)
+    out = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    out.setflags(write=False)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,11 +132,10 @@ class ContactSurface(ABC):
         """
         cached = self.__dict__.get("_key")
         if cached is None:
+            geometry = np.concatenate([self.contact_points().ravel(), self.normal, self.tangent()])
             cached = (
                 type(self).__name__,
-                np.round(self.contact_points(), 12).tobytes(),
-                np.round(self.normal, 12).tobytes(),
-                np.round(self.tangent(), 12).tobytes(),
+                np.round(geometry, 12).tobytes(),
                 float(self.friction),
                 float(self.min_normal_force),
             )
@@ -133,11 +153,19 @@ class ContactSurface(ABC):
         )
 
     def generators(self, sides: int) -> np.ndarray:
-        """Wrenches ``[v; p x v]`` of every edge at every point, shape (m * sides, 6)."""
-        p = self.contact_points()
-        v = self.edges(sides)
-        r, f = np.broadcast_arrays(p[:, None, :], v[None, :, :])
-        return np.asarray(point_force_wrench(r, f).reshape(-1, 6))
+        """Wrenches ``[v; p x v]`` of every edge at every point, shape (m * sides, 6).
+
+        Read-only, computed once per ``sides`` (the contact is immutable).
+        """
+        cache = self.__dict__.setdefault("_generators", {})
+        if sides not in cache:
+            p = self.contact_points()
+            v = self.edges(sides)
+            r, f = np.broadcast_arrays(p[:, None, :], v[None, :, :])
+            G = np.concatenate([f, cross(r, f)], axis=-1).reshape(-1, 6)
+            G.setflags(write=False)
+            cache[sides] = G
+        return np.asarray(cache[sides])
 
     def moved(self, rotation: np.ndarray, offset: np.ndarray) -> ContactSurface:
         """This contact after ``x -> rotation x + offset`` of the whole stance (world axes)."""

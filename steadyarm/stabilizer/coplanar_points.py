@@ -29,10 +29,11 @@ eigenvalues), deduplicated; offsets come from the support function.
 from __future__ import annotations
 
 import itertools
+from functools import lru_cache
 
 import numpy as np
 
-from steadyarm.stabilizer.contact_surfaces import ContactSurface
+from steadyarm.stabilizer.contact_surfaces import ContactSurface, cross
 
 DIM = 6
 MAX_FEET = 4
@@ -53,7 +54,17 @@ def plane_frame(contacts: list[ContactSurface], tol: float = 1e-9) -> np.ndarray
     if np.linalg.norm(t1) < 1e-6:
         t1 = np.array([0.0, 1.0, 0.0]) - n[1] * n
     t1 /= np.linalg.norm(t1)
-    return np.stack([t1, np.cross(n, t1), n])
+    return np.stack([t1, cross(n, t1), n])
+
+
+@lru_cache(maxsize=16)
+def _pairs_of_feet(n: int, sides: int) -> np.ndarray:
+    """Index pairs (a, b), a < b, of tie planes (foot-major) that belong to different feet."""
+    a, b = np.triu_indices(n * sides, k=1)
+    keep = a // sides != b // sides
+    out = np.stack([a[keep], b[keep]], axis=1)
+    out.setflags(write=False)
+    return out
 
 
 def coplanar_facets(contacts: list[ContactSurface], sides: int, R: np.ndarray) -> np.ndarray:
@@ -79,7 +90,6 @@ def coplanar_facets(contacts: list[ContactSurface], sides: int, R: np.ndarray) -
     L = np.stack([np.ones(n), y, -x], axis=1)  # (n, 3)
     Dperp = np.stack([-D[..., 1], D[..., 0]], axis=2)
     N = np.einsum("ikc,icd->ikd", Dperp, A).reshape(-1, 3)  # tie-plane normals, (n k, 3)
-    owner = np.repeat(np.arange(n), sides)
     pos = np.einsum("ikc,icd->ikd", D, A).reshape(-1, 3)  # positivity rows of each tie
 
     def support(xi: np.ndarray) -> np.ndarray:
@@ -87,16 +97,13 @@ def coplanar_facets(contacts: list[ContactSurface], sides: int, R: np.ndarray) -
         t = np.einsum("icd,md->mic", A, xi)  # (m, n, 2)
         return np.asarray(np.einsum("ikc,mic->mik", U, t).max(axis=2))
 
-    cands = []
     # xi = 0: tipping about the line through two feet
-    for i, j in itertools.combinations(range(n), 2):
-        g = np.cross(L[i], L[j])
-        for s in (1.0, -1.0):
-            cands.append(np.r_[0.0, 0.0, 0.0, s * g])
+    two = np.array(list(itertools.combinations(range(n), 2)))
+    tip = cross(L[two[:, 0]], L[two[:, 1]])
+    cands = [np.hstack([np.zeros((2 * len(tip), 3)), np.vstack([tip, -tip])])]
     # two ties: intersections of tie planes of two different feet, and A_i xi = 0
-    pairs = np.array([(a, b) for a, b in itertools.combinations(range(n * sides), 2)
-                      if owner[a] != owner[b]])  # fmt: skip
-    xi2 = np.cross(N[pairs[:, 0]], N[pairs[:, 1]])
+    pairs = _pairs_of_feet(n, sides)
+    xi2 = cross(N[pairs[:, 0]], N[pairs[:, 1]])
     xi2 = np.vstack([xi2, -xi2, np.stack([y, -x, np.ones(n)], axis=1),
                      -np.stack([y, -x, np.ones(n)], axis=1)])  # fmt: skip
     pp = np.vstack([pairs, pairs])
@@ -114,11 +121,11 @@ def coplanar_facets(contacts: list[ContactSurface], sides: int, R: np.ndarray) -
             continue
         g = -np.linalg.solve(Lt, S[:, list(tri)].T).T  # (m, 3)
         valid = np.all(g @ L.T + S <= 1e-9, axis=1)
-        cands.extend(np.hstack([xi2[valid], g[valid]]))
+        cands.append(np.hstack([xi2[valid], g[valid]]))
     # one tie, four tight feet, on arcs of the tie's great circle
-    C = np.array(cands)
     if n == 4:
-        C = np.vstack([C, _arc_candidates(N, pos, owner, A, U, L, mu)])
+        cands.append(_arc_candidates(N, pos, A, phi, sides, L, mu))
+    C = np.vstack(cands)
     # back to a = (a_f, a_m) in the plane frame, then world axes
     xi, g = C[:, :3], C[:, 3:]
     a_plane = np.stack(
@@ -133,37 +140,36 @@ def coplanar_facets(contacts: list[ContactSurface], sides: int, R: np.ndarray) -
 def _arc_candidates(
     N: np.ndarray,
     pos: np.ndarray,
-    owner: np.ndarray,
     A: np.ndarray,
-    U: np.ndarray,
+    phi: np.ndarray,
+    sides: int,
     L: np.ndarray,
     mu: np.ndarray,
 ) -> np.ndarray:
     r"""Candidates with one tie plane and all four feet tight (see the module), (m, 6).
 
     All tie planes at once: each plane's circle is cut where any foot's :math:`A_k \xi`
-    crosses a sector bisector; on each arc every foot's maximising edge is fixed, so the four
-    tight equations are linear in the circle coordinates and :math:`g`.
+    crosses a sector bisector, or turns about a foot; on each arc every foot's maximising edge
+    is fixed, so the four tight equations are linear in the circle coordinates and :math:`g`.
     """
     n, P = len(L), len(N)
     Nu = N / np.linalg.norm(N, axis=1, keepdims=True)
     helper = np.where(np.abs(Nu[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-    e1 = np.cross(Nu, helper)
+    e1 = cross(Nu, helper)
     e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    e2 = np.cross(Nu, e1)  # (P, 3)
-    c1, c2 = e1 @ N.T, e2 @ N.T  # (P, rows): N_r . xi(f) = c1 cos f + c2 sin f
+    e2 = cross(Nu, e1)  # (P, 3)
+    # N_r . xi(f) = c1 cos f + c2 sin f on circle p: zero at f and f + pi
+    c1, c2 = e1 @ N.T, e2 @ N.T  # (P, rows)
     f = np.arctan2(-c1, c2)
-    f = np.concatenate([f, f + np.pi], axis=1)  # (P, 2 rows)
-    rows = np.tile(np.arange(len(N)), 2)
-    xi_f = np.cos(f)[..., None] * e1[:, None, :] + np.sin(f)[..., None] * e2[:, None, :]
-    good = np.einsum("rd,prd->pr", pos[rows], xi_f) > 0.0
-    # where xi turns about a foot (A_k xi = 0 when xi is along (y_k, -x_k, 1)) that foot's
-    # maximising edge can jump without crossing a bisector, and the tie's own positive half
-    # ends: the projections of those directions on each circle are breakpoints too
+    p1, p2 = e1 @ pos.T, e2 @ pos.T  # pos_r . xi(f) = p1 cos f + p2 sin f
+    cf, sf = np.cos(f), np.sin(f)
+    side = p1 * cf + p2 * sf  # at f; at f + pi it is the opposite
+    # where xi turns about a foot (A_k xi = 0 along (y_k, -x_k, 1)) that foot's maximising
+    # edge can jump without crossing a bisector, and the tie's own positive half ends
     pivots = np.stack([L[:, 1], L[:, 2], np.ones(n)], axis=1)  # (y_k, -x_k, 1)
     turn = np.arctan2(e2 @ pivots.T, e1 @ pivots.T)  # (P, n)
-    f = np.concatenate([f, turn, turn + np.pi], axis=1)
-    good = np.concatenate([good, np.ones((P, 2 * n), dtype=bool)], axis=1)
+    f = np.concatenate([f, f + np.pi, turn, turn + np.pi], axis=1)
+    good = np.concatenate([side > 0.0, side < 0.0, np.ones((P, 2 * n), dtype=bool)], axis=1)
     breaks = np.where(good, np.mod(f, 2.0 * np.pi), np.inf)
     breaks.sort(axis=1)
     count = good.sum(axis=1)  # (P,)
@@ -171,40 +177,51 @@ def _arc_candidates(
     idx = np.arange(width)
     nxt = np.where(
         idx[None, :] + 1 < count[:, None],
-        np.take_along_axis(breaks, np.minimum(idx + 1, width - 1)[None, :].repeat(P, 0), 1),
+        breaks[:, np.minimum(idx + 1, width - 1)],
         breaks[:, :1] + 2.0 * np.pi,
     )
     valid = idx[None, :] < count[:, None]
     lo = np.where(valid, breaks, 0.0)
     hi = np.where(valid, nxt, 0.0)
     mid = (lo + hi) / 2.0
-    xi_m = np.cos(mid)[..., None] * e1[:, None, :] + np.sin(mid)[..., None] * e2[:, None, :]
-    valid &= np.einsum("pd,pad->pa", pos, xi_m) > 0.0  # the tie's own positive half
+    own = np.arange(P)
+    valid &= p1[own, own][:, None] * np.cos(mid) + p2[own, own][:, None] * np.sin(mid) > 0.0
     pp, aa = np.nonzero(valid)
     if len(pp) == 0:
         return np.zeros((0, 6))
-    xi_m, lo, hi = xi_m[pp, aa], lo[pp, aa], hi[pp, aa]
-    E = np.stack([e1[pp], e2[pp]], axis=2)  # (m, 3, 2)
-    t = np.einsum("icd,md->mic", A, xi_m)
-    jstar = np.einsum("ikc,mic->mik", U, t).argmax(axis=2)  # (m, n)
-    u = U[np.arange(n)[None, :], jstar]  # (m, n, 2)
-    AE = np.einsum("icd,mde->mice", A, E)  # (m, n, 2, 2)
-    coef = mu[None, :, None] * np.einsum("mic,mice->mie", u, AE)  # (m, n, 2)
-    M = np.concatenate([coef, np.broadcast_to(L, (len(pp), n, 3))], axis=2)  # (m, 4, 5)
+    lo, hi, mid = lo[pp, aa], hi[pp, aa], mid[pp, aa]
+    E1, E2 = e1[pp], e2[pp]
+    xi_m = np.cos(mid)[:, None] * E1 + np.sin(mid)[:, None] * E2
+    A2 = A.reshape(2 * n, 3)
+    t = (xi_m @ A2.T).reshape(-1, n, 2)  # A_k xi, (m, n, 2)
+    step = 2.0 * np.pi / sides
+    jstar = np.mod(np.rint((np.arctan2(t[..., 1], t[..., 0]) - phi) / step), sides)
+    ang_u = phi + step * jstar  # the maximising edge's angle, (m, n)
+    ux, uy = np.cos(ang_u), np.sin(ang_u)
+    AE1 = (E1 @ A2.T).reshape(-1, n, 2)
+    AE2 = (E2 @ A2.T).reshape(-1, n, 2)
+    M = np.empty((len(pp), n, 5))
+    M[:, :, 0] = mu * (ux * AE1[..., 0] + uy * AE1[..., 1])
+    M[:, :, 1] = mu * (ux * AE2[..., 0] + uy * AE2[..., 1])
+    M[:, :, 2:] = L
     # null vector of each 4 x 5 system: signed 4 x 4 minors (the generalized cross product)
-    minors = np.stack([np.delete(M, col, axis=2) for col in range(5)], axis=1)  # (m,5,4,4)
-    z = np.linalg.det(minors) * np.array([1.0, -1.0, 1.0, -1.0, 1.0])
+    z = np.linalg.det(M[:, :, _MINOR_COLUMNS].transpose(0, 2, 1, 3)) * _MINOR_SIGNS
     zn = np.linalg.norm(z, axis=1)
     keep = zn > 1e-12
-    z, lo, hi, E = z[keep] / zn[keep, None], lo[keep], hi[keep], E[keep]
+    z, lo, hi = z[keep] / zn[keep, None], lo[keep], hi[keep]
+    E1, E2 = E1[keep], E2[keep]
     ang = np.arctan2(z[:, 1], z[:, 0])
     out = []
-    for sgn, turn in ((1.0, 0.0), (-1.0, np.pi)):
-        inside = np.mod(ang + turn - lo, 2.0 * np.pi) <= (hi - lo) + 1e-9
+    for sgn, turn_by in ((1.0, 0.0), (-1.0, np.pi)):
+        inside = np.mod(ang + turn_by - lo, 2.0 * np.pi) <= (hi - lo) + 1e-9
         zz = sgn * z[inside]
-        xi = np.einsum("mde,me->md", E[inside], zz[:, :2])
+        xi = zz[:, :1] * E1[inside] + zz[:, 1:2] * E2[inside]
         out.append(np.hstack([xi, zz[:, 2:]]))
     return np.vstack(out)
+
+
+_MINOR_COLUMNS = np.array([[c for c in range(5) if c != k] for k in range(5)])  # (5, 4)
+_MINOR_SIGNS = np.array([1.0, -1.0, 1.0, -1.0, 1.0])
 
 
 def facets(contacts: list[ContactSurface], sides: int) -> np.ndarray | None:
@@ -220,21 +237,28 @@ def facets(contacts: list[ContactSurface], sides: int) -> np.ndarray | None:
     G = np.stack([c.generators(sides) for c in contacts])  # (n, k, 6)
     Gf = G.reshape(-1, DIM)
     a = coplanar_facets(contacts, sides, R)
-    a = a[(a @ Gf.T).max(axis=1) <= 1e-9]
-    R9 = np.ascontiguousarray(np.round(a, 8) + 0.0)
-    _, first = np.unique(R9.view(np.dtype((np.void, 8 * DIM))), return_index=True)
+    R8 = np.ascontiguousarray(np.round(a, 8) + 0.0)  # + 0.0 folds -0.0 into 0.0
+    _, first = np.unique(R8.view(np.dtype((np.void, 8 * DIM))), return_index=True)
     a = a[np.sort(first)]
-    vals = (a @ Gf.T).reshape(len(a), *G.shape[:2])
-    top = vals.max(axis=2, keepdims=True)
+    vals = a @ Gf.T  # (m, n k)
+    a, vals = a[vals.max(axis=1) <= 1e-9], vals[vals.max(axis=1) <= 1e-9]
+    m, n, k = len(a), G.shape[0], G.shape[1]
+    vals3 = vals.reshape(m, n, k)
+    top = vals3.max(axis=2, keepdims=True)
     scale = max(1.0, float(np.abs(G).max()))
-    mask = vals >= top - 1e-9 * scale  # (m, n, k)
+    mask = vals3 >= top - 1e-9 * scale  # (m, n, k): each foot's maximising generators
     tight = (top >= -1e-9 * scale) & mask
-    jstar = vals.argmax(axis=2)  # (m, n)
-    best = G[np.arange(len(G))[None, :], jstar]  # (m, n, 6)
-    diff = (G[None] - best[:, :, None, :]) * mask[..., None]
-    ray = G[None] * tight[..., None]
-    rows = np.concatenate([diff, ray], axis=2).reshape(len(a), -1, DIM)
-    gram = np.matmul(rows.transpose(0, 2, 1), rows)
+    best = G[np.arange(n)[None, :], vals3.argmax(axis=2)]  # (m, n, 6)
+    # Gram of the rows (g - best) over mask and g over tight, expanded into matrix products:
+    # sum mask g g^T + sum tight g g^T - sum_n (S_n b_n^T + b_n S_n^T) + sum_n c_n b_n b_n^T
+    GG = (Gf[:, :, None] * Gf[:, None, :]).reshape(n * k, DIM * DIM)
+    mk = mask.reshape(m, n * k).astype(float)
+    gram = ((mk + tight.reshape(m, n * k)) @ GG).reshape(m, DIM, DIM)
+    S = np.matmul(mask.astype(float).transpose(1, 0, 2), G).transpose(1, 0, 2)  # (m, n, 6)
+    cross_term = np.matmul(S.transpose(0, 2, 1), best)
+    cnt = mk.reshape(m, n, k).sum(axis=2)
+    gram += np.matmul((best * cnt[..., None]).transpose(0, 2, 1), best)
+    gram -= cross_term + cross_term.transpose(0, 2, 1)
     eig = np.linalg.eigvalsh(gram)  # ascending
     rank5 = eig[:, 1] > 1e-9 * np.maximum(eig[:, -1], 1e-300)
     return np.asarray(a[rank5])
