@@ -101,6 +101,25 @@ def unit_vector3(where: str, value: Any) -> tuple[float, float, float]:
     return (x / n, y / n, z / n)
 
 
+def joint_numbers(
+    where: str, value: Any, *, positive: bool = False, what: str = "joint"
+) -> dict[str, float]:
+    """A mapping of ``what`` names (strings) to finite numbers (> 0 with ``positive``).
+
+    Raises:
+        ConfigError: Not a mapping, a key not a string, or a bad value (named
+            ``where.<name>``).
+    """
+    if not isinstance(value, Mapping):
+        raise ConfigError(where, value, f"a mapping from {what} name to number")
+    out: dict[str, float] = {}
+    for k, v in value.items():
+        if not isinstance(k, str):
+            raise ConfigError(where, k, f"{what} names as keys")
+        out[k] = finite_float(f"{where}.{k}", v, positive=positive)
+    return out
+
+
 def renamed(prefix: str, error: ConfigError) -> ConfigError:
     """The same error with its field placed under ``prefix`` (``limiter`` -> ``limiter.x``)."""
     if not prefix:

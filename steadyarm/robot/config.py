@@ -14,7 +14,7 @@ from types import MappingProxyType
 from typing import Any
 
 from steadyarm.errors import ConfigError
-from steadyarm.validation import check_keys, finite_float, vector, vector3
+from steadyarm.validation import check_keys, finite_float, joint_numbers, vector, vector3
 from steadyarm.yaml_file import read_yaml
 
 TOP_LEVEL_KEYS = (
@@ -169,14 +169,14 @@ class RobotConfig:
         limits_raw = data.get("torque_limits")
         limits: dict[str, float] | None = None
         if limits_raw is not None:
-            limits = _name_to_float("torque_limits", limits_raw, positive=True)
+            limits = joint_numbers("torque_limits", limits_raw, positive=True)
             unknown = sorted(set(limits) - set(arm))
             if unknown:
                 raise ConfigError("torque_limits", unknown, f"names from arm_joints {list(arm)}")
             missing = [j for j in arm if j not in limits]
             if missing:
                 raise ConfigError("torque_limits", limits_raw, f"a limit for every arm joint {arm}")
-        locked = _name_to_float("locked_joints", data.get("locked_joints") or {})
+        locked = joint_numbers("locked_joints", data.get("locked_joints") or {})
         clash = sorted(set(locked) & set(arm))
         if clash:
             raise ConfigError("locked_joints", clash, "joints that are not arm_joints")
@@ -232,12 +232,7 @@ def joint_stiffness(value: Any, where: str = "leg_joint_stiffness") -> float | M
     if isinstance(value, Mapping):
         if not value:
             raise ConfigError(where, value, "a number or a non-empty mapping joint -> [N m/rad]")
-        out: dict[str, float] = {}
-        for k, v in value.items():
-            if not isinstance(k, str):
-                raise ConfigError(where, k, "leg joint names as keys")
-            out[k] = finite_float(f"{where}.{k}", v, positive=True)
-        return MappingProxyType(out)
+        return MappingProxyType(joint_numbers(where, value, positive=True, what="leg joint"))
     return finite_float(where, value, positive=True)
 
 
@@ -252,14 +247,14 @@ def _contact_keys(
     levels: dict[str, float] = {}
     raw = data.get("contact_levels")
     if raw is not None:
-        levels = _name_to_float("contact_levels", raw, positive=True)
+        levels = joint_numbers("contact_levels", raw, positive=True)
         unknown = sorted(set(levels) - set(arm))
         if unknown:
             raise ConfigError("contact_levels", unknown, f"names from arm_joints {list(arm)}")
     raw = data.get("observer_noise")
     noise: float | Mapping[str, float] | None = None
     if isinstance(raw, Mapping):
-        per_joint = _name_to_float("observer_noise", raw)
+        per_joint = joint_numbers("observer_noise", raw)
         unknown = sorted(set(per_joint) - set(arm))
         if unknown:
             raise ConfigError("observer_noise", unknown, f"names from arm_joints {list(arm)}")
@@ -302,17 +297,6 @@ def _frame_point(
     return raw["frame"], frame_type, offset
 
 
-def _name_to_float(where: str, raw: Any, *, positive: bool = False) -> dict[str, float]:
-    if not isinstance(raw, Mapping):
-        raise ConfigError(where, raw, "a mapping from joint name to number")
-    out: dict[str, float] = {}
-    for k, v in raw.items():
-        if not isinstance(k, str):
-            raise ConfigError(where, k, "joint names as keys")
-        out[k] = finite_float(f"{where}.{k}", v, positive=positive)
-    return out
-
-
 def _pose(where: str, raw: Any) -> PoseConfig:
     if not isinstance(raw, Mapping):
         raise ConfigError(where, raw, "a mapping with keys base, joints")
@@ -326,5 +310,5 @@ def _pose(where: str, raw: Any) -> PoseConfig:
         norm = math.sqrt(sum(v * v for v in base[3:]))
         if abs(norm - 1.0) > 1e-3:
             raise ConfigError(f"{where}.base", base_raw, "a unit quaternion in the last 4 numbers")
-    joints = _name_to_float(f"{where}.joints", raw.get("joints") or {})
+    joints = joint_numbers(f"{where}.joints", raw.get("joints") or {})
     return PoseConfig(base=base, joints=joints)

@@ -23,7 +23,7 @@ import numpy as np
 
 from steadyarm import kernels
 from steadyarm.errors import ConfigError
-from steadyarm.validation import finite_float, integer
+from steadyarm.validation import integer, joint_numbers
 
 RELEASE_RATIO = 0.5
 """``contact_off / contact_on`` of levels given by name or derived [-] (the hysteresis band)."""
@@ -179,14 +179,7 @@ def joint_levels(where: str, value: Any) -> Mapping[str, float]:
         ConfigError: Not a mapping, a key not a string, or a value not a finite number > 0
             (the message names ``where.<joint>``).
     """
-    if not isinstance(value, Mapping):
-        raise ConfigError(where, value, "a mapping from arm joint name to a level [N m]")
-    out: dict[str, float] = {}
-    for k, v in value.items():
-        if not isinstance(k, str):
-            raise ConfigError(where, k, "arm joint names as keys")
-        out[k] = finite_float(f"{where}.{k}", v, positive=True)
-    return MappingProxyType(out)
+    return MappingProxyType(joint_numbers(where, value, positive=True, what="arm joint"))
 
 
 class ContactDetector:
