@@ -189,12 +189,17 @@ def test_point_feet_on_flat_ground_match_the_face_enumeration() -> None:
 
 
 def assert_same_set(a: ContactWrenchSet, b: ContactWrenchSet, tol: float = 1e-6) -> None:
-    assert len(a.H) == len(b.H)
+    """Same facets (each row of one within ``tol`` of a row of the other) and offsets.
+
+    Counts may differ by near-duplicates that one construction's rounding kept apart (the
+    face enumeration keeps, rarely, two rows 1e-9 apart).
+    """
     dist = np.abs(a.H[:, None, :] - b.H[None, :, :]).max(axis=2)
-    match = dist.argmin(axis=1)
     assert dist.min(axis=1).max() < tol
-    assert len(set(match.tolist())) == len(a.H)
+    assert dist.min(axis=0).max() < tol
+    match = dist.argmin(axis=1)
     assert np.allclose(a.h, b.h[match], atol=1e-6 * max(1.0, np.abs(a.h).max()))
+    assert abs(len(a.H) - len(b.H)) <= max(1, len(a.H) // 100)
 
 
 @settings(max_examples=6, deadline=None)
