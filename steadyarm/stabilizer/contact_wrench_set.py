@@ -1,4 +1,14 @@
-r"""Contact wrench set of point feet on flat ground, in H-representation.
+r"""Contact wrench set of a stance, in H-representation.
+
+:meth:`ContactWrenchSet.from_contacts` takes general contacts (points, spheres and rectangular
+soles, each on its own ground plane with its own friction and minimum normal force; see
+:mod:`steadyarm.stabilizer.contact_surfaces`) and any number of them: exact for up to 4 loaded
+contacts (coplanar point feet by :mod:`steadyarm.stabilizer.coplanar_points`, others by the
+checked hulls of :mod:`steadyarm.stabilizer.wrench_polyhedron`), beyond that an inner set
+certified within ``CERTIFIED_ACCURACY`` unless exact is asked for. :meth:`ContactWrenchSet.build`
+keeps today's signature for point feet on flat ground and goes through it.
+
+Today's construction, kept as an independent reference (:func:`exact_facets`):
 
 Each foot :math:`i` at :math:`r_i` (relative to a reference point, world axes) may push with any
 force in its friction pyramid :math:`K` (edges :math:`v_j`, inscribed in the Coulomb cone) that
