@@ -25,6 +25,7 @@ plane).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +34,8 @@ from steadyarm.errors import InfeasibleBaseError, NoSolutionFound
 
 DIM = 6
 MAX_DUAL_CONTACTS = 4
+QUICK_RETRY_S = 0.005
+"""Retry the un-merged dual hull in another point order while failures cost less than this [s]."""
 """Most loaded contacts given to the dual hull (its dimension is 5 + their number)."""
 _ROUND = 9  # decimals kept when merging Qhull's coplanar simplices into one facet
 
@@ -170,7 +173,10 @@ def cone_facets(G: np.ndarray, options: str | None = None) -> np.ndarray:
 
 
 def dual_facets(
-    groups: list[np.ndarray], scales: np.ndarray, options: str | None = None
+    groups: list[np.ndarray],
+    scales: np.ndarray,
+    options: str | None = None,
+    order_seed: int | None = None,
 ) -> PolyhedronFacets:
     r"""The exact facets from the extreme rays of the dual cone, by one Qhull in :math:`5 + n`-D.
 
@@ -187,6 +193,7 @@ def dual_facets(
         groups: Each contact's generators, shape (k_i, 6) (unit normal force each).
         scales: Minimum normal force of each contact, shape (n,) [N].
         options: Qhull options (None: scipy's defaults, which merge coplanar facets).
+        order_seed: Seed of a shuffle of the points given to Qhull (None: as built).
 
     Raises:
         scipy.spatial.QhullError: Qhull failed (the caller falls back to the primal hull).
@@ -206,6 +213,8 @@ def dual_facets(
     B = np.vstack(rows)
     c = np.r_[c_w, -0.5 * np.array(slack)]
     c /= np.linalg.norm(c)
+    if order_seed is not None:
+        B = B[np.random.default_rng(order_seed).permutation(len(B))]
     nu = _hull_normals(B, c, options)
     a, y = nu[:, :DIM], nu[:, DIM:]
     norm = np.linalg.norm(a, axis=1)
@@ -260,11 +269,21 @@ def polyhedron_facets(
             except QhullError as e:
                 errors.append(str(e))
     elif int(np.sum(scales > 0.0)) <= max_dual_contacts:
-        for options in ("Q0", None):
+        # Qhull without pre-merging fails on some degenerate inputs depending on the order
+        # of the points; a failure that comes quickly is worth a retry in another order
+        # before the merging run, which costs 2-10 times more (same facets either way)
+        started = time.perf_counter()
+        for order_seed in (None, 1, 2, 3):
             try:
-                return dual_facets(groups, scales, options)
+                return dual_facets(groups, scales, "Q0", order_seed=order_seed)
             except QhullError as e:
                 errors.append(str(e))
+            if time.perf_counter() - started > QUICK_RETRY_S:
+                break
+        try:
+            return dual_facets(groups, scales, None)
+        except QhullError as e:
+            errors.append(str(e))
     try:
         return primal_facets(groups, scales, rel_tolerance=rel_tolerance)
     except QhullError as e:
