@@ -41,7 +41,12 @@ DIRECTIONS = {
 }
 FRICTION = 0.6
 MIN_NORMAL_FORCE = 0.0
-CASES = {"spot-arm": ("reach", "home"), "b1-z1": (None,), "anymal-kinova": (None,)}
+CASES = {
+    "spot-arm": ("reach", "home"),
+    "b1-z1": (None,),
+    "anymal-kinova": (None,),
+    "g1": (None,),
+}
 
 
 def lp_limit(

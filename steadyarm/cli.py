@@ -47,7 +47,7 @@ def _parser() -> argparse.ArgumentParser:
         "--robots",
         nargs="+",
         default=None,
-        help="built-in robots to run (default: spot-arm, b1-z1, anymal-kinova)",
+        help="built-in robots to run (default: spot-arm, b1-z1, anymal-kinova, g1)",
     )
     d.add_argument("--no-faults", action="store_true", help="skip the fault-injection runs")
     f = sub.add_parser("faults", help="the fault-injection scenarios on spot-arm, as a report")

@@ -126,6 +126,10 @@ def test_sim_command_runs_a_short_scenario(tmp_path: Path) -> None:
     text = text.replace("duration: 4.0", "duration: 0.4").replace(
         "settle_time: 0.5", "settle_time: 0.2"
     )
+    # close enough to touch within 0.2 s: a run that never reaches the wall exits 3
+    text = text.replace("wall_distance: 0.08", "wall_distance: 0.01").replace(
+        "ramp_time: 1.5", "ramp_time: 0.2"
+    )
     path = tmp_path / "short.yaml"
     path.write_text(text)
     out = tmp_path / "run.json"

@@ -42,7 +42,7 @@ from steadyarm.sim.sweep_executor import run_sweep
 from steadyarm.sim.sweep_summary import summarize
 
 DEMO_ROBOT = "spot-arm"
-OTHER_ROBOTS = ("b1-z1", "anymal-kinova")
+OTHER_ROBOTS = ("b1-z1", "anymal-kinova", "g1")
 DEMO_SWEEP_RUNS = 6
 """Draws of the demo's randomized sweep (each limiter on and off: about a minute on 2 cores)."""
 DEMO_SWEEP_VARY = ("friction=0.4:0.9", "payload=0:3", "direction=cone:30", "stance=stiff,balance")

@@ -16,8 +16,8 @@ def load_robot(
     """Load a robot by built-in name or from a URDF/MJCF file.
 
     Args:
-        description: A built-in name (``"spot-arm"``, ``"b1-z1"``, ``"anymal-kinova"``) or a path
-            to a ``.urdf`` or MJCF ``.xml`` file.
+        description: A built-in name (``"spot-arm"``, ``"b1-z1"``, ``"anymal-kinova"``,
+            ``"g1"``) or a path to a ``.urdf`` or MJCF ``.xml`` file.
         config: A YAML file or a :class:`RobotConfig`; required for a path, optional for a
             built-in robot (its shipped configuration is the default).
 

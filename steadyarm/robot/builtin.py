@@ -56,6 +56,13 @@ BUILTIN_ROBOTS: dict[str, BuiltinRobot] = {
             "anymal_kinova.yaml",
             "ANYbotics ANYmal B with a Kinova Jaco2 arm (example-robot-data)",
         ),
+        BuiltinRobot(
+            "g1",
+            "example-robot-data",
+            "g1_description/urdf/g1_29dof_rev_1_0.urdf",
+            "g1.yaml",
+            "Unitree G1 humanoid, right arm, soles as heel and toe points (example-robot-data)",
+        ),
     )
 }
 DEFAULT_ROBOT = "spot-arm"

@@ -13,7 +13,7 @@ from steadyarm import load_robot
 from steadyarm.robot.builtin import builtin_paths
 from steadyarm.robot.robot import Robot
 
-ROBOTS = ["spot-arm", "b1-z1", "anymal-kinova"]
+ROBOTS = ["spot-arm", "b1-z1", "anymal-kinova", "g1"]
 
 
 @pytest.fixture(scope="module", params=ROBOTS)

@@ -29,7 +29,7 @@ from steadyarm.sim.scene import ARM_ARMATURE
 from steadyarm.sim.stance import StanceController
 from tests.fixtures import BOX_CONFIG, box_robot_urdf
 
-ROBOTS = ("spot-arm", "b1-z1", "anymal-kinova")
+ROBOTS = ("spot-arm", "b1-z1", "anymal-kinova", "g1")
 
 
 @pytest.fixture(scope="module", params=ROBOTS)

@@ -9,7 +9,7 @@ from steadyarm import ConfigError, TorqueLimitModel, load_robot, torque_limit_mo
 from steadyarm.robot.robot import Robot
 from tests.lp_reference import wrench_feasible
 
-ROBOTS = ["spot-arm", "b1-z1", "anymal-kinova"]
+ROBOTS = ["spot-arm", "b1-z1", "anymal-kinova", "g1"]
 _cache: dict[str, Robot] = {}
 
 

@@ -28,7 +28,7 @@ from steadyarm.params import LimiterParams, StanceParams
 from steadyarm.robot import Robot, load_robot
 from steadyarm.stabilizer.torque_modeler import torque_limit_model
 
-ROBOTS = ("spot-arm", "b1-z1", "anymal-kinova")
+ROBOTS = ("spot-arm", "b1-z1", "anymal-kinova", "g1")
 
 
 @pytest.fixture(scope="module", params=ROBOTS)

@@ -1,0 +1,22 @@
+# Unitree G1 humanoid (29 DoF), from example-robot-data (g1_description/urdf/g1_29dof_rev_1_0.urdf),
+# its right arm. Each sole is modelled by two contact points, heel and toe, on the sole's
+# centre line (the URDF's sole spheres sit at the same places); four points in all, so the
+# contact wrench set is exact. A rectangular sole contact is not supported yet (issue 10).
+feet:
+  - {frame: left_ankle_roll_link, offset: [-0.05, 0, -0.03], radius: 0.005}   # heel
+  - {frame: left_ankle_roll_link, offset: [0.12, 0, -0.03], radius: 0.005}    # toe
+  - {frame: right_ankle_roll_link, offset: [-0.05, 0, -0.03], radius: 0.005}
+  - {frame: right_ankle_roll_link, offset: [0.12, 0, -0.03], radius: 0.005}
+arm_joints: [right_shoulder_pitch_joint, right_shoulder_roll_joint, right_shoulder_yaw_joint,
+             right_elbow_joint, right_wrist_roll_joint, right_wrist_pitch_joint,
+             right_wrist_yaw_joint]
+end_effector: {frame: right_rubber_hand}
+# torque_limits: the URDF's effort limits (shoulders and elbow 25 N m, wrists 5 N m)
+poses:
+  reach:   # knees bent, right hand forward at chest height, left arm out of the way
+    base: [0, 0, 0.75, 0, 0, 0, 1]
+    joints: {left_hip_pitch_joint: -0.3, left_knee_joint: 0.6, left_ankle_pitch_joint: -0.3,
+             right_hip_pitch_joint: -0.3, right_knee_joint: 0.6, right_ankle_pitch_joint: -0.3,
+             right_shoulder_pitch_joint: -0.6, right_elbow_joint: 1.2,
+             left_shoulder_roll_joint: 0.3, left_elbow_joint: 1.0}
+default_pose: reach
