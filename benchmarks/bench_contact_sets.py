@@ -100,7 +100,7 @@ def soles(terrain: str) -> Callable[[float], list[ContactSurface]]:
             z = float(ground_height(np.array([x]), terrain)[0]) - 0.25
             if terrain == "pair 15 cm higher" and y > 0:
                 z += RISE
-            out.append(SoleContact(centre_position=[x, y, z], rotation=R, length=0.2,
+            out.append(SoleContact(centre_position=np.array([x, y, z]), rotation=R, length=0.2,
                                    width=0.07, friction=FRICTION,
                                    min_normal_force=F_MIN_SOLE, name=name))  # fmt: skip
         return out

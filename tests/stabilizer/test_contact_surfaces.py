@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
@@ -18,7 +20,7 @@ from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet, friction_p
 def test_sphere_touches_at_its_lowest_point_towards_the_ground() -> None:
     """A sphere's contact point is its centre minus radius along the ground normal."""
     n = slope_normal(np.radians(15.0))
-    sphere = SphereContact(centre_position=[0.3, 0.1, -0.5], radius=0.04, normal=n)
+    sphere = SphereContact(centre_position=np.array([0.3, 0.1, -0.5]), radius=0.04, normal=n)
     assert np.allclose(sphere.contact_points(), [np.array([0.3, 0.1, -0.5]) - 0.04 * n])
 
 
@@ -26,7 +28,9 @@ def test_sole_corners_lie_on_its_plane_at_half_length_and_width() -> None:
     """A sole's 4 corners are centre +- L/2 x +- W/2 y of its frame, on the ground plane."""
     c, s = np.cos(0.3), np.sin(0.3)
     R = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-    sole = SoleContact(centre_position=[0.0, 0.1, -0.7], rotation=R, length=0.2, width=0.07)
+    sole = SoleContact(
+        centre_position=np.array([0.0, 0.1, -0.7]), rotation=R, length=0.2, width=0.07
+    )
     corners = sole.contact_points() - sole.centre_position
     assert np.allclose(corners @ sole.normal, 0.0)
     assert np.allclose(np.sort(np.abs(corners @ R[:, 0])), 0.1)
@@ -50,7 +54,7 @@ def test_flat_point_pyramid_is_todays() -> None:
 def test_a_soles_minimum_force_holds_for_the_whole_sole() -> None:
     """A sole's f_min bounds its total normal force, not each corner's (4 f_min)."""
     sole = SoleContact(length=0.2, width=0.07, min_normal_force=40.0)
-    other = SoleContact(centre_position=[0.0, -0.2, 0.0], length=0.2, width=0.07)
+    other = SoleContact(centre_position=np.array([0.0, -0.2, 0.0]), length=0.2, width=0.07)
     cws = ContactWrenchSet.from_contacts([sole, other], sides=8)
     # the least total vertical force the pair can hold is 40 N
     down = np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
@@ -64,7 +68,7 @@ def test_moved_rotates_and_translates_every_field() -> None:
     c, s = np.cos(1.1), np.sin(1.1)
     R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     t = np.array([0.1, -0.2, 0.05])
-    sole = SoleContact(centre_position=[0.2, 0.1, -0.7], length=0.2, width=0.07)
+    sole = SoleContact(centre_position=np.array([0.2, 0.1, -0.7]), length=0.2, width=0.07)
     moved = sole.moved(R, t)
     assert np.allclose(moved.contact_points(), sole.contact_points() @ R.T + t)
     assert np.allclose(moved.edges(4), sole.edges(4) @ R.T)
@@ -73,8 +77,8 @@ def test_moved_rotates_and_translates_every_field() -> None:
 @pytest.mark.parametrize(
     ("make", "field"),
     [
-        (lambda: PointContact(normal=[0.0, 0.0, -1.0], name="fl"), "fl.normal"),
-        (lambda: PointContact(normal=[1.0, 0.0, 0.0], name="fl"), "fl.normal"),
+        (lambda: PointContact(normal=np.array([0.0, 0.0, -1.0]), name="fl"), "fl.normal"),
+        (lambda: PointContact(normal=np.array([1.0, 0.0, 0.0]), name="fl"), "fl.normal"),
         (lambda: PointContact(friction=0.0, name="fr"), "fr.friction"),
         (lambda: SphereContact(radius=-0.1, name="hl"), "hl.radius"),
         (lambda: SoleContact(length=0.2, width=0.0, name="left"), "left.width"),
@@ -84,7 +88,9 @@ def test_moved_rotates_and_translates_every_field() -> None:
                              name="right"), "right.rotation"),
     ],
 )  # fmt: skip
-def test_bad_contacts_are_config_errors_naming_the_contact(make, field: str) -> None:  # type: ignore[no-untyped-def]
+def test_bad_contacts_are_config_errors_naming_the_contact(
+    make: Callable[[], object], field: str
+) -> None:
     """Each invalid field raises a ConfigError that names the contact and the field."""
     with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
         make()

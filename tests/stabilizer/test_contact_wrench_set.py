@@ -233,8 +233,16 @@ def test_a_stance_rotated_about_z_has_the_rotated_set(angle: float) -> None:
     """Rotating every contact by R about z maps the set by [R f; R m]."""
     contacts = [
         *soles(fmin=10.0)[:1],
-        SphereContact(centre_position=[-0.3, -0.1, -0.67], radius=0.03, min_normal_force=5.0),
-        PointContact(position=[-0.3, 0.2, -0.62], normal=slope_normal(0.2), min_normal_force=5.0),
+        SphereContact(
+            centre_position=np.array([-0.3, -0.1, -0.67]),
+            radius=0.03,
+            min_normal_force=5.0,
+        ),
+        PointContact(
+            position=np.array([-0.3, 0.2, -0.62]),
+            normal=slope_normal(0.2),
+            min_normal_force=5.0,
+        ),
     ]
     R = rot_z(angle)
     base = ContactWrenchSet.from_contacts(contacts, sides=4)
@@ -283,7 +291,9 @@ def test_certified_inner_set_is_inside_and_within_its_shortfall() -> None:
         [0.3, 0.15, -0.3], [0.3, -0.15, -0.3], [0.0, 0.18, -0.3],
         [0.0, -0.18, -0.3], [-0.3, 0.15, -0.3], [-0.3, -0.15, -0.3],
     ]  # fmt: skip
-    contacts = [PointContact(position=p, friction=0.6, min_normal_force=15.0) for p in pts]
+    contacts: list[ContactSurface] = [
+        PointContact(position=np.array(p), friction=0.6, min_normal_force=15.0) for p in pts
+    ]
     cws = ContactWrenchSet.from_contacts(contacts, sides=4, accuracy=0.02)
     assert cws.shortfall <= 0.02
     for d in directions(25, seed=6):
@@ -312,7 +322,7 @@ def test_two_point_feet_are_refused_naming_them() -> None:
 
 def test_collinear_feet_are_refused() -> None:
     """Three point feet on one line do not span the wrench space."""
-    contacts = [PointContact(position=[x, 0.0, -0.3]) for x in (-0.2, 0.0, 0.2)]
+    contacts = [PointContact(position=np.array([x, 0.0, -0.3])) for x in (-0.2, 0.0, 0.2)]
     with pytest.raises(InfeasibleBaseError, match="span only"):
         ContactWrenchSet.from_contacts(contacts)
 
@@ -320,7 +330,11 @@ def test_collinear_feet_are_refused() -> None:
 def test_a_normal_pointing_down_is_refused_naming_the_contact() -> None:
     """A ground normal with world z <= 0 is a ConfigError on that contact's field."""
     with pytest.raises(ConfigError, match=r"rear_left\.normal"):
-        PointContact(position=[0, 0, 0], normal=[0.0, 0.1, -1.0], name="rear_left")
+        PointContact(
+            position=np.array([0, 0, 0]),
+            normal=np.array([0.0, 0.1, -1.0]),
+            name="rear_left",
+        )
 
 
 @pytest.mark.parametrize(
