@@ -24,7 +24,7 @@ from steadyarm.errors import ConfigError, InfeasibleBaseError
 from steadyarm.params import StanceParams, stance_params
 from steadyarm.robot.robot import Robot, RobotState
 from steadyarm.spatial import GRAVITY, gravity_wrench, shift_matrix
-from steadyarm.stabilizer.contact_wrench_set import MAX_EXACT_FEET, ContactWrenchSet
+from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet
 from steadyarm.stabilizer.stance_compliance import (
     LegJointStiffness,
     StanceCompliance,
@@ -184,12 +184,6 @@ class BaseEvaluator:
         self.min_force_model = stance.min_force_model
         if len(robot.feet) < 3:
             raise ConfigError("feet", len(robot.feet), "at least 3 feet for a static stance")
-        if stance.min_force_model == "exact" and len(robot.feet) > MAX_EXACT_FEET:
-            raise ConfigError(
-                "min_force_model",
-                stance.min_force_model,
-                f"'reserved' for more than {MAX_EXACT_FEET} feet (got {len(robot.feet)})",
-            )
         config = robot.config
         self.leg_stiffness: np.ndarray | None = None
         self.leg_joint_stiffness: LegJointStiffness | None = None

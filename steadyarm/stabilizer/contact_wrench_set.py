@@ -51,8 +51,8 @@ from steadyarm.stabilizer.wrench_polyhedron import (
 
 DIM = 6
 MAX_EXACT_FEET = 4
-"""Above this many feet :func:`exact_facets` grows too fast (:meth:`ContactWrenchSet.from_contacts`
-has no such limit)."""
+"""Above this many feet :func:`exact_facets` grows too fast, and :meth:`ContactWrenchSet.build`
+returns the inner set certified within :data:`CERTIFIED_ACCURACY` (``exact`` False)."""
 CERTIFIED_ACCURACY = 0.02
 """Default relative accuracy of the certified inner set for many loaded contacts [-]."""
 _TOL = 1e-9
@@ -376,8 +376,11 @@ def _build_cached(
         )
         for i, p in enumerate(points)
     ]
+    # exact up to MAX_EXACT_FEET; beyond, the inner set certified within CERTIFIED_ACCURACY (an
+    # exact set of 8 feet takes minutes, its certified inner one about 0.6 s)
+    accuracy = 0.0 if len(points) <= MAX_EXACT_FEET else None
     try:
-        return ContactWrenchSet.from_contacts(contacts, sides, min_force_model, accuracy=0.0)
+        return ContactWrenchSet.from_contacts(contacts, sides, min_force_model, accuracy=accuracy)
     except InfeasibleBaseError as e:
         raise InfeasibleBaseError(
             f"the feet do not span a full contact wrench set (fewer than 3 feet, or all on "

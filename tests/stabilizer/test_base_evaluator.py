@@ -361,3 +361,37 @@ def _least_norm(robot: Robot, q: np.ndarray) -> np.ndarray:
 
     state = robot.evaluate(q)
     return least_norm_weight_sharing(state.foot_points, state.com, state.mass)[:, 2]
+
+
+def test_eight_sole_corners_get_a_certified_set_inside_the_lp(tmp_path: Path) -> None:
+    """G1 on its sole corners (8 contacts): built without 'reserved', within 2 % of the LP.
+
+    Above four feet the exact set costs minutes; the model is the inner set certified within
+    2 % along every ray: along each direction its limit is at most the LP's, and not more than
+    2 % (plus rounding) below it.
+    """
+    import yaml
+
+    from steadyarm import load_robot
+    from steadyarm.robot.builtin import builtin_paths
+
+    description, config = builtin_paths("g1")
+    raw = yaml.safe_load(config.read_text())
+    raw["feet"] = [
+        {"frame": f"{side}_ankle_roll_link", "offset": [x, y, -0.03], "radius": 0.005}
+        for side in ("left", "right")
+        for x in (-0.05, 0.12)
+        for y in (-0.03, 0.03)
+    ]
+    path = tmp_path / "g1_corners.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    robot = load_robot(description, path)
+    model = torque_limit_model(robot, robot.pose(), friction=0.6, min_normal_force=5.0)
+    contact = model.base_set.contact_set
+    assert not contact.exact and 0.0 <= contact.shortfall <= 0.02
+    for d in (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([0.6, -0.8, 0.0])):
+        F = np.concatenate([d, np.zeros(3)])
+        rows = model.arm_set.A @ F
+        s_base = float(np.min(model.arm_set.b[rows > 1e-12] / rows[rows > 1e-12]))
+        lp = max_force_along(model.state, d, friction=0.6, min_normal_force=5.0)
+        assert lp * (1 - 0.02) - 1e-6 <= s_base <= lp * (1 + 1e-6) + 1e-6
