@@ -64,7 +64,8 @@ class StanceParams:
             [rad] per world axis an external wrench may cause; None: the robot config's (none
             when it has none). Needs a stiffness (``leg_joint_stiffness`` or ``leg_stiffness``).
         leg_joint_stiffness: Stiffness of the leg joints (their position gains), one number
-            for every leg joint or a mapping from leg joint name to number [N m/rad]; the
+            for every leg joint, a mapping from leg joint name to number [N m/rad], or
+            ``"actuators"`` (the kp of an MJCF description's position actuators); the
             stance compliance follows from it and the leg Jacobians at the pose
             (:mod:`steadyarm.stabilizer.stance_compliance`). None: the robot config's.
         leg_stiffness: Explicit override: the stiffness of every leg at its foot along world
@@ -83,7 +84,7 @@ class StanceParams:
     foot_tolerance: float = 1e-3
     max_base_displacement: tuple[float, float] | None = None
     leg_stiffness: tuple[float, float, float] | None = None
-    leg_joint_stiffness: float | Mapping[str, float] | None = None
+    leg_joint_stiffness: float | Mapping[str, float] | str | None = None
     load_sharing: str | None = None
 
     def __post_init__(self) -> None:

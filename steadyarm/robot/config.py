@@ -124,7 +124,7 @@ class RobotConfig:
     poses: Mapping[str, PoseConfig] = field(default_factory=dict)
     default_pose: str | None = None
     leg_stiffness: tuple[float, float, float] | None = None
-    leg_joint_stiffness: float | Mapping[str, float] | None = None
+    leg_joint_stiffness: float | Mapping[str, float] | str | None = None
     max_base_displacement: tuple[float, float] | None = None
     contact_levels: Mapping[str, float] = field(default_factory=dict)
     observer_noise: float | Mapping[str, float] | None = None
@@ -220,15 +220,24 @@ class RobotConfig:
         )
 
 
-def joint_stiffness(value: Any, where: str = "leg_joint_stiffness") -> float | Mapping[str, float]:
-    """A leg joint stiffness [N m/rad]: one number > 0, or a read-only mapping name -> number.
+ACTUATORS = "actuators"
+"""``leg_joint_stiffness`` value that reads the gains of the description's position actuators."""
 
+
+def joint_stiffness(
+    value: Any, where: str = "leg_joint_stiffness"
+) -> float | Mapping[str, float] | str:
+    """A leg joint stiffness [N m/rad]: a number > 0, a mapping name -> number, or ``"actuators"``.
+
+    ``"actuators"`` reads the position gains of the description's own actuators (an MJCF's).
     The names are checked against the robot's leg joints when a model is built.
 
     Raises:
         ConfigError: Not a positive finite number, or a mapping with a non-string key or a bad
             value (the message names ``where.joint``).
     """
+    if value == ACTUATORS:
+        return ACTUATORS
     if isinstance(value, Mapping):
         if not value:
             raise ConfigError(where, value, "a number or a non-empty mapping joint -> [N m/rad]")

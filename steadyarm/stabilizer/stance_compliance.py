@@ -45,6 +45,40 @@ SINGULAR_RCOND = 1e-9
 """A leg whose compliance has a singular value below this share of its largest is singular."""
 
 
+def actuator_stiffness(
+    robot: Robot, joints: tuple[str, ...], where: str = "leg_joint_stiffness"
+) -> dict[str, float]:
+    """The position gain kp of the actuator of each of ``joints`` in the robot's MJCF [N m/rad].
+
+    Read from the compiled MuJoCo model (defaults classes resolved): a position actuator is
+    ``gain kp, bias -kp q - kv qdot``, so kp is ``-biasprm[1]``.
+
+    Raises:
+        ConfigError: The description is not an MJCF, MuJoCo is not installed, or a joint has no
+            position actuator.
+    """
+    path = robot.description
+    if path is None or path.suffix.lower() != ".xml":
+        raise ConfigError(where, "actuators", "an MJCF description with position actuators")
+    try:
+        import mujoco
+    except ImportError as e:
+        raise ConfigError(where, "actuators", "MuJoCo installed (steadyarm[sim])") from e
+    m = mujoco.MjModel.from_xml_path(str(path))
+    kp: dict[str, float] = {}
+    for a in range(m.nu):
+        if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
+            continue
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, int(m.actuator_trnid[a, 0]))
+        gain, bias = float(m.actuator_gainprm[a, 0]), float(m.actuator_biasprm[a, 1])
+        if name in joints and gain > 0 and bias == -gain:  # a position servo
+            kp[name] = gain
+    missing = [j for j in joints if j not in kp]
+    if missing:
+        raise ConfigError(where, "actuators", f"a position actuator on every leg joint {missing}")
+    return kp
+
+
 @dataclass(frozen=True)
 class LegJointStiffness:
     """The stiffness of every leg joint, resolved against a robot.
@@ -63,14 +97,15 @@ class LegJointStiffness:
     def resolve(
         cls,
         robot: Robot,
-        spec: float | Mapping[str, float],
+        spec: float | Mapping[str, float] | str,
         where: str = "leg_joint_stiffness",
     ) -> LegJointStiffness:
         """Check ``spec`` against the robot's legs.
 
         Args:
             robot: The robot.
-            spec: One stiffness for every leg joint, or one per leg joint name [N m/rad].
+            spec: One stiffness for every leg joint, one per leg joint name [N m/rad], or
+                ``"actuators"``: :func:`actuator_stiffness`.
             where: Field name for errors.
 
         Raises:
@@ -79,6 +114,8 @@ class LegJointStiffness:
         """
         names = leg_joints(robot)
         model = robot.model
+        if isinstance(spec, str):
+            spec = actuator_stiffness(robot, names, where)
         if isinstance(spec, Mapping):
             unknown = sorted(set(spec) - set(names))
             if unknown:

@@ -249,3 +249,24 @@ def test_a_leg_that_cannot_give_way_vertically_is_a_clear_error(tmp_path: Path) 
     with pytest.raises(InfeasibleBaseError, match="singular") as e:
         _compliance(robot, _box_q(robot), 1.0e4)
     assert e.value.reason == "singular_leg" and e.value.details["foot"] == 0
+
+
+def test_leg_gains_read_from_the_mjcf_position_actuators() -> None:
+    """spot-arm's MJCF holds its legs by position actuators of kp 500: "actuators" reads them."""
+    from dataclasses import replace
+
+    from steadyarm import StanceParams, torque_limit_model
+    from steadyarm.stabilizer.stance_compliance import actuator_stiffness, leg_joints
+
+    spot = load_robot("spot-arm")
+    gains = actuator_stiffness(spot, leg_joints(spot))
+    assert set(gains) == set(leg_joints(spot)) and set(gains.values()) == {500.0}
+    q = spot.pose()
+    bound = StanceParams(friction=0.6, min_normal_force=15.0, max_base_displacement=(0.02, 0.087))
+    read = torque_limit_model(spot, q, replace(bound, leg_joint_stiffness="actuators"))
+    given = torque_limit_model(spot, q, replace(bound, leg_joint_stiffness=500.0))
+    np.testing.assert_array_equal(read.polytope.A, given.polytope.A)
+    np.testing.assert_array_equal(read.polytope.b, given.polytope.b)
+    with pytest.raises(ConfigError, match="MJCF"):
+        b1 = load_robot("b1-z1")  # a URDF: no actuators to read
+        torque_limit_model(b1, b1.pose(), replace(bound, leg_joint_stiffness="actuators"))
