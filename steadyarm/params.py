@@ -56,10 +56,14 @@ class StanceParams:
         friction_sides: Edges of the friction pyramid inscribed in the Coulomb cone [-], >= 3.
         min_force_model: ``"exact"``: each foot force in its pyramid with normal component
             >= ``min_normal_force``; ``"reserved"``: ``min_normal_force`` is a preload on top of
-            a force in the pyramid (carries no friction; smaller set, cheaper, needed above four
-            feet).
+            a force in the pyramid (carries no friction; smaller set, cheaper). Above four
+            feet ``"exact"`` gives the inner set certified within 2 %.
         foot_tolerance: Foot movement relative to the other feet below which the stance's
             contact set is reused [m], >= 0.
+        ground_tolerance: Largest height of a configured foot above the lowest one [m], > 0:
+            the flat-ground model needs every foot on the ground; a foot higher (lifted, on a
+            step) makes the model refuse the stance (``InfeasibleBaseError``, reason
+            ``foot_off_ground``; the ``no_allowable_set`` fault in the ticks).
         max_base_displacement: Claim 2's metric: largest base translation [m] and rotation
             [rad] per world axis an external wrench may cause; None: the robot config's (none
             when it has none). Needs a stiffness (``leg_joint_stiffness`` or ``leg_stiffness``).
@@ -82,6 +86,7 @@ class StanceParams:
     friction_sides: int = 8
     min_force_model: str = "exact"
     foot_tolerance: float = 1e-3
+    ground_tolerance: float = 0.01
     max_base_displacement: tuple[float, float] | None = None
     leg_stiffness: tuple[float, float, float] | None = None
     leg_joint_stiffness: float | Mapping[str, float] | str | None = None
@@ -103,6 +108,11 @@ class StanceParams:
         choice("min_force_model", self.min_force_model, MIN_FORCE_MODELS)
         _set(
             self, "foot_tolerance", finite_float("foot_tolerance", self.foot_tolerance, nonneg=True)
+        )
+        _set(
+            self,
+            "ground_tolerance",
+            finite_float("ground_tolerance", self.ground_tolerance, positive=True),
         )
         if self.leg_stiffness is not None:
             k = vector("leg_stiffness", self.leg_stiffness, 3, positive=True)

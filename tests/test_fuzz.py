@@ -355,7 +355,11 @@ def test_fast_free_motion_stays_within_actuator_limits(backend: str) -> None:
 
 def test_stance_change_does_not_raise() -> None:
     """After the stance changes, arm_tick with a request near an old optimum does not raise."""
-    ctrl = ArmController(ROBOT, friction=0.6, min_normal_force=15.0, projection="euclidean")
+    # the knee's move shifts that foot's height by centimetres: allowed here (the stance change
+    # is under test, not the on-the-ground check)
+    ctrl = ArmController(
+        ROBOT, friction=0.6, min_normal_force=15.0, projection="euclidean", ground_tolerance=0.1
+    )
     knee = ROBOT.model.joints[ROBOT.model.getJointId("fl_kn")]
     q_other = Q0.copy()
     q_other[knee.idx_q] += 0.15  # one foot moved: a stance with 350+ rows, Q0's has 280

@@ -181,6 +181,7 @@ class BaseEvaluator:
         self.min_normal_force = stance.min_normal_force
         self.friction_sides = stance.friction_sides
         self.foot_tolerance = stance.foot_tolerance
+        self.ground_tolerance = stance.ground_tolerance
         self.min_force_model = stance.min_force_model
         if len(robot.feet) < 3:
             raise ConfigError("feet", len(robot.feet), "at least 3 feet for a static stance")
@@ -348,6 +349,27 @@ class BaseEvaluator:
         norms = np.linalg.norm(R, axis=1)
         return R / norms[:, None], off / norms
 
+    def _check_on_ground(self, feet: np.ndarray) -> None:
+        """Refuse a stance whose feet are not all on one flat ground (the model's assumption).
+
+        Raises:
+            InfeasibleBaseError: A foot is more than ``ground_tolerance`` above the lowest one
+                (reason ``foot_off_ground``, the foot and its height in ``details``).
+        """
+        heights = feet[:, 2] - feet[:, 2].min()
+        worst = int(np.argmax(heights))
+        if heights[worst] <= self.ground_tolerance:
+            return
+        frame = self.robot.config.feet[worst].frame
+        raise InfeasibleBaseError(
+            f"foot {worst} ({frame}) is {100 * heights[worst]:.1f} cm above the lowest foot, "
+            f"more than ground_tolerance {100 * self.ground_tolerance:g} cm: the flat-ground "
+            "model needs every configured foot on the ground (a lifted foot or one on a step "
+            "is not a support it can model)",
+            reason="foot_off_ground",
+            details={"foot": worst, "frame": frame, "height_m": float(heights[worst])},
+        )
+
     def evaluate(self, state: RobotState) -> AllowableBaseWrenchSet:
         """The allowable base wrench set at ``state``.
 
@@ -355,6 +377,7 @@ class BaseEvaluator:
             InfeasibleBaseError: The robot cannot balance even with no external wrench.
         """
         feet = state.foot_points.copy()
+        self._check_on_ground(feet)
         feet[:, 2] = feet[:, 2].mean()  # flat ground
         o = feet.mean(axis=0)
         contact = self.contact_set_for(feet - o)

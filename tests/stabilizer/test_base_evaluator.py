@@ -165,7 +165,10 @@ def test_contact_set_is_rebuilt_only_when_feet_move() -> None:
     from steadyarm import load_robot
 
     robot = load_robot("spot-arm")
-    ev = BaseEvaluator(robot, friction=0.6, min_normal_force=15.0, foot_tolerance=1e-3)
+    # the leg's move below also raises its foot a few cm: allowed here, it is the cache's test
+    ev = BaseEvaluator(
+        robot, friction=0.6, min_normal_force=15.0, foot_tolerance=1e-3, ground_tolerance=0.1
+    )
     q = robot.pose()
     ev.evaluate(robot.evaluate(q))
     q2 = q.copy()
@@ -395,3 +398,29 @@ def test_eight_sole_corners_get_a_certified_set_inside_the_lp(tmp_path: Path) ->
         s_base = float(np.min(model.arm_set.b[rows > 1e-12] / rows[rows > 1e-12]))
         lp = max_force_along(model.state, d, friction=0.6, min_normal_force=5.0)
         assert lp * (1 - 0.02) - 1e-6 <= s_base <= lp * (1 + 1e-6) + 1e-6
+
+
+def test_a_lifted_foot_is_refused_naming_it_and_its_height() -> None:
+    """A foot 1 cm+ above the others: not the flat stance the model assumes; a clear error."""
+    from steadyarm import ArmController, load_robot
+
+    robot = load_robot("spot-arm")
+    q = robot.pose()
+    idx = robot.model.joints[robot.model.getJointId("fl_kn")].idx_q
+    q[idx] -= 0.25  # the front-left knee bends: that foot lifts 6.5 cm
+    height = robot.evaluate(q).foot_points[:, 2]
+    foot = int(np.argmax(height))
+    lifted = float(height[foot] - height.min())
+    assert lifted > 0.01
+    with pytest.raises(InfeasibleBaseError) as info:
+        torque_limit_model(robot, q, friction=0.6, min_normal_force=15.0)
+    assert info.value.reason == "foot_off_ground" and info.value.details["foot"] == foot
+    assert f"{100 * lifted:.1f} cm above the lowest foot" in str(info.value)
+    # in the ticks: the no_allowable_set fault with that reason, a safe torque
+    ctrl = ArmController(robot, friction=0.6, min_normal_force=15.0)
+    update = ctrl.base_tick(q, None, t=0.0)
+    assert update.model is None and update.fault == "no_allowable_set"
+    # within the tolerance it builds
+    assert torque_limit_model(
+        robot, q, friction=0.6, min_normal_force=15.0, ground_tolerance=lifted + 0.01
+    )
