@@ -188,9 +188,14 @@ class ArmLimiter:
         self._observer_ready = False
         self._rows: TorqueRows | None = None
         model = robot.model
-        self._q_arm = np.asarray(robot.arm_q_idx)
-        self._q_lower = np.asarray(model.lowerPositionLimit[self._q_arm], dtype=float)
-        self._q_upper = np.asarray(model.upperPositionLimit[self._q_arm], dtype=float)
+        q_arm = np.asarray(robot.arm_q_idx)
+        contiguous = q_arm.size > 0 and bool(np.all(np.diff(q_arm) == 1))
+        self._q_arm: slice | np.ndarray = (
+            slice(int(q_arm[0]), int(q_arm[-1]) + 1) if contiguous else q_arm
+        )
+        # within the margin of a stop: q below lower + margin or above upper - margin
+        self._near_lower = np.asarray(model.lowerPositionLimit[q_arm], float) + JOINT_STOP_MARGIN
+        self._near_upper = np.asarray(model.upperPositionLimit[q_arm], float) - JOINT_STOP_MARGIN
         # the description's joint damping and friction act inside the arm, not from outside
         arm_v = robot.arm_v_idx
         self._damping = np.asarray(model.damping[arm_v], dtype=float)
@@ -279,11 +284,10 @@ class ArmLimiter:
         down: that component is dropped for the joints within :data:`JOINT_STOP_MARGIN`.
         """
         q_arm = q[self._q_arm]
-        at_lower = (q_arm - self._q_lower < JOINT_STOP_MARGIN) & (residual > 0.0)
-        at_upper = (self._q_upper - q_arm < JOINT_STOP_MARGIN) & (residual < 0.0)
-        stops = at_lower | at_upper
-        if not stops.any():
+        lower, upper = q_arm < self._near_lower, q_arm > self._near_upper
+        if not (lower.any() or upper.any()):  # the common tick: no joint near a stop
             return residual
+        stops = (lower & (residual > 0.0)) | (upper & (residual < 0.0))
         return np.where(stops, 0.0, residual)
 
     def _internal_error(self, tau_request: np.ndarray, e: Exception) -> ArmCommand:
