@@ -200,6 +200,45 @@ class Robot:
         g = pin.computeGeneralizedGravity(model, data, q)[self.arm_v]
         return ArmTerms(ee_point, com, J, g)
 
+    def leg_joints(self) -> tuple[str, ...]:
+        """The joints on the chains from the base to the foot frames, in the model's order."""
+        model = self.model
+        ids: set[int] = set()
+        for foot in self.feet:
+            jid = model.frames[foot.frame_id].parentJoint
+            while jid > 1:  # joint 1 is the free-flyer
+                ids.add(jid)
+                jid = model.parents[jid]
+        return tuple(str(model.names[j]) for j in sorted(ids))
+
+    def foot_points(self, data: pin.Data) -> np.ndarray:
+        """Each foot's contact point, world [m], shape (n_feet, 3).
+
+        The foot point, or for a sphere foot its lowest point (it touches flat ground there).
+        Reads ``data.oMf``: the frame placements must be up to date.
+        """
+        feet = np.empty((len(self.feet), 3))
+        for i, foot in enumerate(self.feet):
+            feet[i] = data.oMf[foot.frame_id].act(foot.offset)
+            feet[i, 2] -= foot.radius
+        return feet
+
+    def foot_point_jacobians(self, data: pin.Data, points: np.ndarray) -> np.ndarray:
+        """The Jacobian of each foot's material point at ``points`` (world [m]), world axes.
+
+        Returns ``(n_feet, 3, nv)``: the point's velocity is ``J @ v``. Reads the joint
+        Jacobians and frame placements of ``data`` (``computeJointJacobians`` and
+        ``updateFramePlacements`` first).
+        """
+        out = np.empty((len(self.feet), 3, self.model.nv))
+        for i, foot in enumerate(self.feet):
+            J6 = pin.getFrameJacobian(
+                self.model, data, foot.frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )
+            r = points[i] - data.oMf[foot.frame_id].translation
+            out[i] = J6[:3] - np.cross(r, J6[3:].T).T  # v_point = v_origin + omega x r
+        return out
+
     def evaluate(self, q: np.ndarray) -> RobotState:
         """Kinematics, centre of gravity and gravity torques at ``q`` in one pass.
 
@@ -211,10 +250,7 @@ class Robot:
         pin.updateFramePlacements(model, data)
         com = pin.centerOfMass(model, data, q, False).copy()
         gravity = pin.computeGeneralizedGravity(model, data, q)[self.arm_v_idx].copy()
-        feet = np.empty((len(self.feet), 3))
-        for i, foot in enumerate(self.feet):
-            feet[i] = data.oMf[foot.frame_id].act(foot.offset)
-            feet[i, 2] -= foot.radius  # sphere on flat ground touches at its lowest point
+        feet = self.foot_points(data)
         oMe = data.oMf[self.ee_frame_id]
         J_frame = pin.getFrameJacobian(
             model, data, self.ee_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED

@@ -205,10 +205,7 @@ class BalanceStance(StanceController):
         F = self._m * (-GRAVITY + kp * (self._p0 - p) - kd * v_world)
         N = self._I @ (self._kr * pin.log3(self._R0 @ R.T) - self._kw * omega)
         W = np.concatenate([F, N])
-        feet = np.empty((self._n_f, 3))
-        for i, foot in enumerate(robot.feet):  # the lowest point of each foot sphere
-            feet[i] = data.oMf[foot.frame_id].act(foot.offset)
-            feet[i, 2] -= foot.radius
+        feet = robot.foot_points(data)
         A = np.zeros((6, 3 * self._n_f))
         for i, r in enumerate(feet - c):
             A[:3, 3 * i : 3 * i + 3] = np.eye(3)
@@ -223,11 +220,8 @@ class BalanceStance(StanceController):
             forces = np.asarray(f).reshape(self._n_f, 3)
             self.last_forces = forces
         nle = pin.nonLinearEffects(model, data, q, v)
-        for i, foot in enumerate(robot.feet):
-            J6 = pin.getFrameJacobian(model, data, foot.frame_id, pin.LOCAL_WORLD_ALIGNED)
-            r = feet[i] - data.oMf[foot.frame_id].translation
-            Jp = J6[:3] - np.cross(r, J6[3:].T).T  # contact point velocity, world axes
-            nle -= Jp.T @ forces[i]  # the floor pushes the foot with f
+        J = robot.foot_point_jacobians(data, feet)
+        nle -= np.einsum("ikv,ik->v", J, forces)  # the floor pushes each foot with its f
         leg = scene.leg_joint_idx
         tau[leg] = nle[jm.pin_v_idx[leg]]
         return tau

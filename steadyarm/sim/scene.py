@@ -495,15 +495,8 @@ def _lock_joints(spec: mujoco.MjSpec, robot: Robot) -> None:
 
 
 def leg_joint_names(robot: Robot) -> set[str]:
-    """Joints on the path from the base to a foot frame."""
-    model = robot.model
-    out: set[str] = set()
-    for foot in robot.feet:
-        jid = model.frames[foot.frame_id].parentJoint
-        while jid > 1:
-            out.add(str(model.names[jid]))
-            jid = model.parents[jid]
-    return out
+    """Joints on the path from the base to a foot frame (:meth:`Robot.leg_joints`)."""
+    return set(robot.leg_joints())
 
 
 def _has_floor(spec: mujoco.MjSpec) -> bool:

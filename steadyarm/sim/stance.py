@@ -227,12 +227,6 @@ def stance_feedforward(scene: Scene, q: np.ndarray) -> np.ndarray:
     g = pin.computeGeneralizedGravity(model, data, q).copy()
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
-    tau = g
-    for foot, point, f in zip(robot.feet, state.foot_points, fz, strict=True):
-        J6 = pin.getFrameJacobian(
-            model, data, foot.frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        )
-        r = point - data.oMf[foot.frame_id].translation
-        Jp = J6[:3] - np.cross(r, J6[3:].T).T  # contact point velocity, world axes
-        tau = tau - Jp.T @ np.array([0.0, 0.0, f])  # the floor pushes the foot up by f
+    J = robot.foot_point_jacobians(data, state.foot_points)
+    tau = g - J[:, 2, :].T @ fz  # the floor pushes each foot up by its f
     return tau[scene.joints.pin_v_idx]

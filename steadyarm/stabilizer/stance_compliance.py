@@ -151,14 +151,7 @@ class LegJointStiffness:
 
 def leg_joints(robot: Robot) -> tuple[str, ...]:
     """Joints on the chains from the base to the foot frames, in the model's order."""
-    model = robot.model
-    ids: set[int] = set()
-    for foot in robot.feet:
-        jid = model.frames[foot.frame_id].parentJoint
-        while jid > 1:  # joint 1 is the free-flyer
-            ids.add(jid)
-            jid = model.parents[jid]
-    return tuple(str(model.names[j]) for j in sorted(ids))
+    return robot.leg_joints()
 
 
 @dataclass(frozen=True)
@@ -293,18 +286,9 @@ def compliance_from_joints(
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
     n = len(robot.feet)
-    points = np.empty((n, 3))
-    Jc = np.zeros((3 * n, len(joints.joints)))
-    for i, foot in enumerate(robot.feet):
-        oMf = data.oMf[foot.frame_id]
-        # the material point at the bottom of the sphere: it stays put while the leg flexes
-        p = oMf.act(foot.offset) - np.array([0.0, 0.0, foot.radius])
-        J6 = pin.getFrameJacobian(
-            model, data, foot.frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        )
-        Jp = J6[:3] - skew(p - oMf.translation) @ J6[3:]  # point velocity, world axes
-        Jc[3 * i : 3 * i + 3] = Jp[:, joints.v_idx]
-        points[i] = p
+    # the material point at the bottom of each foot: it stays put while the leg flexes
+    points = robot.foot_points(data)
+    Jc = robot.foot_point_jacobians(data, points)[:, :, joints.v_idx].reshape(3 * n, -1)
     C = (Jc / joints.stiffness) @ Jc.T  # J K_q^-1 J^T, (3 n, 3 n) [m/N]
     for i, foot in enumerate(robot.feet):
         block = C[3 * i : 3 * i + 3, 3 * i : 3 * i + 3]
