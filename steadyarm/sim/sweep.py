@@ -22,10 +22,10 @@ limiter on and off on that draw; its record (:func:`run_one`) is one JSON object
 
 from __future__ import annotations
 
-import dataclasses
+import copy
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +33,7 @@ import numpy as np
 
 from steadyarm.errors import ConfigError
 from steadyarm.sim.runner import run_scenario
-from steadyarm.sim.scenario import load_scenario, scenario_dir, scenario_from_dict
+from steadyarm.sim.scenario import TASK_PARAMETERS, scenario_dir, scenario_from_dict
 from steadyarm.sim.stance import STANCE_GAIN_PRESETS
 from steadyarm.yaml_file import read_yaml
 
@@ -125,6 +125,9 @@ class SweepSpec:
     runs: int
     seed: int = 0
     varies: tuple[Vary, ...] = ()
+    # the scenario as read and checked once (set in __post_init__)
+    _raw: dict[str, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
+    _friction: float = field(default=0.0, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.runs < 1:
@@ -132,7 +135,15 @@ class SweepSpec:
         names = [v.name for v in self.varies]
         if len(set(names)) != len(names):
             raise ConfigError("vary", names, "each parameter at most once")
-        self.base()  # a missing scenario or robot is an error now, not in a worker
+        # read and checked once, here: a missing scenario or robot is an error now, not in a
+        # worker, and no draw parses the file again
+        path = self.scenario_path()
+        raw = dict(read_yaml(path, "scenario"))
+        if self.robot is not None:
+            raw["robot"] = self.robot
+        scenario = scenario_from_dict(raw, base_dir=path.parent, source=path)
+        object.__setattr__(self, "_raw", raw)
+        object.__setattr__(self, "_friction", scenario.friction)
 
     def scenario_path(self) -> Path:
         """The scenario file: a path, or a shipped scenario's name."""
@@ -142,17 +153,13 @@ class SweepSpec:
         return scenario_dir() / f"{self.scenario}.yaml"
 
     def base(self) -> dict[str, Any]:
-        """The scenario's raw mapping, on :attr:`robot`, checked once by loading it.
+        """The scenario's raw mapping on :attr:`robot` (a copy: the caller may edit it)."""
+        return copy.deepcopy(self._raw)
 
-        Raises:
-            ConfigError: The scenario does not exist or does not load.
-        """
-        path = self.scenario_path()
-        raw = dict(read_yaml(path, "scenario"))
-        if self.robot is not None:
-            raw["robot"] = self.robot
-        scenario_from_dict(raw, base_dir=path.parent, source=path)
-        return raw
+    @property
+    def friction(self) -> float:
+        """The friction the scenario tells the controller [-]."""
+        return float(self._friction)
 
 
 def draw(spec: SweepSpec, index: int) -> dict[str, Any]:
@@ -164,10 +171,8 @@ def draw(spec: SweepSpec, index: int) -> dict[str, Any]:
         ``limit_fraction`` or None.
     """
     rng = np.random.default_rng([spec.seed, index])
-    base = spec.base()
     varies = {v.name: v for v in spec.varies}
-    scenario = load_scenario(spec.scenario_path())
-    out: dict[str, Any] = {"friction": scenario.friction}
+    out: dict[str, Any] = {"friction": spec.friction}
     # every parameter consumes its draws whether varied or not: adding a --vary keeps the others
     u = rng.uniform(size=len(RANGES) + 3)
     for k, name in enumerate(RANGES):
@@ -182,7 +187,9 @@ def draw(spec: SweepSpec, index: int) -> dict[str, Any]:
     out.setdefault("limit_fraction", None)
     out["direction"] = None
     if "direction" in varies:
-        d0 = _task_direction(base)
+        task = spec.base()["task"]
+        key = _direction_key(task["kind"])
+        d0 = [float(x) for x in task.get(key, TASK_PARAMETERS[task["kind"]][key][0])]
         out["direction"] = _in_cone(d0, math.radians(varies["direction"].high), u[-3], u[-2])
     out["stance"] = None
     if "stance" in varies:
@@ -191,15 +198,16 @@ def draw(spec: SweepSpec, index: int) -> dict[str, Any]:
     return out
 
 
-def _task_direction(raw: Mapping[str, Any]) -> list[float]:
-    from steadyarm.sim.scenario import TASK_PARAMETERS
+def _direction_key(kind: str) -> str:
+    """The task parameter holding the task's direction (the first of :data:`DIRECTION_KEYS`).
 
-    task = raw["task"]
-    defaults = TASK_PARAMETERS[task["kind"]]
+    Raises:
+        ConfigError: The task has no direction.
+    """
     for key in DIRECTION_KEYS:
-        if key in defaults:
-            return [float(x) for x in task.get(key, defaults[key][0])]
-    raise ConfigError("vary.direction", task["kind"], "a task with a direction or axis")
+        if key in TASK_PARAMETERS[kind]:
+            return key
+    raise ConfigError("vary.direction", kind, "a task with a direction or axis")
 
 
 def _in_cone(axis: Sequence[float], half_angle: float, u1: float, u2: float) -> list[float]:
@@ -229,8 +237,7 @@ def scenario_raw(spec: SweepSpec, params: Mapping[str, Any], limiter: bool) -> d
     raw["faults"] = faults
     if params["direction"] is not None:
         task = dict(raw["task"])
-        key = next(k for k in DIRECTION_KEYS if k in _task_keys(task["kind"]))
-        task[key] = params["direction"]
+        task[_direction_key(task["kind"])] = params["direction"]
         raw["task"] = task
     if params["stance"] == BALANCE:
         raw["stance_controller"] = BALANCE
@@ -242,12 +249,6 @@ def scenario_raw(spec: SweepSpec, params: Mapping[str, Any], limiter: bool) -> d
         limiter_raw["limit_fraction"] = params["limit_fraction"]
     raw["limiter"] = limiter_raw
     return raw
-
-
-def _task_keys(kind: str) -> Mapping[str, Any]:
-    from steadyarm.sim.scenario import TASK_PARAMETERS
-
-    return TASK_PARAMETERS[kind]
 
 
 def _outcome(raw: dict[str, Any], path: Path) -> dict[str, Any]:
@@ -278,8 +279,3 @@ def run_one(spec: SweepSpec, index: int) -> dict[str, Any]:
         "on": _outcome(scenario_raw(spec, params, True), path),
         "off": _outcome(scenario_raw(spec, params, False), path),
     }
-
-
-def replace_runs(spec: SweepSpec, runs: int) -> SweepSpec:
-    """The same sweep with another number of runs (a smaller or a continued sweep)."""
-    return dataclasses.replace(spec, runs=runs)
