@@ -63,7 +63,10 @@ class StanceParams:
         ground_tolerance: Largest height of a configured foot above the lowest one [m], > 0:
             the flat-ground model needs every foot on the ground; a foot higher (lifted, on a
             step) makes the model refuse the stance (``InfeasibleBaseError``, reason
-            ``foot_off_ground``; the ``no_allowable_set`` fault in the ticks).
+            ``foot_off_ground``; the ``no_allowable_set`` fault in the ticks). 3 cm: feet that
+            all touch a soft floor differ by up to 1.4 cm while spot-arm rocks in a 2 Hz swing
+            (loaded feet sink deeper); at 1 cm the swing's base ticks were refused and the arm
+            held still mid-swing.
         max_base_displacement: Claim 2's metric: largest base translation [m] and rotation
             [rad] per world axis an external wrench may cause; None: the robot config's (none
             when it has none). Needs a stiffness (``leg_joint_stiffness`` or ``leg_stiffness``).
@@ -86,7 +89,7 @@ class StanceParams:
     friction_sides: int = 8
     min_force_model: str = "exact"
     foot_tolerance: float = 1e-3
-    ground_tolerance: float = 0.01
+    ground_tolerance: float = 0.03
     max_base_displacement: tuple[float, float] | None = None
     leg_stiffness: tuple[float, float, float] | None = None
     leg_joint_stiffness: float | Mapping[str, float] | str | None = None

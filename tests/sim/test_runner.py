@@ -159,7 +159,9 @@ def test_the_shipped_fast_swing_holds_with_the_limiter_and_fails_without() -> No
     the same swing, unlimited, lifts a foot or slides it.
     """
     shipped = load_scenario(scenario_dir() / "fast-swing.yaml")
-    on = run_scenario(shipped).metrics
+    on_run = run_scenario(shipped)
+    on = on_run.metrics
+    assert on_run.base_faults == {}  # every base tick built a model: all feet stay down
     off = run_scenario(
         dataclasses.replace(shipped, limiter=dataclasses.replace(shipped.limiter, enabled=False))
     ).metrics
