@@ -88,7 +88,11 @@ class ArmController:
         return self.limiter.detector
 
     def base_tick(
-        self, q: np.ndarray, tau_request: np.ndarray | None = None, t: float | None = None
+        self,
+        q: np.ndarray,
+        tau_request: np.ndarray | None = None,
+        t: float | None = None,
+        ground: Any = None,
     ) -> BaseUpdate:
         """Base stabilizer tick [0035]-[0044]: model at q, request optimized, both stored.
 
@@ -99,10 +103,14 @@ class ArmController:
             q: Configuration (nq,), Pinocchio order.
             tau_request: The latest requested arm torques (n_arm,) [N m], or None.
             t: Time [s]; default: a monotonic clock.
+            ground: The ground under the feet from this tick on: a
+                :class:`~steadyarm.params.FootGround` for every foot or a list of one per foot
+                (the terrain estimate; ``in_contact=False`` for a foot in swing). None keeps
+                the last one given (at first the stance's ``ground``).
         """
         now = self._now(t)
         self.diagnostics.base_ticks += 1
-        update, entry = self.stabilizer.tick(q, tau_request, now)
+        update, entry = self.stabilizer.tick(q, tau_request, now, ground)
         if update.fault is not None:
             self._faults.base(update.fault, update.detail)
         self.receive_base_update(entry, None if entry else (now, update.fault or ""))

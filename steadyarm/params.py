@@ -15,6 +15,7 @@ means the same as passing the two objects.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -33,6 +34,7 @@ from steadyarm.validation import (
     integer,
     mapping,
     renamed,
+    unit_vector3,
     vector,
 )
 
@@ -44,6 +46,91 @@ OPTIMIZERS = ("exact", "sqp")
 
 DEFAULT_LIMIT_FRACTION = 0.85
 """Share of the quasi-static limit the arm may use by default (see the README's measurements)."""
+
+
+GROUND_KEYS = ("height", "normal", "friction", "in_contact", "slope_deg", "azimuth_deg")
+
+
+@dataclass(frozen=True)
+class FootGround:
+    """The ground under one configured foot, and whether the foot stands on it.
+
+    The foot's ground is the plane with unit normal ``normal`` (world axes, pointing up, out of
+    the ground) through the point at height ``height`` under the foot (world z at the foot's
+    horizontal position). The model puts the foot's contact on that plane and its friction
+    pyramid about the normal (a sloped or stepped stance is modelled as it is, not flattened).
+
+    Attributes:
+        height: Height of the ground under the foot [m], world z. None: the plane through
+            the feet themselves (their mean), as on flat ground of unknown height; a foot
+            more than ``ground_tolerance`` from a given plane is refused as not standing.
+        normal: Unit ground normal, world axes [-]; world z by default. In YAML,
+            ``slope_deg`` and ``azimuth_deg`` give it instead: the ground tilted by the slope
+            [deg] and rising towards ``azimuth_deg + 180`` [deg about world z].
+        friction: Coulomb coefficient of this foot on this ground [-], > 0; None: the stance's
+            ``friction``.
+        in_contact: False for a foot in swing: it is no support and carries nothing.
+    """
+
+    height: float | None = None
+    normal: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    friction: float | None = None
+    in_contact: bool = True
+
+    def __post_init__(self) -> None:
+        """Check every field.
+
+        Raises:
+            ConfigError: A field is out of range; the message names it.
+        """
+        if self.height is not None:
+            _set(self, "height", finite_float("ground.height", self.height))
+        n = unit_vector3("ground.normal", self.normal)
+        if n[2] <= 1e-6:
+            raise ConfigError("ground.normal", self.normal, "a normal pointing up (world z > 0)")
+        _set(self, "normal", n)
+        if self.friction is not None:
+            _set(self, "friction", finite_float("ground.friction", self.friction, positive=True))
+        boolean("ground.in_contact", self.in_contact)
+
+    @classmethod
+    def from_mapping(cls, raw: Any, where: str = "ground") -> FootGround:
+        """Read from YAML: the fields, or ``slope_deg`` / ``azimuth_deg`` for the normal."""
+        raw = dict(mapping(where, raw))
+        check_keys(where, raw, GROUND_KEYS)
+        if "slope_deg" in raw or "azimuth_deg" in raw:
+            if "normal" in raw:
+                raise ConfigError(f"{where}.normal", raw["normal"], "normal or slope_deg, not both")
+            slope = math.radians(finite_float(f"{where}.slope_deg", raw.pop("slope_deg", 0.0)))
+            azimuth = math.radians(
+                finite_float(f"{where}.azimuth_deg", raw.pop("azimuth_deg", 0.0))
+            )
+            if not 0.0 <= slope < math.pi / 2:
+                raise ConfigError(f"{where}.slope_deg", math.degrees(slope), "0 <= slope < 90")
+            raw["normal"] = (
+                math.sin(slope) * math.cos(azimuth),
+                math.sin(slope) * math.sin(azimuth),
+                math.cos(slope),
+            )
+        try:
+            return cls(**raw)
+        except ConfigError as e:
+            field_name = e.field.removeprefix("ground.")
+            raise ConfigError(f"{where}.{field_name}", e.value, e.expected) from None
+
+
+def ground_params(value: Any, where: str = "ground") -> tuple[FootGround, ...] | FootGround | None:
+    """A :class:`FootGround` for every foot (one value), one per foot (a list), or None."""
+    if value is None or isinstance(value, FootGround):
+        return value
+    if isinstance(value, Mapping):
+        return FootGround.from_mapping(value, where)
+    if isinstance(value, list | tuple) and value:
+        return tuple(
+            g if isinstance(g, FootGround) else FootGround.from_mapping(g, f"{where}[{i}]")
+            for i, g in enumerate(value)
+        )
+    raise ConfigError(where, value, "a ground mapping for every foot, or a list of one per foot")
 
 
 @dataclass(frozen=True)
@@ -94,6 +181,7 @@ class StanceParams:
     leg_stiffness: tuple[float, float, float] | None = None
     leg_joint_stiffness: float | Mapping[str, float] | str | None = None
     load_sharing: str | None = None
+    ground: tuple[FootGround, ...] | FootGround | None = None
 
     def __post_init__(self) -> None:
         """Check every field.
@@ -127,6 +215,7 @@ class StanceParams:
             _set(self, "leg_joint_stiffness", joint_stiffness(self.leg_joint_stiffness))
         if self.load_sharing is not None:
             choice("load_sharing", self.load_sharing, LOAD_SHARINGS)
+        _set(self, "ground", ground_params(self.ground))
 
     @classmethod
     def from_mapping(cls, raw: Any, where: str = "") -> StanceParams:

@@ -32,7 +32,8 @@ TOP_LEVEL_KEYS = (
     "observer_noise",
     "anchors",
 )
-FOOT_KEYS = ("frame", "frame_type", "offset", "radius")
+FOOT_KEYS = ("frame", "frame_type", "offset", "radius", "sole")
+SOLE_KEYS = ("length", "width")
 END_EFFECTOR_KEYS = ("frame", "frame_type", "offset")
 POSE_KEYS = ("base", "joints")
 FRAME_TYPES = ("body", "joint", "fixed_joint", "op_frame", "sensor")
@@ -50,12 +51,17 @@ class FootConfig:
             lowest point in the world, not at a point fixed in the leg.
         frame_type: One of :data:`FRAME_TYPES`, needed only when several frames share the name
             (a URDF link and the joint above it, say); None accepts a name that is unique.
+        sole: ``(length, width)`` [m] of a flat rectangular sole, None for a point or sphere
+            foot. The sole is centred at ``offset``, its length along the frame's x axis and its
+            width along y; it stands flat on its ground plane (the frame's z along the ground
+            normal), and its minimum normal force holds for the whole sole.
     """
 
     frame: str
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     radius: float = 0.0
     frame_type: str | None = None
+    sole: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -280,7 +286,20 @@ def _foot(where: str, raw: Any) -> FootConfig:
         return FootConfig(frame=raw)
     frame, frame_type, offset = _frame_point(where, raw, FOOT_KEYS)
     radius = finite_float(f"{where}.radius", raw.get("radius", 0.0), nonneg=True)
-    return FootConfig(frame=frame, offset=offset, radius=radius, frame_type=frame_type)
+    sole = None if raw.get("sole") is None else _sole(f"{where}.sole", raw["sole"])
+    if sole is not None and radius > 0.0:
+        raise ConfigError(f"{where}.radius", radius, "0 for a sole foot (a sole is flat)")
+    return FootConfig(frame=frame, offset=offset, radius=radius, frame_type=frame_type, sole=sole)
+
+
+def _sole(where: str, raw: Any) -> tuple[float, float]:
+    """``{length, width}`` [m], both > 0."""
+    if not isinstance(raw, Mapping):
+        raise ConfigError(where, raw, "a mapping {length: [m], width: [m]}")
+    check_keys(where, raw, SOLE_KEYS, required=SOLE_KEYS)
+    length = finite_float(f"{where}.length", raw["length"], positive=True)
+    width = finite_float(f"{where}.width", raw["width"], positive=True)
+    return length, width
 
 
 def _end_effector(raw: Any) -> EndEffectorConfig:

@@ -35,12 +35,15 @@ class Foot:
         frame_id: Pinocchio frame index.
         offset: Foot point in the frame [m] (sphere centre for a sphere foot).
         radius: Sphere radius [m]; 0 for a point foot.
+        sole: ``(length, width)`` of a rectangular sole centred at ``offset`` [m], None for a
+            point or sphere foot.
     """
 
     name: str
     frame_id: int
     offset: np.ndarray
     radius: float
+    sole: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,8 @@ class RobotState:
             arm columns only, shape (6, n_arm) [m/rad, -].
         gravity_torques: Arm joint torques that hold the robot still against gravity, g(q),
             shape (n_arm,) [N m].
+        foot_rotations: Orientation of each foot's frame in the world, shape (n_feet, 3, 3)
+            [-] (a sole lies along its frame's x and y); None when not computed.
     """
 
     q: np.ndarray
@@ -68,6 +73,7 @@ class RobotState:
     ee_rotation: np.ndarray
     ee_jacobian: np.ndarray
     gravity_torques: np.ndarray
+    foot_rotations: np.ndarray | None = None
 
 
 class Robot:
@@ -110,6 +116,7 @@ class Robot:
                 frame_id=_frame_id(model, f"feet[{i}]", f.frame, f.frame_type),
                 offset=_readonly(np.array(f.offset, dtype=float)),
                 radius=f.radius,
+                sole=f.sole,
             )
             for i, f in enumerate(config.feet)
         )
@@ -251,6 +258,7 @@ class Robot:
         com = pin.centerOfMass(model, data, q, False).copy()
         gravity = pin.computeGeneralizedGravity(model, data, q)[self.arm_v_idx].copy()
         feet = self.foot_points(data)
+        rotations = np.stack([data.oMf[f.frame_id].rotation for f in self.feet])
         oMe = data.oMf[self.ee_frame_id]
         J_frame = pin.getFrameJacobian(
             model, data, self.ee_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -267,6 +275,7 @@ class Robot:
             ee_rotation=_readonly(oMe.rotation.copy()),
             ee_jacobian=_readonly(J),
             gravity_torques=_readonly(gravity),
+            foot_rotations=_readonly(rotations),
         )
 
 

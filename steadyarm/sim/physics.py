@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 from steadyarm.sim.balance_stance import BalanceGains, BalanceStance
-from steadyarm.sim.scene import Scene
+from steadyarm.sim.scene import Scene, foot_depths
 from steadyarm.sim.stance import StanceController, StanceGains
 
 
@@ -71,7 +71,8 @@ class PhysicsStep:
         self.track_slip = track_slip
         self._feet = np.asarray(scene.foot_geom_ids)
         self._foot_index = {int(g): i for i, g in enumerate(self._feet)}
-        self._radius = m.geom_size[self._feet, 0]
+        self._box = bool(np.any(m.geom_type[self._feet] == mujoco.mjtGeom.mjGEOM_BOX))
+        self._radius = m.geom_size[self._feet, 0].copy()
         self._down = np.zeros((len(self._feet), 3))
         self._down[:, 2] = -self._radius  # sphere centre -> lowest point, world axes
         self._foot_bodies = m.geom_bodyid[self._feet]
@@ -100,6 +101,8 @@ class PhysicsStep:
         tau = self.stance.apply(arm_torque)
         mujoco.mj_step(m, d)
         if self.track_slip:
+            if self._box:  # a sole's lowest point moves with the foot's tilt
+                self._down[:, 2] = -foot_depths(m, d, self._feet)
             # cvel is [angular; linear] at the subtree centre of mass of the body's root
             cvel = d.cvel[self._foot_bodies]
             r = d.geom_xpos[self._feet] + self._down - d.subtree_com[self._foot_roots]
@@ -126,8 +129,11 @@ class PhysicsStep:
         return math.degrees(math.acos(self.tilt_cos()))
 
     def foot_gap(self) -> np.ndarray:
-        """Gap under the lowest point of each foot sphere [m], (n_feet,)."""
-        return self.scene.data.geom_xpos[self._feet, 2] - self._radius
+        """Gap under the lowest point of each foot geom [m], (n_feet,)."""
+        d = self.scene.data
+        if self._box:
+            return d.geom_xpos[self._feet, 2] - foot_depths(self.scene.model, d, self._feet)
+        return d.geom_xpos[self._feet, 2] - self._radius
 
     def foot_slip(self) -> np.ndarray:
         """Horizontal slip of each foot's contact point since the reference [m], (n_feet,)."""

@@ -43,6 +43,8 @@ from steadyarm.sim.mujoco_state import JointMap, joint_map, quat_wxyz_to_matrix
 
 MIN_FOOT_RADIUS = 1e-3
 """Radius given to the sphere of a point foot (radius 0 in the configuration) [m]."""
+SOLE_THICKNESS = 0.01
+"""Thickness of the box a sole foot gets, above its sole plane [m]."""
 ARM_ARMATURE = 0.02
 """Reflected rotor inertia of every non-leg joint in the simulation (the runner's and the
 real-time backend's scenes, and the runner's Pinocchio model) [kg m^2]. Geared arm motors have it
@@ -109,7 +111,8 @@ class Scene:
         joints: Index maps between MuJoCo and Pinocchio states.
         options: How the scene was built.
         root_body_id: MuJoCo body carrying the free joint [-].
-        foot_geom_ids: MuJoCo sphere geom of each configured foot, shape (n_feet,) [-].
+        foot_geom_ids: MuJoCo geom of each configured foot, shape (n_feet,) [-]: a sphere, or
+            for a sole a box whose bottom face is the sole.
         ee_body_id: MuJoCo body the end-effector point is fixed to [-].
         ee_point_in_body: End-effector point in that body's frame, shape (3,) [m].
         leg_joint_idx: Positions in :attr:`JointMap.names` (= actuator indices) of the leg
@@ -143,18 +146,36 @@ class Scene:
         return self.data.xpos[b] + self.data.xmat[b].reshape(3, 3) @ self.ee_point_in_body
 
     def foot_centres_world(self) -> np.ndarray:
-        """Centres of the foot spheres in the world, shape (n_feet, 3) [m]."""
+        """Centres of the foot geoms in the world, shape (n_feet, 3) [m]."""
         return self.data.geom_xpos[self.foot_geom_ids].copy()
 
+    def foot_depths(self) -> np.ndarray:
+        """How far each foot geom reaches below its centre, world z, (n_feet,) [m].
+
+        A sphere's radius; for a sole's box, its extent along world z at its orientation.
+        """
+        return foot_depths(self.model, self.data, self.foot_geom_ids)
+
     def foot_points_world(self) -> np.ndarray:
-        """Lowest points of the foot spheres (contact points on flat ground), (n_feet, 3) [m]."""
+        """Lowest points of the foot geoms (contact points on flat ground), (n_feet, 3) [m]."""
         p = self.data.geom_xpos[self.foot_geom_ids].copy()
-        p[:, 2] -= self.model.geom_size[self.foot_geom_ids, 0]
+        p[:, 2] -= self.foot_depths()
         return p
 
     def base_rotation(self) -> np.ndarray:
         """Orientation of the root body in the world, shape (3, 3) [-]."""
         return self.data.xmat[self.root_body_id].reshape(3, 3).copy()
+
+
+def foot_depths(model: mujoco.MjModel, data: mujoco.MjData, geoms: np.ndarray) -> np.ndarray:
+    """Extent below the centre along world z of sphere and box geoms ``geoms`` [m]."""
+    size = model.geom_size[geoms]
+    depth = size[:, 0].copy()
+    box = model.geom_type[geoms] == mujoco.mjtGeom.mjGEOM_BOX
+    if np.any(box):
+        z_row = data.geom_xmat[geoms[box]].reshape(-1, 3, 3)[:, 2, :]
+        depth[box] = np.einsum("ij,ij->i", np.abs(z_row), size[box])
+    return np.asarray(depth)
 
 
 def mj_to_pin_q(scene: Scene, qpos: np.ndarray) -> np.ndarray:
@@ -345,6 +366,12 @@ class _FrameLocator:
         R = d.xmat[b].reshape(3, 3)
         return b, R.T @ (p - d.xpos[b])
 
+    def rotation(self, frame_id: int) -> np.ndarray:
+        """Orientation of a frame in its MuJoCo body, (3, 3) [-]."""
+        b = _body_of_frame(self.robot, frame_id, self.model, self.body_names, self.root_id)
+        R = self.data.xmat[b].reshape(3, 3)
+        return np.asarray(R.T @ self.robot.data.oMf[frame_id].rotation)
+
 
 def _add_feet(
     spec: mujoco.MjSpec, robot: Robot, options: SceneOptions, locate: _FrameLocator
@@ -356,6 +383,9 @@ def _add_feet(
     """
     names = []
     for i, foot in enumerate(robot.feet):
+        if foot.sole is not None:
+            names.append(_add_sole(spec, i, foot.frame_id, foot.offset, foot.sole, options, locate))
+            continue
         b, centre = locate(foot.frame_id, foot.offset)
         radius = max(foot.radius, MIN_FOOT_RADIUS)
         body = spec.body(locate.body_names[b])
@@ -375,6 +405,35 @@ def _add_feet(
         g.friction = [options.friction, g.friction[1], g.friction[2]]
         names.append(g.name)
     return names
+
+
+def _add_sole(
+    spec: mujoco.MjSpec,
+    i: int,
+    frame_id: int,
+    offset: np.ndarray,
+    sole: tuple[float, float],
+    options: SceneOptions,
+    locate: _FrameLocator,
+) -> str:
+    """A box on the foot frame whose bottom face is the sole (MuJoCo touches it at its corners)."""
+    above = np.asarray(offset) + np.array([0.0, 0.0, SOLE_THICKNESS / 2])
+    b, centre = locate(frame_id, above)
+    R = locate.rotation(frame_id)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, R.ravel())
+    g = spec.body(locate.body_names[b]).add_geom()
+    g.name = f"steadyarm_foot_{i}"
+    g.type = mujoco.mjtGeom.mjGEOM_BOX
+    g.size = [sole[0] / 2, sole[1] / 2, SOLE_THICKNESS / 2]
+    g.pos = centre
+    g.quat = quat
+    g.mass = 0.0
+    g.rgba = [0.9, 0.5, 0.1, 1.0]
+    g.priority = 1
+    g.condim = options.foot_condim
+    g.friction = [options.friction, g.friction[1], g.friction[2]]
+    return str(g.name)
 
 
 def description_path(robot: Robot, description: str | Path | None = None) -> Path:

@@ -1,19 +1,24 @@
 r"""Base evaluator [0038]: from the robot's pose, the set of external wrenches the base can hold.
 
 Stability metric (quasi-static, no lift-off, no slip): the external wrench on the robot (from
-the arm's contact with the world) is allowable when contact forces :math:`f_i` at the foot points
-can balance it together with gravity, each inside its friction pyramid and pressing at least
+the arm's contact with the world) is allowable when contact forces at the feet can balance it
+together with gravity, each inside its friction pyramid and pressing at least
 ``min_normal_force`` (:mod:`steadyarm.stabilizer.contact_wrench_set` has the exact facets).
 
-The ground is flat with normal +z: contact points are placed at their mean height, so that
-millimetre differences in the estimated foot heights do not turn a flat stance into a
-slightly tilted one (which would multiply the facets and change nothing physical).
+The feet are the robot config's: points, spheres or flat rectangular soles
+(:mod:`steadyarm.stabilizer.contact_surfaces`). Each stands on its own ground plane
+(:class:`~steadyarm.params.FootGround`: normal, height, friction, in contact or in swing), given
+in the stance parameters or per base tick. A foot's contact is put on its plane: millimetre
+errors in the estimated foot heights do not turn a flat stance into a slightly tilted one
+(which would multiply the facets and change nothing physical), while a slope or a step is
+modelled as it is. A plane of unknown height passes through the feet on it (their mean).
 
-Frame: world axes. Ground: flat, normal +z. Wrenches are ``[force; moment]`` [N, N m].
+Frame: world axes. Wrenches are ``[force; moment]`` [N, N m].
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,9 +26,15 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from steadyarm.errors import ConfigError, InfeasibleBaseError
-from steadyarm.params import StanceParams, stance_params
+from steadyarm.params import FootGround, StanceParams, ground_params, stance_params
 from steadyarm.robot.robot import Robot, RobotState
 from steadyarm.spatial import GRAVITY, gravity_wrench, shift_matrix
+from steadyarm.stabilizer.contact_surfaces import (
+    ContactSurface,
+    PointContact,
+    SoleContact,
+    cross,
+)
 from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet
 from steadyarm.stabilizer.stance_compliance import (
     LegJointStiffness,
@@ -34,6 +45,12 @@ from steadyarm.stabilizer.stance_compliance import (
 
 FEASIBILITY_TOL = 1e-9
 """The unloaded robot counts as balanced when every row's slack is above -this [N]."""
+
+NORMAL_TOLERANCE = 1e-3
+"""Ground normals closer than this [-] keep a stance's contact set (with ``foot_tolerance``)."""
+
+_Z = np.array([0.0, 0.0, 1.0])
+_FLAT = FootGround()
 
 
 def support_polygon(points_xy: np.ndarray) -> np.ndarray:
@@ -71,9 +88,11 @@ class AllowableBaseWrenchSet:
         b: Offsets, shape (m,) [N]; all >= 0 when the unloaded robot is balanced.
         com: Centre of gravity, shape (3,) [m].
         mass: Whole-robot mass [kg].
-        foot_points: Contact points, shape (n_feet, 3) [m].
-        support_polygon: Convex hull of the foot points in x-y, counter-clockwise [m].
-        reference: Point the contact set was built about (foot centroid), shape (3,) [m].
+        foot_points: Contact points of the feet in contact, on their ground planes, shape
+            (n_points, 3) [m]: one per point or sphere foot, a sole's four corners.
+        support_polygon: Convex hull of the contact points in x-y, counter-clockwise [m].
+        reference: Point the contact set was built about (contact points' centroid), shape
+            (3,) [m].
         contact_set: Contact wrench set about ``reference``.
         offset: Offsets of ``rows`` at this centre of gravity [N]: an external wrench
             :math:`w_o` about the reference is allowable iff :math:`-R w_o \le` offset, with
@@ -90,8 +109,8 @@ class AllowableBaseWrenchSet:
             (gravity's tilt share included) when a leg stiffness is known, else None.
         compliance: The stance compliance it came from (the feet's stiffness, how they share
             a load), else None.
-        friction: Coulomb coefficient [-].
-        min_normal_force: Preload every foot keeps [N].
+        friction: Coulomb coefficient [-] (the stance's; a foot's ground may have its own).
+        min_normal_force: Normal force every foot (a sole as a whole) keeps [N].
     """
 
     A: np.ndarray
@@ -183,8 +202,15 @@ class BaseEvaluator:
         self.foot_tolerance = stance.foot_tolerance
         self.ground_tolerance = stance.ground_tolerance
         self.min_force_model = stance.min_force_model
-        if len(robot.feet) < 3:
-            raise ConfigError("feet", len(robot.feet), "at least 3 feet for a static stance")
+        n_points = sum(4 if f.sole is not None else 1 for f in robot.feet)
+        if n_points < 3:
+            raise ConfigError(
+                "feet",
+                len(robot.feet),
+                "at least 3 contact points for a static stance (a sole counts its 4 corners): "
+                "two point feet cannot hold a moment about the line through them",
+            )
+        self.ground: tuple[FootGround, ...] = self._per_foot(stance.ground, "ground")
         config = robot.config
         self.leg_stiffness: np.ndarray | None = None
         self.leg_joint_stiffness: LegJointStiffness | None = None
@@ -215,27 +241,214 @@ class BaseEvaluator:
                 "load_sharing", sharing, "'best' unless a leg (joint) stiffness is given"
             )
         self.load_sharing = sharing
-        self._cache: list[ContactWrenchSet] = []
+        if self.has_stiffness and any(f.sole is not None for f in robot.feet):
+            raise ConfigError(
+                "leg_joint_stiffness",
+                "given",
+                "none with sole feet: the stance compliance models point or sphere feet",
+            )
+        self._cache: list[tuple[tuple[object, ...], np.ndarray, ContactWrenchSet]] = []
         self._cache_size = cache_size
         self._stances: list[_StanceRows] = []
         self.contact_set_builds = 0
 
+    def _per_foot(self, ground: Any, where: str) -> tuple[FootGround, ...]:
+        """One :class:`FootGround` per configured foot from a stance's or a tick's ``ground``.
+
+        Raises:
+            ConfigError: Not ground values, or a list whose length is not the number of feet.
+        """
+        value = ground_params(ground, where)
+        n = len(self.robot.feet)
+        if value is None:
+            return (_FLAT,) * n
+        if isinstance(value, FootGround):
+            return (value,) * n
+        if len(value) != n:
+            frames = [f.frame for f in self.robot.config.feet]
+            raise ConfigError(where, len(value), f"one ground per configured foot, {n}: {frames}")
+        return value
+
+    def set_ground(self, ground: Any) -> None:
+        """Use ``ground`` from the next evaluation on (a terrain estimate, feet in swing).
+
+        Args:
+            ground: A :class:`FootGround` for every foot, a list of one per foot, or their
+                mappings; ``FootGround()`` is flat ground of unknown height under every foot.
+
+        Raises:
+            ConfigError: Not ground values, or not one per foot.
+        """
+        self.ground = self._per_foot(ground, "ground")
+
     def contact_set_for(self, relative_points: np.ndarray) -> ContactWrenchSet:
-        """The contact wrench set for feet at ``relative_points`` (cached per stance)."""
-        for cached in self._cache:
-            if np.max(np.abs(cached.points - relative_points)) <= self.foot_tolerance:
-                return cached
-        built = ContactWrenchSet.build(
-            relative_points,
-            self.friction,
-            self.friction_sides,
-            self.min_normal_force,
-            self.min_force_model,
+        """The contact wrench set for point feet at ``relative_points`` on flat ground (cached)."""
+        contacts = [
+            PointContact(
+                position=p, friction=self.friction, min_normal_force=self.min_normal_force,
+                name=f"feet[{i}]",
+            )
+            for i, p in enumerate(np.asarray(relative_points, dtype=float))
+        ]  # fmt: skip
+        return self._contact_set(contacts)
+
+    def _contact_set(self, contacts: Sequence[ContactSurface]) -> ContactWrenchSet:
+        """The set of ``contacts`` (relative to the reference), cached per stance.
+
+        A cached set is reused when the contacts are of the same kinds, friction and minimum
+        force, and each point has moved less than ``foot_tolerance`` and each normal less
+        than :data:`NORMAL_TOLERANCE`.
+        """
+        key = tuple(
+            (type(c).__name__, float(c.friction), float(c.min_normal_force)) for c in contacts
         )
+        geometry = np.concatenate([_geometry(c) for c in contacts])
+        for cached_key, cached_geometry, cached in self._cache:
+            if cached_key == key and cached_geometry.shape == geometry.shape:
+                d = np.abs(cached_geometry - geometry)
+                if np.max(d[:, :3]) <= self.foot_tolerance and np.max(d[:, 3:]) <= NORMAL_TOLERANCE:
+                    return cached
+        built = self._build_contact_set(contacts)
         self.contact_set_builds += 1
-        self._cache.insert(0, built)
+        self._cache.insert(0, (key, geometry, built))
         del self._cache[self._cache_size :]
         return built
+
+    def _build_contact_set(self, contacts: Sequence[ContactSurface]) -> ContactWrenchSet:
+        if all(type(c) is PointContact for c in contacts) and all(
+            c.normal[2] == 1.0 and c.friction == self.friction for c in contacts
+        ):
+            # point feet on one flat ground: the shared, memoised build of today's callers
+            points = np.array([c.contact_points()[0] for c in contacts])
+            return ContactWrenchSet.build(
+                points, self.friction, self.friction_sides, self.min_normal_force,
+                self.min_force_model,
+            )  # fmt: skip
+        return ContactWrenchSet.from_contacts(contacts, self.friction_sides, self.min_force_model)
+
+    def contacts(
+        self, state: RobotState, ground: tuple[FootGround, ...] | None = None
+    ) -> tuple[list[ContactSurface], np.ndarray]:
+        """The feet in contact as contact surfaces on their grounds, and the reference point.
+
+        Positions of the returned contacts are relative to the reference (world axes), the
+        centroid of their contact points [m].
+
+        Raises:
+            InfeasibleBaseError: A foot in contact is farther than ``ground_tolerance`` from
+                its ground (reason ``foot_off_ground``; the foot, its frame and the distance in
+                ``details``), or no foot is in contact (reason ``no_support``).
+        """
+        grounds = self.ground if ground is None else ground
+        feet = self.robot.feet
+        placed: list[tuple[int, np.ndarray, np.ndarray, FootGround]] = []  # foot, point, R
+        unknown: list[int] = []
+        for i, (foot, g) in enumerate(zip(feet, grounds, strict=True)):
+            if not g.in_contact:
+                continue
+            n = np.asarray(g.normal)
+            if foot.sole is not None:
+                R = self._sole_frame(state, i, n)
+                point = state.foot_points[i]
+            else:
+                R = np.eye(3)
+                point = state.foot_points[i] + foot.radius * (_Z - n)  # sphere: touches along -n
+            placed.append((i, point, R, g))
+            if g.height is None:
+                unknown.append(len(placed) - 1)
+        if not placed:
+            raise InfeasibleBaseError(
+                "no configured foot is in contact: nothing supports the base",
+                reason="no_support",
+                details={"feet": [f.name for f in feet]},
+            )
+        if unknown:
+            points = np.array([placed[k][1] for k in unknown])
+            normals = np.array([placed[k][3].normal for k in unknown])
+            self._check_on_ground(points, normals, [placed[k][0] for k in unknown])
+            mean = points.mean(axis=0)
+        world: list[tuple[int, np.ndarray, np.ndarray, FootGround]] = []
+        for i, point, R, g in placed:
+            n = np.asarray(g.normal)
+            if g.height is None:
+                anchor = mean
+            else:
+                anchor = np.array([point[0], point[1], g.height])
+                self._check_distance(state, i, point, n, anchor, g.height)
+            world.append((i, point - (n @ (point - anchor)) * n, R, g))
+        points = np.vstack([self._points(i, p, R) for i, p, R, _ in world])
+        o = points.mean(axis=0)
+        contacts = [self._contact(i, p - o, R, g) for i, p, R, g in world]
+        return contacts, o
+
+    def _sole_frame(self, state: RobotState, i: int, n: np.ndarray) -> np.ndarray:
+        """Sole frame on the ground: x the foot's x laid on the plane, z the ground normal."""
+        if state.foot_rotations is None:
+            raise ConfigError("state.foot_rotations", None, "the feet's rotations for a sole foot")
+        x = state.foot_rotations[i][:, 0]
+        x = x - (x @ n) * n
+        if np.linalg.norm(x) < 1e-6:
+            raise InfeasibleBaseError(
+                f"sole of foot {i} ({self.robot.feet[i].name}) stands on its edge",
+                reason="foot_off_ground",
+                details={"foot": i, "frame": self.robot.feet[i].name},
+            )
+        x = x / np.linalg.norm(x)
+        return np.column_stack([x, cross(n, x), n])
+
+    def _points(self, i: int, centre: np.ndarray, R: np.ndarray) -> np.ndarray:
+        sole = self.robot.feet[i].sole
+        if sole is None:
+            return centre[None, :]
+        half = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) * [sole[0] / 2, sole[1] / 2]
+        return np.asarray(centre + half @ R[:, :2].T)
+
+    def _contact(
+        self, i: int, position: np.ndarray, R: np.ndarray, g: FootGround
+    ) -> ContactSurface:
+        foot = self.robot.feet[i]
+        mu = self.friction if g.friction is None else g.friction
+        name = f"feet[{i}] ({foot.name})"
+        if foot.sole is not None:
+            return SoleContact(
+                friction=mu, min_normal_force=self.min_normal_force, name=name,
+                centre_position=position, rotation=R, length=foot.sole[0], width=foot.sole[1],
+            )  # fmt: skip
+        return PointContact(
+            position=position, normal=np.asarray(g.normal), friction=mu,
+            min_normal_force=self.min_normal_force, name=name,
+        )  # fmt: skip
+
+    def _check_distance(
+        self,
+        state: RobotState,
+        i: int,
+        point: np.ndarray,
+        n: np.ndarray,
+        anchor: np.ndarray,
+        height: float,
+    ) -> None:
+        """Refuse a foot farther than ``ground_tolerance`` from its ground plane.
+
+        A sole counts its farthest corner as it really is (a heel lifted off the ground too).
+        """
+        foot = self.robot.feet[i]
+        if foot.sole is not None and state.foot_rotations is not None:
+            corners = self._points(i, point, state.foot_rotations[i])
+        else:
+            corners = point[None, :]
+        distances = (corners - anchor) @ n
+        worst = float(distances[np.argmax(np.abs(distances))])
+        if abs(worst) <= self.ground_tolerance:
+            return
+        where = "above" if worst > 0 else "below"
+        raise InfeasibleBaseError(
+            f"foot {i} ({foot.name}) is {100 * abs(worst):.1f} cm {where} its ground (height "
+            f"{height:g} m), more than ground_tolerance {100 * self.ground_tolerance:g} cm: "
+            "it is not standing on it (a foot in swing is given in_contact false)",
+            reason="foot_off_ground",
+            details={"foot": i, "frame": foot.name, "distance_m": worst},
+        )
 
     def _stance_rows(
         self, contact: ContactWrenchSet, state: RobotState, o: np.ndarray
@@ -296,6 +509,12 @@ class BaseEvaluator:
         K = None if compliance is None else compliance.base_stiffness
         return _StanceRows(contact, _ro(rows), _ro(offsets), _ro(weight), K, compliance)
 
+    def _compliance_applies(self, grounds: tuple[FootGround, ...]) -> bool:
+        return all(
+            g.in_contact and g.normal == (0.0, 0.0, 1.0) and g.friction in (None, self.friction)
+            for g in grounds
+        )
+
     def _compliance(self, state: RobotState, o: np.ndarray) -> StanceCompliance | None:
         if self.leg_joint_stiffness is not None:
             return compliance_from_joints(
@@ -349,38 +568,58 @@ class BaseEvaluator:
         norms = np.linalg.norm(R, axis=1)
         return R / norms[:, None], off / norms
 
-    def _check_on_ground(self, feet: np.ndarray) -> None:
-        """Refuse a stance whose feet are not all on one flat ground (the model's assumption).
+    def _check_on_ground(self, points: np.ndarray, normals: np.ndarray, index: list[int]) -> None:
+        """Refuse feet on ground of unknown height that are not all on one plane.
+
+        Each foot's height is taken along its ground normal; on flat ground, its height above
+        the lowest foot.
 
         Raises:
             InfeasibleBaseError: A foot is more than ``ground_tolerance`` above the lowest one
                 (reason ``foot_off_ground``, the foot and its height in ``details``).
         """
-        heights = feet[:, 2] - feet[:, 2].min()
-        worst = int(np.argmax(heights))
-        if heights[worst] <= self.ground_tolerance:
+        along = np.einsum("ij,ij->i", points - points.mean(axis=0), normals)
+        heights = along - along.min()
+        k = int(np.argmax(heights))
+        height = float(heights[k])
+        if height <= self.ground_tolerance:
             return
+        worst = index[k]
         frame = self.robot.config.feet[worst].frame
         raise InfeasibleBaseError(
-            f"foot {worst} ({frame}) is {100 * heights[worst]:.1f} cm above the lowest foot, "
-            f"more than ground_tolerance {100 * self.ground_tolerance:g} cm: the flat-ground "
-            "model needs every configured foot on the ground (a lifted foot or one on a step "
-            "is not a support it can model)",
+            f"foot {worst} ({frame}) is {100 * height:.1f} cm above the lowest foot, "
+            f"more than ground_tolerance {100 * self.ground_tolerance:g} cm: on ground of "
+            "unknown height every foot in contact must be on one plane (give a lifted foot "
+            "in_contact false, a foot on a step its ground height)",
             reason="foot_off_ground",
-            details={"foot": worst, "frame": frame, "height_m": float(heights[worst])},
+            details={"foot": worst, "frame": frame, "height_m": height},
         )
 
-    def evaluate(self, state: RobotState) -> AllowableBaseWrenchSet:
+    def evaluate(self, state: RobotState, ground: Any = None) -> AllowableBaseWrenchSet:
         """The allowable base wrench set at ``state``.
 
+        Args:
+            state: The robot's state.
+            ground: The ground for this evaluation only (see :meth:`set_ground`); None: the
+                evaluator's (the stance's ``ground`` or the last :meth:`set_ground`).
+
         Raises:
-            InfeasibleBaseError: The robot cannot balance even with no external wrench.
+            InfeasibleBaseError: The robot is not standing (a foot off its ground, no support)
+                or cannot balance even with no external wrench.
+            ConfigError: ``ground`` is not one ground per foot.
         """
-        feet = state.foot_points.copy()
-        self._check_on_ground(feet)
-        feet[:, 2] = feet[:, 2].mean()  # flat ground
-        o = feet.mean(axis=0)
-        contact = self.contact_set_for(feet - o)
+        grounds = None if ground is None else self._per_foot(ground, "ground")
+        contacts, o = self.contacts(state, grounds)
+        if self.has_stiffness and not self._compliance_applies(grounds or self.ground):
+            raise InfeasibleBaseError(
+                "the stance compliance (leg_joint_stiffness / leg_stiffness) models every "
+                "configured foot in contact on flat ground with the stance's friction: not "
+                "this stance (a foot in swing, a slope or step, or its own friction)",
+                reason="stance_unsupported",
+                details={"feet": [f.name for f in self.robot.feet]},
+            )
+        contact = self._contact_set(contacts)
+        feet = np.vstack([c.contact_points() for c in contacts]) + o
         m, c = state.mass, state.com
         gravity_force = m * GRAVITY
         w_grav = gravity_wrench(m, c, o)
@@ -459,6 +698,12 @@ def least_norm_weight_sharing(foot_points: np.ndarray, com: np.ndarray, mass: fl
     f = np.zeros((len(p), 3))
     f[:, 2] = np.linalg.pinv(A) @ np.array([mass * -GRAVITY[2], 0.0, 0.0])
     return f
+
+
+def _geometry(contact: ContactSurface) -> np.ndarray:
+    """A contact's points and its normal at each, shape (m, 6) [m, -]: what the cache compares."""
+    p = contact.contact_points()
+    return np.hstack([p, np.broadcast_to(contact.normal, p.shape)])
 
 
 def _ro(a: np.ndarray) -> np.ndarray:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -65,7 +66,11 @@ class BaseStabilizer:
         self._n = robot.n_arm
 
     def tick(
-        self, q: np.ndarray, tau_request: np.ndarray | None, now: float
+        self,
+        q: np.ndarray,
+        tau_request: np.ndarray | None,
+        now: float,
+        ground: Any = None,
     ) -> tuple[BaseUpdate, StoredModel | None]:
         """Model at ``q``, the request optimized onto it [0041]-[0044]. Never raises.
 
@@ -74,12 +79,17 @@ class BaseStabilizer:
             tau_request: Requested arm torques (n_arm,) [N m], or None; a request of the wrong
                 size or with non-finite values is left out (the model is still worth publishing).
             now: Time of the tick [s].
+            ground: The ground under the feet from this tick on (see
+                :meth:`~steadyarm.stabilizer.base_evaluator.BaseEvaluator.set_ground`); None
+                keeps the last.
 
         Returns:
             The update, and the entry to store (None on a fault).
         """
         t0 = time.perf_counter()
         try:
+            if ground is not None:
+                self.base_evaluator.set_ground(ground)
             q = self.robot.check_configuration(q)
             state = self.robot.evaluate(q)
             model = self.modeler.build(state)

@@ -25,7 +25,7 @@ from steadyarm.sim import (
 )
 from steadyarm.sim.force_ramp import ForceRamp, apply_ee_force, run_force_ramp
 from steadyarm.sim.physics import PhysicsStep
-from steadyarm.sim.scene import ARM_ARMATURE
+from steadyarm.sim.scene import ARM_ARMATURE, SOLE_THICKNESS
 from steadyarm.sim.stance import StanceController
 from tests.fixtures import BOX_CONFIG, box_robot_urdf
 
@@ -49,11 +49,16 @@ def _random_state(robot: Robot, seed: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_scene_compiles_with_motors_feet_and_floor(scene: Scene) -> None:
-    """Each built-in robot compiles at 1 kHz with one motor per joint and sphere feet."""
+    """Each built-in robot compiles at 1 kHz with one motor per joint, sphere or sole feet."""
     m = scene.model
     assert m.opt.timestep == pytest.approx(0.001)
     assert m.nu == scene.robot.model.nv - 6
-    assert all(m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE for g in scene.foot_geom_ids)
+    for foot, g in zip(scene.robot.feet, scene.foot_geom_ids, strict=True):
+        if foot.sole is None:
+            assert m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE
+        else:  # a box of the sole's length and width
+            assert m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX
+            assert np.allclose(2 * m.geom_size[g, :2], foot.sole)
     assert np.allclose(m.geom_friction[scene.foot_geom_ids, 0], scene.options.friction)
     assert any(m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE for g in range(m.ngeom))
 
@@ -81,7 +86,15 @@ def test_feet_and_end_effector_match_pinocchio(scene: Scene) -> None:
     d.qpos[:] = pin_to_mj_q(scene, q)
     mujoco.mj_kinematics(scene.model, d)
     state = scene.robot.evaluate(q)
-    assert np.allclose(scene.foot_points_world(), state.foot_points, atol=1e-9)
+    assert state.foot_rotations is not None
+    for i, foot in enumerate(scene.robot.feet):
+        if foot.sole is None:
+            assert np.allclose(scene.foot_points_world()[i], state.foot_points[i], atol=1e-9)
+        else:  # the box sits on the sole, in the foot frame's axes
+            centre = state.foot_points[i] + state.foot_rotations[i][:, 2] * SOLE_THICKNESS / 2
+            assert np.allclose(scene.foot_centres_world()[i], centre, atol=1e-9)
+            R = d.geom_xmat[scene.foot_geom_ids[i]].reshape(3, 3)
+            assert np.allclose(R, state.foot_rotations[i], atol=1e-9)
     assert np.allclose(scene.ee_point_world(), state.ee_point, atol=1e-9)
 
 

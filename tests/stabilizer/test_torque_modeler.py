@@ -7,7 +7,7 @@ import pytest
 
 from steadyarm import ConfigError, TorqueLimitModel, load_robot, torque_limit_model
 from steadyarm.robot.robot import Robot
-from tests.lp_reference import wrench_feasible
+from tests.lp_reference import contact_groups, wrench_feasible
 
 ROBOTS = ["spot-arm", "b1-z1", "anymal-kinova", "g1"]
 _cache: dict[str, Robot] = {}
@@ -19,12 +19,13 @@ def robot_named(name: str) -> Robot:
     return _cache[name]
 
 
-def lp_contains(model: TorqueLimitModel, tau: np.ndarray) -> bool:
+def lp_contains(model: TorqueLimitModel, tau: np.ndarray, robot: Robot) -> bool:
     """Second formulation: actuator limits, then contact-force LP on F = N (tau - g)."""
     if np.any(np.abs(tau) > model.torque_limits + 1e-9):
         return False
     F = model.ee_wrench(tau)
-    return wrench_feasible(model.state, F, friction=0.6, min_normal_force=15.0)
+    groups = contact_groups(robot, model.state)
+    return wrench_feasible(model.state, F, friction=0.6, min_normal_force=15.0, groups=groups)
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -44,7 +45,7 @@ def test_contains_agrees_with_lp_on_random_torques(name: str) -> None:
         if abs(margin) < 1e-6:
             continue  # on the boundary both answers are right
         ours = model.contains(tau)
-        assert ours == lp_contains(model, tau), (tau, margin)
+        assert ours == lp_contains(model, tau, robot), (tau, margin)
         n_in += ours
         n_out += not ours
     assert n_in > 800 and n_out > 800

@@ -1,12 +1,10 @@
 # Unitree G1 humanoid (29 DoF), from example-robot-data (g1_description/urdf/g1_29dof_rev_1_0.urdf),
-# its right arm. Each sole is modelled by two contact points, heel and toe, on the sole's
-# centre line (the URDF's sole spheres sit at the same places); four points in all, so the
-# contact wrench set is exact. A rectangular sole contact is not supported yet (issue 10).
+# its right arm. Each foot is a flat rectangular sole: the rectangle spanned by the URDF's four
+# sole spheres (x -0.05 .. 0.12 m, y +-0.025 m at the heel, their bottoms 0.035 m below the
+# ankle roll link), so the model and the simulation stand on the same soles.
 feet:
-  - {frame: left_ankle_roll_link, offset: [-0.05, 0, -0.03], radius: 0.005}   # heel
-  - {frame: left_ankle_roll_link, offset: [0.12, 0, -0.03], radius: 0.005}    # toe
-  - {frame: right_ankle_roll_link, offset: [-0.05, 0, -0.03], radius: 0.005}
-  - {frame: right_ankle_roll_link, offset: [0.12, 0, -0.03], radius: 0.005}
+  - {frame: left_ankle_roll_link, offset: [0.035, 0, -0.035], sole: {length: 0.17, width: 0.05}}
+  - {frame: right_ankle_roll_link, offset: [0.035, 0, -0.035], sole: {length: 0.17, width: 0.05}}
 arm_joints: [right_shoulder_pitch_joint, right_shoulder_roll_joint, right_shoulder_yaw_joint,
              right_elbow_joint, right_wrist_roll_joint, right_wrist_pitch_joint,
              right_wrist_yaw_joint]
