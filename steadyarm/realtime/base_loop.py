@@ -41,6 +41,7 @@ from steadyarm.errors import SteadyArmError
 from steadyarm.limiter.torque_transmitter import ArmState
 from steadyarm.realtime.channel import MODEL_CAPACITY, SeqlockChannel, StateCodec
 from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
+from steadyarm.realtime.os_grants import resolve_cpus, set_affinity
 from steadyarm.realtime.pacing import BASE_SPIN, Slots, get_sched, is_fifo, set_fifo
 from steadyarm.realtime.stats import LoopStats
 from steadyarm.realtime.wire import (
@@ -67,6 +68,8 @@ class BaseSide:
     updates: int = 0
     torn_reads: int = 0
     priority_granted: bool = False
+    cpus_granted: tuple[int, ...] | None = None  # the base loop's CPUs, None: not pinned
+    cpus_refused: str = ""  # why the base loop's CPUs were not set, "" if they were
 
     def warm_up(self, state: ArmState, request: np.ndarray) -> None:
         """Build the first model (the slow, cold build) before the clock starts."""
@@ -185,6 +188,7 @@ class ThreadBase(BaseSide):
         slots = Slots(t0, t_end, self.cfg.base_hz)
 
         def target() -> None:
+            self.cpus_granted, self.cpus_refused = pin_base(self.cfg)
             try:
                 self._result = base_loop(
                     self.ctrl, slots, self._latest, self._publish, lambda: self._stop
@@ -337,7 +341,8 @@ class ProcessBase(BaseSide):
         if result is None:
             stats = LoopStats.empty("base", self.cfg.base_hz, wall)
             return stats, {}, f"base process gave no result (exit {self._proc.exitcode})"
-        compute, lateness, skipped, faults, error, self.priority_granted = result
+        compute, lateness, skipped, faults, error, self.priority_granted, pinned = result
+        self.cpus_granted, self.cpus_refused = pinned
         stats = LoopStats.from_samples("base", self.cfg.base_hz, compute, lateness, skipped, wall)
         return stats, {**faults, **drop_counts(self.decoder)}, error
 
@@ -376,6 +381,19 @@ class _ProcessEnd:
             self._model_chan.write(self._encoder.fault(update.time, "payload_too_large"))
 
 
+def pin_base(cfg: RealtimeConfig) -> tuple[tuple[int, ...] | None, str]:
+    """Put the calling (base loop's) thread on its CPUs (``cfg.base_cpus`` resolved).
+
+    Returns:
+        The CPUs set (None when none are asked for or the OS refused) and the refusal ("").
+    """
+    cpus = resolve_cpus(cfg.cpus, cfg.base_cpus)
+    if cpus is None:
+        return None, ""
+    why = set_affinity(cpus)
+    return (None, f"base_cpus {list(cpus)}: {why}") if why else (cpus, "")
+
+
 def base_process_main(spec: ControllerSpec, cfg: RealtimeConfig, link: _Link) -> None:
     """Entry point of the base stabilizer process (top level so that ``spawn`` can import it).
 
@@ -386,6 +404,7 @@ def base_process_main(spec: ControllerSpec, cfg: RealtimeConfig, link: _Link) ->
     samples: Samples = (np.zeros(0), np.zeros(0), 0)
     ctrl: ArmController | None = None
     granted = False
+    pinned: tuple[tuple[int, ...] | None, str] = (None, "")
     try:
         end = _ProcessEnd(link)
         ctrl = spec.build()
@@ -400,6 +419,7 @@ def base_process_main(spec: ControllerSpec, cfg: RealtimeConfig, link: _Link) ->
         link.go.wait()
         if cfg.priority is not None:  # below the fast loop, above everything else
             granted = set_fifo(max(1, cfg.priority - 1))
+        pinned = pin_base(cfg)
         if not link.stop.is_set():
             slots = Slots(link.times[0], link.times[1], cfg.base_hz)
             samples = base_loop(ctrl, slots, end.latest, end.publish, link.stop.is_set)
@@ -408,7 +428,7 @@ def base_process_main(spec: ControllerSpec, cfg: RealtimeConfig, link: _Link) ->
         link.ready.set()
     faults = dict(ctrl.diagnostics.base_faults) if ctrl is not None else {}
     try:
-        link.conn.send((*samples, faults, error, granted))
+        link.conn.send((*samples, faults, error, granted, pinned))
     except (OSError, BrokenPipeError):
         pass
     link.conn.close()

@@ -14,7 +14,7 @@ from steadyarm.controller import ArmController
 from steadyarm.errors import ConfigError
 from steadyarm.params import LimiterParams, StanceParams, split_fields
 from steadyarm.robot import Robot, load_robot
-from steadyarm.validation import choice, finite_float, integer
+from steadyarm.validation import boolean, choice, finite_float, integer
 
 BASE_MODES = ("process", "thread", "zenoh")
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -104,7 +104,20 @@ class RealtimeConfig:
             :data:`~steadyarm.realtime.runner.ZENOH_SWITCH_INTERVAL`). Matters for
             ``base_mode="thread"`` too.
         priority: SCHED_FIFO priority for the fast loop (1-99), None to keep the normal
-            scheduler; needs the right to set it (the report says whether it was granted).
+            scheduler; needs the right to set it (CAP_SYS_NICE; the report's
+            :class:`~steadyarm.realtime.os_grants.Grants` says whether it was granted).
+        cpus: CPUs the fast loop's thread runs on (Linux ``sched_setaffinity``), e.g. ``(1,)``;
+            None leaves it to the scheduler. Refused (a CPU this process may not use): the run
+            goes on unpinned and the report says so.
+        base_cpus: CPUs of the base stabilizer (its process or thread) and of the fast loop's
+            process's other threads (Zenoh's, BLAS's); None: the usable CPUs not in ``cpus``
+            when ``cpus`` is given, else unchanged. Must not share a CPU with ``cpus``.
+        lock_memory: ``mlockall(MCL_CURRENT | MCL_FUTURE)`` for the run: no page of the
+            process is dropped or paged out meanwhile (needs CAP_IPC_LOCK or a large enough
+            RLIMIT_MEMLOCK; refused, the run goes on unlocked and the report says so).
+        probe_misses: Read the fast loop thread's scheduler and page-fault counters after each
+            tick (about 3 us, outside the tick's timed compute) and classify each missed
+            deadline (:mod:`steadyarm.realtime.miss_probe`).
         warmup_ticks: Arm ticks run before the clock starts (caches, first model) [-].
         record: Keep every arm tick's torque and timing in the report.
     """
@@ -117,6 +130,10 @@ class RealtimeConfig:
     spin: float | None = None
     switch_interval: float | None = None
     priority: int | None = None
+    cpus: tuple[int, ...] | None = None
+    base_cpus: tuple[int, ...] | None = None
+    lock_memory: bool = False
+    probe_misses: bool = True
     warmup_ticks: int = 20
     record: bool = False
 
@@ -143,7 +160,38 @@ class RealtimeConfig:
             finite_float("switch_interval", self.switch_interval, positive=True)
         if self.priority is not None and integer("priority", self.priority, minimum=1) > 99:
             raise ConfigError("priority", self.priority, "None or an int in 1..99")
+        for name in ("cpus", "base_cpus"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, cpu_set(name, value))
+        if self.cpus is not None and self.base_cpus is not None:
+            shared = sorted(set(self.cpus) & set(self.base_cpus))
+            if shared:
+                raise ConfigError(
+                    "base_cpus", self.base_cpus, f"CPUs not in cpus (shares {shared})"
+                )
+        boolean("lock_memory", self.lock_memory)
+        boolean("probe_misses", self.probe_misses)
         integer("warmup_ticks", self.warmup_ticks, minimum=0)
+
+
+MAX_CPU = 4095
+"""Highest CPU index a ``cpus`` field takes [-]."""
+
+
+def cpu_set(field: str, value: object) -> tuple[int, ...]:
+    """A non-empty set of distinct CPU indices 0..:data:`MAX_CPU`, as a sorted tuple.
+
+    Raises:
+        ConfigError: ``value`` is not a list or tuple of such ints.
+    """
+    expected = f"None or a non-empty list of distinct CPU indices 0..{MAX_CPU}"
+    if not isinstance(value, list | tuple) or not value:
+        raise ConfigError(field, value, expected)
+    cpus = [integer(field, c, minimum=0) for c in value]
+    if len(set(cpus)) != len(cpus) or max(cpus) > MAX_CPU:
+        raise ConfigError(field, value, expected)
+    return tuple(sorted(cpus))
 
 
 def check_endpoint(field: str, value: object) -> str:

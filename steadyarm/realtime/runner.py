@@ -16,6 +16,7 @@ loop busy-waits between ticks instead of sleeping (see
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -27,6 +28,8 @@ import numpy as np
 from steadyarm.limiter.torque_transmitter import ArmInterface, ArmState, TorqueTransmitter
 from steadyarm.realtime.base_loop import BaseSide, ProcessBase, ThreadBase
 from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
+from steadyarm.realtime.miss_probe import MissProbe, MissReport
+from steadyarm.realtime.os_grants import Grants, resolve_cpus
 from steadyarm.realtime.pacing import BASE_SPIN, Slots, realtime_section
 from steadyarm.realtime.request_source import RequestSource
 from steadyarm.realtime.stats import MODE_CODES, ArmSamples, LoopStats, RealtimeReport, percentiles
@@ -50,7 +53,8 @@ class _FastRun(NamedTuple):
     all_finite: bool
     skipped: int
     wall: float
-    priority_granted: bool
+    grants: Grants
+    misses: MissReport
 
 
 class RealtimeRunner:
@@ -156,17 +160,35 @@ class RealtimeRunner:
     def _run(self, base: BaseSide, load: tuple[float, float, float]) -> RealtimeReport:
         cfg = self.config
         samples = ArmSamples(math.ceil(cfg.duration * cfg.arm_hz) + 1, self.robot.n_arm, cfg.record)
-        with realtime_section(self._switch_interval(), cfg.priority) as granted:
+        probe = MissProbe(1.0 / cfg.arm_hz, cfg.probe_misses)
+        base_cpus = resolve_cpus(cfg.cpus, cfg.base_cpus)
+        zenoh_priority = (
+            max(1, cfg.priority - 1)
+            if cfg.priority is not None and cfg.base_mode == "zenoh"
+            else None
+        )
+        with realtime_section(
+            self._switch_interval(),
+            cfg.priority,
+            cfg.cpus,
+            base_cpus,
+            cfg.lock_memory,
+            zenoh_priority,
+        ) as grants:
             t0 = time.perf_counter() + START_DELAY
             slots = Slots(t0, t0 + cfg.duration, cfg.arm_hz)
             base.start(t0, slots.t_end)
-            ticks, adjusted, all_finite = self._loop(base, slots, samples)
+            probe.start(time.perf_counter())
+            ticks, adjusted, all_finite = self._loop(base, slots, samples, probe)
             wall = time.perf_counter() - t0
-        fast = _FastRun(ticks, adjusted, all_finite, slots.skipped, wall, granted)
+            misses = probe.finish()
+        fast = _FastRun(ticks, adjusted, all_finite, slots.skipped, wall, grants, misses)
         return self._report(base, samples, fast, load)
 
-    def _loop(self, base: BaseSide, slots: Slots, samples: ArmSamples) -> tuple[int, int, bool]:
-        """The fast loop on ``slots``, each tick's timing into ``samples``.
+    def _loop(
+        self, base: BaseSide, slots: Slots, samples: ArmSamples, probe: MissProbe
+    ) -> tuple[int, int, bool]:
+        """The fast loop on ``slots``, each tick's timing into ``samples``, misses to ``probe``.
 
         Returns:
             Ticks run, ticks that limited the request, whether every torque sent was finite.
@@ -179,6 +201,7 @@ class RealtimeRunner:
         tick_time, backend_time = samples.arm_tick, samples.backend
         modes, taus, capacity = samples.modes, samples.taus, len(samples)
         all_finite, adjusted, last_time, n = True, 0, math.nan, 0
+        after_tick = probe.after_tick if probe.active else None
         while n < capacity:
             slot = slots.wait(spin)
             if slot is None:
@@ -210,6 +233,8 @@ class RealtimeRunner:
             modes[n] = MODE_CODES.get(cmd.mode, unknown_mode)
             if taus is not None:
                 taus[n] = cmd.tau
+            if after_tick is not None:
+                after_tick(n, t, scheduled, start, end, spin)
             n += 1
             slots.advance(end)
         return n, adjusted, all_finite
@@ -224,6 +249,14 @@ class RealtimeRunner:
         """Stop the base loop and put both loops' numbers together."""
         cfg, n = self.config, fast.ticks
         base_stats, base_faults, base_error = base.finish(fast.wall)
+        grants = fast.grants
+        if cfg.base_mode != "zenoh":  # the base loop's own CPUs, as it set them
+            grants = dataclasses.replace(
+                grants,
+                base_priority=base.priority_granted,
+                base_cpus=base.cpus_granted,
+                refused=grants.refused + ((base.cpus_refused,) if base.cpus_refused else ()),
+            )
         arm_stats = LoopStats.from_samples(
             "arm", cfg.arm_hz, samples.compute[:n], samples.lateness[:n], fast.skipped, fast.wall
         )
@@ -241,11 +274,13 @@ class RealtimeRunner:
             modes=samples.mode_counts(n),
             adjusted=fast.adjusted,
             all_finite=fast.all_finite,
-            priority_granted=fast.priority_granted,
-            base_priority_granted=base.priority_granted,
+            priority_granted=grants.priority,
+            base_priority_granted=grants.base_priority,
             load_average=(load[0], load[1], load[2]),
             wall_s=fast.wall,
             backend_info=info() if callable(info) else {},
             base_error=base_error,
+            grants=grants,
+            misses=fast.misses,
             trace=samples.trace(n),
         )

@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
 from steadyarm.realtime.config import RealtimeConfig
+from steadyarm.realtime.miss_probe import MissReport
+from steadyarm.realtime.os_grants import Grants
 
 PERCENTILES = (50.0, 99.0, 99.9)
 MODE_CODES = {"free": 0, "contact": 1, "stale": 2, "safe": 3, "off": 4}
@@ -130,6 +132,9 @@ class ArmSamples:
         self.backend = np.zeros(capacity)
         self.modes = np.zeros(capacity, dtype=np.int8)
         self.taus = np.zeros((capacity, n_arm)) if record else None
+        for a in (self.compute, self.lateness, self.arm_tick, self.backend, self.modes, self.taus):
+            if a is not None:
+                a.fill(0)  # touch every page now: no first-write page fault inside the loop
 
     def __len__(self) -> int:
         """Ticks there is room for [-]."""
@@ -181,6 +186,10 @@ class RealtimeReport:
         wall_s: Length of the run [s].
         backend_info: What the backend reports about itself (e.g. real-time factor).
         base_error: The base loop's exception text if it died, else "".
+        grants: What the OS granted of ``priority``, ``cpus``, ``base_cpus`` and
+            ``lock_memory``, and what it refused.
+        misses: The arm loop's missed deadlines by kind and cause
+            (:mod:`steadyarm.realtime.miss_probe`).
         trace: With ``config.record``: per arm tick ``tau``, ``compute``, ``lateness``,
             ``arm_tick``, ``backend``, ``mode`` arrays; else empty.
     """
@@ -203,7 +212,46 @@ class RealtimeReport:
     wall_s: float
     backend_info: Mapping[str, Any] = field(default_factory=dict)
     base_error: str = ""
+    grants: Grants = field(default_factory=Grants)
+    misses: MissReport = field(default_factory=lambda: MissReport(probed=False))
     trace: Mapping[str, np.ndarray] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (no per-tick trace): config, both loops, grants, misses.
+
+        Keys: ``config`` (the :class:`RealtimeConfig` fields), ``arm`` and ``base`` (the
+        :class:`LoopStats` fields), ``arm_tick_s``, ``backend_s``, ``base_updates``,
+        ``torn_reads``, ``base_faults``, ``faults``, ``modes``, ``adjusted``, ``all_finite``,
+        ``load_average``, ``wall_s``, ``backend_info``, ``base_error``, ``grants`` (the
+        :class:`~steadyarm.realtime.os_grants.Grants` fields) and ``misses``
+        (:meth:`~steadyarm.realtime.miss_probe.MissReport.as_dict`). Times in seconds.
+        """
+        out = {
+            k: getattr(self, k)
+            for k in (
+                "arm_tick_s",
+                "backend_s",
+                "base_updates",
+                "torn_reads",
+                "adjusted",
+                "all_finite",
+                "load_average",
+                "wall_s",
+                "base_error",
+            )
+        }
+        out.update(
+            config=asdict(self.config),
+            arm=asdict(self.arm),
+            base=asdict(self.base),
+            base_faults=dict(self.base_faults),
+            faults=dict(self.faults),
+            modes=dict(self.modes),
+            backend_info={k: v for k, v in self.backend_info.items()},
+            grants=asdict(self.grants),
+            misses=self.misses.as_dict(),
+        )
+        return out
 
     def summary(self) -> str:
         """A few lines for a terminal."""
@@ -214,7 +262,9 @@ class RealtimeReport:
             f"base in a {self.config.base_mode}, {self.wall_s:.1f} s, load average at start {la}"
             f", SCHED_FIFO arm {'on' if self.priority_granted else 'off'} base "
             f"{'on' if self.base_priority_granted else 'off'}",
+            f"granted: {self.grants.summary()}",
             self.arm.summary(),
+            f"arm {self.misses.summary()}",
             self.base.summary(),
             f"arm_tick alone p50/p99/p99.9 {a[0]:.3f}/{a[1]:.3f}/{a[2]:.3f} ms; backend (read + "
             f"send) {be[0]:.3f}/{be[1]:.3f}/{be[2]:.3f} ms; base updates "

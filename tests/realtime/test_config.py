@@ -69,6 +69,16 @@ def test_spec_from_fields_refuses_unknown_and_missing_fields() -> None:
         ({"priority": 0}, "priority"),
         ({"priority": True}, "priority"),
         ({"warmup_ticks": -1}, "warmup_ticks"),
+        ({"cpus": ()}, "cpus"),
+        ({"cpus": 1}, "cpus"),
+        ({"cpus": (0, 0)}, "cpus"),
+        ({"cpus": (-1,)}, "cpus"),
+        ({"cpus": (True,)}, "cpus"),
+        ({"cpus": (5000,)}, "cpus"),
+        ({"base_cpus": "0"}, "base_cpus"),
+        ({"cpus": (1,), "base_cpus": (0, 1)}, "base_cpus"),
+        ({"lock_memory": 1}, "lock_memory"),
+        ({"probe_misses": "yes"}, "probe_misses"),
     ],
 )
 def test_config_errors_name_the_field(kwargs: dict[str, object], field: str) -> None:
@@ -76,3 +86,11 @@ def test_config_errors_name_the_field(kwargs: dict[str, object], field: str) -> 
     with pytest.raises(ConfigError) as info:
         RealtimeConfig(**kwargs)  # type: ignore[arg-type]
     assert info.value.field == field
+
+
+def test_cpu_sets_are_kept_as_sorted_tuples() -> None:
+    """A list of CPUs (as YAML gives) becomes a sorted tuple; the config still pickles."""
+    cfg = RealtimeConfig(cpus=[1], base_cpus=[3, 0], lock_memory=True)  # type: ignore[arg-type]
+    assert cfg.cpus == (1,) and cfg.base_cpus == (0, 3)
+    assert pickle.loads(pickle.dumps(cfg)) == cfg
+    assert RealtimeConfig().cpus is None and RealtimeConfig().lock_memory is False
