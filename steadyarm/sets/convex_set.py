@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from steadyarm.sets.half_space import HalfSpace
+from steadyarm.sets.point import as_point
 
 
 @dataclass(frozen=True)
@@ -42,10 +43,28 @@ class ConvexSet(ABC):
     """A closed convex set in R^dim with a level-set function.
 
     Subclasses implement :meth:`margin`, :meth:`project`, :meth:`tangent_at` and
-    :meth:`ray_limit`; the rest is derived here.
+    :meth:`ray_limit`; the rest is derived here. Each takes vectors of shape ``(dim,)`` and
+    refuses another size with a :class:`~steadyarm.errors.ConfigError`
+    (:func:`~steadyarm.sets.point.as_point`): a shape comparison, cheap enough for the ticks
+    that call them.
     """
 
     dim: int
+
+    def _point(self, x: np.ndarray, name: str = "x") -> np.ndarray:
+        """``x`` as a vector of this set's space, shape ``(dim,)``.
+
+        An array of the right shape is returned as it is (one shape comparison); anything else
+        is converted (a list of numbers) or refused.
+
+        Args:
+            x: The vector.
+            name: Its name in the error (the method's argument).
+
+        Raises:
+            ConfigError: ``x`` is not ``dim`` numbers (e.g. a torque vector of another arm).
+        """
+        return as_point(x, self.dim, name, type(self).__name__)
 
     @abstractmethod
     def margin(self, x: np.ndarray) -> float:
@@ -73,7 +92,11 @@ class ConvexSet(ABC):
         """
 
     def contains(self, x: np.ndarray, tol: float = 1e-9) -> bool:
-        """True when ``margin(x) <= tol``."""
+        """True when ``margin(x) <= tol``.
+
+        Raises:
+            ConfigError: ``x`` is not of shape ``(dim,)``.
+        """
         return bool(self.margin(x) <= tol)
 
     def _moved(

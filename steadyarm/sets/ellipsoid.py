@@ -42,13 +42,18 @@ class Ellipsoid(ConvexSet):
         self.dim = c.shape[0]
 
     def margin(self, x: np.ndarray) -> float:
-        """Gauge minus one: :math:`\\sqrt{(x-c)^\\top Q (x-c)} - 1`."""
-        d = x - self.center
+        """Gauge minus one: :math:`\\sqrt{(x-c)^\\top Q (x-c)} - 1`.
+
+        Raises:
+            ConfigError: ``x`` is not of shape ``(dim,)``.
+        """
+        d = self._point(x) - self.center
         return float(np.sqrt(max(d @ self.Q @ d, 0.0)) - 1.0)
 
     def ray_limit(self, origin: np.ndarray, direction: np.ndarray) -> float:
         """Positive root of :math:`(o + s d - c)^\\top Q (o + s d - c) = 1`."""
-        e = origin - self.center
+        direction = self._point(direction, "direction")
+        e = self._point(origin, "origin") - self.center
         qd = self.Q @ direction
         a = float(direction @ qd)
         if a <= 0.0:
@@ -59,7 +64,13 @@ class Ellipsoid(ConvexSet):
         return float(max(0.0, (-bh + np.sqrt(max(disc, 0.0))) / a))
 
     def tangent_at(self, point: np.ndarray, toward: np.ndarray | None = None) -> HalfSpace:
-        """Tangent plane at a surface point: normal :math:`Q (p - c)` normalised."""
+        """Tangent plane at a surface point: normal :math:`Q (p - c)` normalised.
+
+        The tangent plane of a smooth surface is unique: ``toward`` is only checked.
+        """
+        point = self._point(point, "point")
+        if toward is not None:
+            self._point(toward, "toward")
         n = self.Q @ (point - self.center)
         n = n / np.linalg.norm(n)
         return HalfSpace(normal=n, offset=float(n @ point))
@@ -73,9 +84,10 @@ class Ellipsoid(ConvexSet):
 
         Raises:
             NoSolutionFound: Newton did not reach the surface within 100 iterations.
+            ConfigError: ``x`` is not of shape ``(dim,)``.
         """
         t0 = time.perf_counter()
-        x = np.asarray(x, dtype=float)
+        x = np.asarray(self._point(x), dtype=float)
         m0 = self.margin(x)
         if m0 <= 0.0:
             return Projection(x.copy(), False, 0.0, m0, solve_time=time.perf_counter() - t0)

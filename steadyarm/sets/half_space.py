@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from steadyarm.sets.point import as_point
 from steadyarm.sets.ray import RAY_TOL
 
 
@@ -22,11 +23,21 @@ class HalfSpace:
     offset: float
 
     def margin(self, x: np.ndarray) -> float:
-        """Signed distance of ``x`` to the boundary plane (<= 0 inside), in the units of ``x``."""
+        """Signed distance of ``x`` to the boundary plane (<= 0 inside), in the units of ``x``.
+
+        Raises:
+            ConfigError: ``x`` is not of the normal's shape.
+        """
+        x = as_point(x, self.normal.shape[0], "x", "HalfSpace")
         return float(self.normal @ x - self.offset)
 
     def project(self, x: np.ndarray) -> np.ndarray:
-        """Nearest point of the half-space to ``x`` (``x`` itself when inside)."""
+        """Nearest point of the half-space to ``x`` (``x`` itself when inside).
+
+        Raises:
+            ConfigError: ``x`` is not of the normal's shape.
+        """
+        x = as_point(x, self.normal.shape[0], "x", "HalfSpace")
         m = self.margin(x)
         return x - m * self.normal if m > 0.0 else np.array(x, dtype=float)
 

@@ -56,15 +56,20 @@ class Polytope(ConvexSet):
         return int(self.A.shape[0])
 
     def margin(self, x: np.ndarray) -> float:
-        """Largest row violation :math:`\\max_i (a_i^\\top x - b_i)`, <= 0 inside."""
-        return float(np.max(self.A @ x - self.b))
+        """Largest row violation :math:`\\max_i (a_i^\\top x - b_i)`, <= 0 inside.
+
+        Raises:
+            ConfigError: ``x`` is not of shape ``(dim,)``.
+        """
+        return float(np.max(self.A @ self._point(x) - self.b))
 
     def active_rows(self, x: np.ndarray, tol: float = ACTIVE_TOL) -> tuple[int, ...]:
         """Rows whose plane passes within ``tol`` of ``x``."""
-        return tuple(int(i) for i in np.flatnonzero(self.A @ x - self.b > -tol))
+        return tuple(int(i) for i in np.flatnonzero(self.A @ self._point(x) - self.b > -tol))
 
     def ray_limit(self, origin: np.ndarray, direction: np.ndarray) -> float:
         """Ratio test: :math:`\\min_{a_i d > 0} (b_i - a_i^\\top o) / (a_i^\\top d)`."""
+        origin, direction = self._point(origin, "origin"), self._point(direction, "direction")
         return ray_scale(self.A, self.b, origin, direction)[0]
 
     def tangent_at(self, point: np.ndarray, toward: np.ndarray | None = None) -> HalfSpace:
@@ -74,9 +79,13 @@ class Polytope(ConvexSet):
         ``toward - point``: a valid supporting plane at a vertex or edge, and the one that makes a
         later projection onto it agree with the exact one. Without it, the normalised sum of the
         active rows' normals.
+
+        Raises:
+            ConfigError: ``point`` or ``toward`` is not of shape ``(dim,)``.
         """
+        point = self._point(point, "point")
         if toward is not None:
-            n = np.asarray(toward, dtype=float) - point
+            n = self._point(toward, "toward") - point
             norm = float(np.linalg.norm(n))
             if norm > 1e-12:
                 n = n / norm
@@ -94,9 +103,10 @@ class Polytope(ConvexSet):
 
         Raises:
             NoSolutionFound: daqp failed, or its point violates the set by more than ``tol``.
+            ConfigError: ``x`` is not of shape ``(dim,)``.
         """
         t0 = time.perf_counter()
-        x = np.asarray(x, dtype=float)
+        x = np.asarray(self._point(x), dtype=float)
         m0 = self.margin(x)
         if m0 <= 0.0:
             return Projection(x.copy(), False, 0.0, m0, solve_time=time.perf_counter() - t0)
