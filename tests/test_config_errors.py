@@ -325,3 +325,63 @@ def test_yaml_error_names_the_file(tmp_path: Path) -> None:
         RobotConfig.from_yaml(path)
     assert_names(info.value, "config", "bad.yaml")
     assert "valid YAML" in str(info.value)
+
+
+# -- the legs and the arm: separate chains from the base ----------------------------------------
+
+
+def test_leg_joint_in_arm_joints_is_refused() -> None:
+    """A knee listed among the arm joints: InvalidJoint on arm_joints naming it and its foot."""
+    cfg = with_(arm_joints=[*ARM, "fl_kn"])
+    cfg.pop("torque_limits")
+    with pytest.raises(InvalidJoint) as info:
+        load_robot(SPOT_XML, RobotConfig.from_dict(cfg))
+    assert_names(info.value, "arm_joints", "'fl_kn'")
+    assert "leg joint" in str(info.value) and "feet[0] ('fl_lleg')" in str(info.value)
+
+
+def test_foot_on_the_arm_is_refused() -> None:
+    """The gripper configured as a foot: InvalidFrame on that foot, naming the arm's joints."""
+    feet = list(GOOD["feet"])
+    feet[2] = {"frame": "ee"}
+    with pytest.raises(InvalidFrame) as info:
+        load_robot(SPOT_XML, RobotConfig.from_dict(with_(feet=feet)))
+    assert_names(info.value, "feet[2].frame", "'ee'")
+    assert "arm's chain" in str(info.value) and "arm_wr1" in str(info.value)
+
+
+@pytest.mark.parametrize("name", ["b1-z1", "anymal-kinova", "g1"])
+def test_builtin_robots_keep_legs_and_arm_apart(name: str) -> None:
+    """No built-in robot's arm joint is on a foot's chain (the check refuses none of them)."""
+    robot = load_robot(name)
+    assert not set(robot.arm_joints) & set(robot.leg_joints())
+
+
+# -- torque vectors given to the model ----------------------------------------------------------
+
+MODEL = torque_limit_model(ROBOT, Q0, friction=0.6, min_normal_force=15.0)
+
+
+@pytest.mark.parametrize("method", ["contains", "margin", "project"])
+@pytest.mark.parametrize(
+    ("tau", "shown"),
+    [
+        (np.zeros(7), "(7,)"),
+        (np.zeros((6, 1)), "(6, 1)"),
+        (np.zeros(5), "(5,)"),
+        ([0.0] * 3, "(3,)"),
+    ],
+)
+def test_torque_of_the_wrong_size_is_a_config_error(method: str, tau: Any, shown: str) -> None:
+    """contains/margin/project of a torque vector of another size: ConfigError, not NumPy's."""
+    with pytest.raises(ConfigError) as info:
+        getattr(MODEL, method)(tau)
+    assert_names(info.value, "x", shown)
+    assert "shape (6,)" in str(info.value)
+
+
+def test_torque_as_a_list_is_accepted() -> None:
+    """Six numbers as a list are a torque vector: the same answer as the array."""
+    tau = MODEL.gravity_torques + 1.0
+    as_list: Any = list(tau)
+    assert MODEL.margin(as_list) == MODEL.margin(tau)

@@ -103,7 +103,9 @@ class Robot:
         Raises:
             InvalidFrame: A foot or end-effector frame does not exist, or several frames have
                 its name and its ``frame_type`` does not pick one.
-            InvalidJoint: An arm or locked joint does not exist or is not a 1-DOF joint.
+            InvalidJoint: An arm or locked joint does not exist or is not a 1-DOF joint, or an
+                arm joint is a leg joint (on the chain from the base to a foot).
+            InvalidFrame: A foot is on the arm's chain (an arm joint moves it).
         """
         model = _reduced_model(model, config, name)
         self.model = model
@@ -134,6 +136,7 @@ class Robot:
         )
         """The arm's velocity indices, as a slice when contiguous (views, not copies)."""
         self.arm_q_idx = _readonly(np.array(idx_q, dtype=int))
+        _check_chains(model, self.feet, self.arm_joints, self.ee_frame_id)
         self.torque_limits = _readonly(_torque_limits(model, config, self.arm_v_idx))
         self.mass = float(pin.computeTotalMass(model))
         self._poses = {k: self._pose_q(k) for k in config.poses}
@@ -390,6 +393,51 @@ def _arm_indices(model: pin.Model, arm_joints: Sequence[str]) -> tuple[list[int]
         idx_v.append(jm.idx_v)
         idx_q.append(jm.idx_q)
     return idx_v, idx_q
+
+
+def _chain(model: pin.Model, joint_id: int) -> list[int]:
+    """The joints from ``joint_id`` up to the base, the free-flyer (joint 1) excluded."""
+    ids = []
+    while joint_id > 1:
+        ids.append(joint_id)
+        joint_id = model.parents[joint_id]
+    return ids
+
+
+def _check_chains(
+    model: pin.Model, feet: Sequence[Foot], arm_joints: Sequence[str], ee_frame_id: int
+) -> None:
+    """No arm joint moves a foot: the legs and the arm are separate chains from the base.
+
+    An arm joint on the chain from the base to a foot is either a leg joint listed in
+    ``arm_joints`` (it is not on the end effector's chain) or the sign of a foot on the arm
+    (it is): the message says which.
+
+    Raises:
+        InvalidJoint: ``arm_joints`` holds a leg joint.
+        InvalidFrame: A foot's frame is moved by the arm's joints.
+    """
+    arm_ids = {model.getJointId(j) for j in arm_joints}
+    ee_chain = set(_chain(model, model.frames[ee_frame_id].parentJoint))
+    for i, foot in enumerate(feet):
+        movers = [j for j in _chain(model, model.frames[foot.frame_id].parentJoint) if j in arm_ids]
+        if not movers:
+            continue
+        names = [str(model.names[j]) for j in reversed(movers)]  # from the base outwards
+        if all(j in ee_chain for j in movers):
+            raise InvalidFrame(
+                f"feet[{i}].frame",
+                foot.name,
+                f"a frame the arm does not move; it is on the arm's chain, after arm joints "
+                f"{names}",
+            )
+        leg = next(str(model.names[j]) for j in reversed(movers) if j not in ee_chain)
+        raise InvalidJoint(
+            "arm_joints",
+            leg,
+            f"arm joints only; {leg!r} is a leg joint, on the chain from the base to "
+            f"feet[{i}] ({foot.name!r})",
+        )
 
 
 def _torque_limits(model: pin.Model, config: RobotConfig, arm_v_idx: np.ndarray) -> np.ndarray:
