@@ -14,10 +14,20 @@ from steadyarm.report.model_json import model_parameters, model_to_json
 from steadyarm.report.model_plot import plot_model
 from steadyarm.report.model_report import model_summary
 from steadyarm.robot import DEFAULT_ROBOT, load_robot
+from steadyarm.robot.robot import Robot
 from steadyarm.stabilizer.torque_modeler import torque_limit_model
 
 DEFAULT_STANCE = StanceParams(friction=0.6, min_normal_force=15.0)
 """The stance the model command assumes unless told otherwise."""
+
+
+def pose_label(robot: Robot, pose: str | None, q: np.ndarray | None) -> str:
+    """What the plot's title calls the configuration: the pose's name, or ``given q``."""
+    if pose is not None:
+        return pose
+    if q is not None:
+        return "given q"
+    return robot.config.default_pose or "neutral"
 
 
 @exits_on_error
@@ -48,10 +58,11 @@ def run_model(
         0, or 1 on a steadyarm error (message on stderr).
     """
     loaded = load_robot(robot, config)
+    label = pose_label(loaded, pose, q)
     q = loaded.pose(pose) if q is None else q
     model = torque_limit_model(loaded, q, stance, kind=kind)
     if plot:
-        plot_model(model, plot, list(loaded.arm_joints))
+        plot_model(model, plot, list(loaded.arm_joints), robot=loaded.name, pose=label)
     if as_json:
         json.dump(model_to_json(loaded, model, model_parameters(stance, kind)), sys.stdout)
         print()

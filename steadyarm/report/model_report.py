@@ -75,7 +75,13 @@ def _pose_section(robot: Robot, pose: str, folder: Path) -> tuple[str, dict[str,
         model = torque_limit_model(robot, robot.pose(pose), STANCE)
     except InfeasibleBaseError as e:
         return f"{title}<p>infeasible: {html.escape(str(e))}</p>", None
-    png = plot_model(model, folder / f"model_{robot.name}_{pose}.png", list(robot.arm_joints))
+    png = plot_model(
+        model,
+        folder / f"model_{robot.name}_{pose}.png",
+        list(robot.arm_joints),
+        robot=robot.name,
+        pose=pose,
+    )
     data = model_to_json(robot, model, model_parameters(STANCE))
     data["pose"] = pose
     return title + images([png], "width='100%'") + _force_table(model), data
