@@ -7,9 +7,11 @@ This module only parses: each command is a function of :mod:`steadyarm.commands`
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -19,17 +21,22 @@ from steadyarm.errors import ConfigError
 from steadyarm.params import KINDS, LOAD_SHARINGS, MIN_FORCE_MODELS, StanceParams
 from steadyarm.realtime.config import check_endpoint
 from steadyarm.robot import DEFAULT_ROBOT
+from steadyarm.robot.config import ACTUATORS
 
-STANCE_OPTIONS = ("friction", "min_normal_force", "friction_sides", "min_force_model")
-"""The stance options of ``model`` and ``serve-base`` (fields of ``StanceParams``)."""
-MODEL_STANCE_OPTIONS = (
-    *STANCE_OPTIONS,
+STANCE_OPTIONS = (
+    "friction",
+    "min_normal_force",
+    "friction_sides",
+    "min_force_model",
+    "foot_tolerance",
+    "ground_tolerance",
     "max_base_displacement",
     "leg_joint_stiffness",
     "leg_stiffness",
     "load_sharing",
 )
-"""The model command's options that are fields of :class:`~steadyarm.params.StanceParams`."""
+"""The stance options of ``model`` and ``serve-base``: fields of
+:class:`~steadyarm.params.StanceParams`, each ``--field-name`` on the command line."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -74,21 +81,54 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _stance_options(m: argparse.ArgumentParser) -> None:
+    """The robot and every :class:`StanceParams` field; an option not given keeps its default."""
     s = DEFAULT_STANCE
     m.add_argument("--robot", default=DEFAULT_ROBOT, help="built-in name or URDF/MJCF path")
     m.add_argument("--config", help="YAML configuration (required for a path)")
-    m.add_argument("--friction", type=float, default=s.friction, help="[-] (default 0.6)")
-    m.add_argument(
-        "--min-normal-force", type=float, default=s.min_normal_force, help="[N] (default 15)"
-    )
-    m.add_argument(
-        "--friction-sides", type=int, default=s.friction_sides, help="pyramid edges (default 8)"
-    )
+    m.add_argument("--friction", type=_number, help=f"[-] (default {s.friction:g})")
+    m.add_argument("--min-normal-force", type=_number, help=f"[N] (default {s.min_normal_force:g})")
+    m.add_argument("--friction-sides", type=int, help=f"pyramid edges (default {s.friction_sides})")
     m.add_argument(
         "--min-force-model",
         choices=MIN_FORCE_MODELS,
-        default=s.min_force_model,
-        help="how each foot keeps its minimum normal force (default exact)",
+        help=f"how each foot keeps its minimum normal force (default {s.min_force_model})",
+    )
+    m.add_argument(
+        "--foot-tolerance",
+        type=_number,
+        metavar="M",
+        help=f"foot movement that reuses the stance's set [m] (default {s.foot_tolerance:g})",
+    )
+    m.add_argument(
+        "--ground-tolerance",
+        type=_number,
+        metavar="M",
+        help=f"how far a foot may be off the ground [m] (default {s.ground_tolerance:g})",
+    )
+    m.add_argument(
+        "--max-base-displacement",
+        nargs=2,
+        type=_number,
+        metavar=("M", "RAD"),
+        help="claim 2: largest base translation [m] and rotation [rad] (needs a stiffness)",
+    )
+    m.add_argument(
+        "--leg-joint-stiffness",
+        type=_joint_stiffness,
+        metavar="K",
+        help='leg joints\' stiffness [N m/rad]: a number, JSON {"joint": number, ...} or actuators',
+    )
+    m.add_argument(
+        "--leg-stiffness",
+        nargs=3,
+        type=_number,
+        metavar=("KX", "KY", "KZ"),
+        help="override: every leg's stiffness at its foot along world x, y, z [N/m]",
+    )
+    m.add_argument(
+        "--load-sharing",
+        choices=LOAD_SHARINGS,
+        help="how the feet share a load once a stiffness is known (default stiffness)",
     )
     m.add_argument("--kind", choices=KINDS, default="polytope")
 
@@ -104,46 +144,80 @@ def _serve_parser(m: argparse.ArgumentParser) -> None:
 def _model_parser(m: argparse.ArgumentParser) -> None:
     _stance_options(m)
     pose = m.add_mutually_exclusive_group()
-    pose.add_argument("--q", help="configuration as a JSON list (Pinocchio order)")
+    pose.add_argument(
+        "--q",
+        metavar="JSON|FILE",
+        help="configuration (Pinocchio order): a JSON list, or a file holding one "
+        "(or numbers separated by spaces, commas or lines)",
+    )
     pose.add_argument("--pose", help="a named pose from the configuration")
-    m.add_argument(
-        "--max-base-displacement",
-        nargs=2,
-        type=float,
-        metavar=("M", "RAD"),
-        help="claim 2: largest base translation [m] and rotation [rad] (needs a stiffness)",
-    )
-    m.add_argument(
-        "--leg-joint-stiffness",
-        type=_joint_stiffness,
-        metavar="K",
-        help='leg joints\' stiffness [N m/rad]: a number, or JSON {"joint": number, ...}',
-    )
-    m.add_argument(
-        "--leg-stiffness",
-        nargs=3,
-        type=float,
-        metavar=("KX", "KY", "KZ"),
-        help="override: every leg's stiffness at its foot along world x, y, z [N/m]",
-    )
-    m.add_argument(
-        "--load-sharing",
-        choices=LOAD_SHARINGS,
-        help="how the feet share a load once a stiffness is known (default stiffness)",
-    )
     m.add_argument("--json", action="store_true", help="print the model as JSON")
     m.add_argument("--plot", help="write a PNG plot to this file")
 
 
-def _joint_stiffness(text: str) -> float | dict[str, float]:
-    """``--leg-joint-stiffness``: a number or a JSON object of numbers (checked later)."""
+def _number(text: str) -> int | float:
+    """A number as written: ``0`` stays the int 0, so a refusal shows it as Python would."""
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"a number, got {text!r}") from e
+
+
+def _joint_stiffness(text: str) -> float | dict[str, float] | str:
+    """``--leg-joint-stiffness``: a number, a JSON object of numbers or ``actuators``."""
+    if text == ACTUATORS:
+        return text
     try:
         value = json.loads(text)
     except ValueError as e:
-        raise argparse.ArgumentTypeError(f"a number or a JSON object, got {text!r}") from e
+        raise argparse.ArgumentTypeError(
+            f"a number, a JSON object or {ACTUATORS}, got {text!r}"
+        ) from e
     if isinstance(value, dict | int | float) and not isinstance(value, bool):
         return value
-    raise argparse.ArgumentTypeError(f"a number or a JSON object, got {text!r}")
+    raise argparse.ArgumentTypeError(f"a number, a JSON object or {ACTUATORS}, got {text!r}")
+
+
+def configuration_text(text: str) -> np.ndarray:
+    """``--q``: a JSON list of numbers, or the path of a file holding one.
+
+    A file may also hold the numbers separated by spaces, commas or line breaks (as
+    ``numpy.savetxt`` writes them).
+
+    Raises:
+        ValueError: Neither a JSON list nor a readable file of numbers (the message says which).
+    """
+    if not text.lstrip().startswith("["):
+        path = Path(text)
+        if not path.is_file():
+            raise ValueError(f"not a JSON list and no such file: {text!r}")
+        text = path.read_text()
+        if not text.lstrip().startswith("["):
+            return _numbers(text.replace(",", " ").split(), str(path))
+    try:
+        value = json.loads(text)
+    except ValueError as e:
+        raise ValueError(f"not a JSON list ({e})") from e
+    if not isinstance(value, list):
+        raise ValueError(f"not a JSON list: {value!r}")
+    return _numbers(value, "the list")
+
+
+def _numbers(items: Sequence[object], where: str) -> np.ndarray:
+    """``items`` as a float vector; bools and non-numbers refused."""
+    out = []
+    for x in items:
+        if isinstance(x, bool) or not isinstance(x, int | float | str):
+            raise ValueError(f"{where} holds {x!r}, not a number")
+        try:
+            out.append(float(x))
+        except ValueError as e:
+            raise ValueError(f"{where} holds {x!r}, not a number") from e
+    return np.array(out, dtype=float)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -171,19 +245,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     return simulation.run_demo(args.report, robots, faults=not args.no_faults)
 
 
-def _stance(
-    args: argparse.Namespace, options: Sequence[str] = STANCE_OPTIONS
-) -> StanceParams | int:
-    """The stance options as :class:`StanceParams`, or the usage exit code."""
-    values = {name: getattr(args, name) for name in options}
-    for name in ("max_base_displacement", "leg_stiffness"):
-        if values.get(name) is not None:
-            values[name] = tuple(values[name])
+def _stance(args: argparse.Namespace) -> StanceParams | int:
+    """The stance options given, on top of :data:`DEFAULT_STANCE`, or the usage exit code.
+
+    The values go through :class:`StanceParams` itself, so a refusal is its own message
+    (``--friction 0``: ``got 0; expected a number > 0``, as ``StanceParams(friction=0)`` says).
+    """
+    values = {name: getattr(args, name) for name in STANCE_OPTIONS}
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items() if v is not None}
     try:
-        return StanceParams(**values)
+        return dataclasses.replace(DEFAULT_STANCE, **values)
     except ConfigError as e:
+        head, dot, rest = e.field.partition(".")
         return _usage_error(
-            f"--{e.field.replace('_', '-')}", f"got {e.value!r}; expected {e.expected}"
+            f"--{head.replace('_', '-')}{dot}{rest}", f"got {e.value!r}; expected {e.expected}"
         )
 
 
@@ -208,15 +283,17 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 def _model(args: argparse.Namespace) -> int:
-    stance = _stance(args, MODEL_STANCE_OPTIONS)
+    stance = _stance(args)
     if isinstance(stance, int):
         return stance
     q = None
     if args.q is not None:
         try:
-            q = np.array(json.loads(args.q), dtype=float)
-        except (ValueError, TypeError) as e:
-            return _usage_error("--q", f"expected a JSON list of numbers ({e})")
+            q = configuration_text(args.q)
+        except (OSError, ValueError) as e:
+            return _usage_error(
+                "--q", f"expected a JSON list of numbers or a file holding one; {e}"
+            )
     return run_model(
         args.robot,
         config=args.config,

@@ -16,6 +16,9 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
     task: {kind: push-wall, ...}     # one of TASK_KINDS with its parameters (TASK_PARAMETERS)
     friction: 0.6                    # floor and feet Coulomb coefficient [-]
     min_normal_force: 15.0           # every foot keeps this in the model [N]
+    min_force_model: exact           # or reserved (StanceParams.min_force_model)
+    foot_tolerance: 0.001            # foot movement that reuses the stance's set [m]
+    ground_tolerance: 0.03           # how far a configured foot may be off the ground [m]
     duration: 4.0                    # simulated time [s], settling included
     settle_time: 0.5                 # arm holds its start pose first; metrics start after [s]
     seed: 0                          # randomness (sensor noise, ...), passed to the tasks
@@ -93,6 +96,17 @@ TASK_KINDS = (
     "surprise-bump",
     "lift-payload",
 )
+STANCE_KEYS = (
+    "min_force_model",
+    "foot_tolerance",
+    "ground_tolerance",
+    "max_base_displacement",
+    "leg_joint_stiffness",
+    "leg_stiffness",
+    "load_sharing",
+)
+"""Top-level keys read into :attr:`Scenario.stance` beside ``friction`` and ``min_normal_force``
+(each a :class:`~steadyarm.params.StanceParams` field, checked by it)."""
 TOP_LEVEL_KEYS = (
     "name",
     "robot",
@@ -107,15 +121,10 @@ TOP_LEVEL_KEYS = (
     "rates",
     "impedance",
     "faults",
-    "max_base_displacement",
-    "leg_joint_stiffness",
-    "leg_stiffness",
-    "load_sharing",
+    *STANCE_KEYS,
     "stance_gains",
     "stance_controller",
 )
-STANCE_KEYS = ("max_base_displacement", "leg_joint_stiffness", "leg_stiffness", "load_sharing")
-"""Top-level keys read into :attr:`Scenario.stance` beside ``friction`` and ``min_normal_force``."""
 LIMITER_KEYS = (
     "enabled",
     "limit_fraction",
@@ -489,7 +498,11 @@ def _limiter(raw: Any) -> LimiterParams:
 
 
 def _stance(raw: Mapping[str, Any], limiter_raw: Any) -> StanceParams:
-    """Top-level ``friction`` and ``min_normal_force``, ``limiter.friction_sides``."""
+    """The stance: top-level ``friction``, ``min_normal_force``, the :data:`STANCE_KEYS`.
+
+    With ``limiter.friction_sides``; every value is checked by :class:`StanceParams` itself, so
+    a refusal is its message (``friction: 0`` as ``StanceParams(friction=0)``).
+    """
     values = {
         "friction": raw.get("friction", DEFAULT_FRICTION),
         "min_normal_force": raw.get("min_normal_force", DEFAULT_MIN_NORMAL_FORCE),

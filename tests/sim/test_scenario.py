@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -139,6 +140,10 @@ def test_stance_and_limiter_params_are_read() -> None:
         (_with(limiter={"friction_sides": 2}), "limiter.friction_sides"),
         (_with(limiter={"kind": "ellipsoid"}), "limiter.kind"),
         (_with(min_normal_force=-1.0), "min_normal_force"),
+        (_with(min_force_model="loose"), "min_force_model"),
+        (_with(foot_tolerance=-0.1), "foot_tolerance"),
+        (_with(ground_tolerance=0), "ground_tolerance"),
+        (_with(limiter={"min_force_model": "reserved"}), "limiter.min_force_model"),
         (_with(limiter="maybe"), "limiter"),
         (_with(limiter={"contact_levels": {"arm_wr0": -1.0}}), "limiter.contact_levels.arm_wr0"),
         (_with(limiter={"contact_levels": [1.0]}), "limiter.contact_levels"),
@@ -157,3 +162,36 @@ def test_limiter_contact_levels_are_read_by_joint_name() -> None:
     assert isinstance(s.limiter.thresholds, ContactLevels)
     assert dict(s.limiter.thresholds.contact_on) == {"arm_wr0": 1.5}
     assert scenario_from_dict(BASE).limiter.thresholds is None
+
+
+# every StanceParams field: a scenario that sets it, and the value StanceParams keeps
+STANCE_CASES: dict[str, tuple[dict[str, Any], Any]] = {
+    "friction": ({"friction": 0.5}, 0.5),
+    "min_normal_force": ({"min_normal_force": 10}, 10.0),
+    "friction_sides": ({"limiter": {"friction_sides": 6}}, 6),
+    "min_force_model": ({"min_force_model": "reserved"}, "reserved"),
+    "foot_tolerance": ({"foot_tolerance": 0.002}, 0.002),
+    "ground_tolerance": ({"ground_tolerance": 0.05}, 0.05),
+    "max_base_displacement": ({"max_base_displacement": [0.02, 0.1]}, (0.02, 0.1)),
+    "leg_joint_stiffness": ({"leg_joint_stiffness": 500}, 500.0),
+    "leg_stiffness": ({"leg_stiffness": [1e4, 1e4, 2e4]}, (1e4, 1e4, 2e4)),
+    "load_sharing": ({"load_sharing": "best"}, "best"),
+}
+PENDING = {"ground"}
+"""StanceParams fields whose scenario key comes with their own change (the per-foot ground)."""
+
+
+def test_every_stance_field_has_a_case() -> None:
+    """The cases cover every StanceParams field: a new field needs its key (or is pending)."""
+    fields = {f.name for f in dataclasses.fields(StanceParams)}
+    assert fields - PENDING <= set(STANCE_CASES)
+
+
+@pytest.mark.parametrize("field", sorted(STANCE_CASES))
+def test_every_stance_field_is_a_key(field: str) -> None:
+    """Each stance key reaches its StanceParams field; the others keep their defaults."""
+    keys, value = STANCE_CASES[field]
+    default = scenario_from_dict(BASE).stance
+    assert scenario_from_dict(_with(**keys)).stance == dataclasses.replace(
+        default, **{field: value}
+    )
