@@ -17,6 +17,7 @@ import pinocchio as pin
 from steadyarm.errors import ConfigError, InvalidFrame, InvalidJoint, RobotDescriptionError
 from steadyarm.robot.config import RobotConfig
 from steadyarm.spatial import GRAVITY
+from steadyarm.validation import finite_float
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 POSITION = pin.KinematicLevel.POSITION
@@ -164,6 +165,44 @@ class Robot:
         if name not in self._poses:
             raise ConfigError("pose", name, f"one of {self.pose_names}")
         return self._poses[name].copy()
+
+    def contact_points(self, q: np.ndarray) -> np.ndarray:
+        """Every configured contact point at ``q``, world [m], shape (n_points, 3).
+
+        A point foot's point, a sphere foot's lowest point, a sole's four corners (in the
+        foot's orientation at ``q``), in foot order.
+
+        Raises:
+            ConfigError: ``q`` is not a valid configuration.
+        """
+        q = self.check_configuration(q)
+        data = self.model.createData()  # its own: the caller's kinematics stay as they are
+        pin.framesForwardKinematics(self.model, data, q)
+        points = self.foot_points(data)
+        out = []
+        for foot, p in zip(self.feet, points, strict=True):
+            if foot.sole is None:
+                out.append(p[None, :])
+                continue
+            R = data.oMf[foot.frame_id].rotation
+            half = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) * np.divide(foot.sole, 2)
+            out.append(p + half @ R[:, :2].T)
+        return np.vstack(out)
+
+    def put_on_ground(self, q: np.ndarray, height: float = 0.0) -> np.ndarray:
+        """``q`` with the base moved vertically so the lowest contact point is at ``height``.
+
+        The configuration a standing model needs (see
+        :class:`~steadyarm.params.FootGround`): a pose written with a guessed base height, or
+        a robot's estimate whose height drifted, put on flat ground at ``height`` [m].
+
+        Raises:
+            ConfigError: ``q`` is not a valid configuration, or ``height`` is not finite.
+        """
+        height = finite_float("height", height)
+        q = self.check_configuration(q).copy()
+        q[2] += height - float(np.min(self.contact_points(q)[:, 2]))
+        return q
 
     def _pose_q(self, key: str) -> np.ndarray:
         pose = self.config.poses[key]

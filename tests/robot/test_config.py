@@ -43,6 +43,16 @@ def with_(**changes: Any) -> dict[str, Any]:
         (with_(feet=[{"frame": "fl_lleg", "offset": [0, 0]}]), "feet[0].offset"),
         (with_(feet=[{"frame": "fl_lleg", "offset": [0, 0, float("inf")]}]), "feet[0].offset[2]"),
         (with_(feet=[{"frame": "fl_lleg", "size": 1}]), "feet[0].size"),
+        (with_(feet=[{"frame": "fl_lleg", "sole": [0.2, 0.1]}]), "feet[0].sole"),
+        (with_(feet=[{"frame": "fl_lleg", "sole": {"length": 0.2}}]), "feet[0].sole.width"),
+        (
+            with_(feet=[{"frame": "fl_lleg", "sole": {"length": 0, "width": 1}}]),
+            "feet[0].sole.length",
+        ),
+        (
+            with_(feet=[{"frame": "fl_lleg", "radius": 0.1, "sole": {"length": 1, "width": 1}}]),
+            "feet[0].radius",
+        ),
         (with_(arm_joints="arm_sh0"), "arm_joints"),
         (with_(arm_joints=["arm_sh0", "arm_sh0"]), "arm_joints"),
         (with_(torque_limits={"arm_sh0": -5}), "torque_limits.arm_sh0"),
@@ -135,7 +145,7 @@ def test_merge_keys_give_the_poses_written_out(tmp_path: Path) -> None:
     """Poses that merge an anchor of leg joints equal the shipped poses written in full."""
     cfg = config_from(
         tmp_path,
-        f"anchors:\n  legs: &legs {LEGS}\n  base: &base [0, 0, 0.46, 0, 0, 0, 1]\n"
+        f"anchors:\n  legs: &legs {LEGS}\n  base: &base [0, 0, 0.4635, 0, 0, 0, 1]\n"
         + SPOT_HEAD
         + "poses:\n"
         "  home: {base: *base, joints: {<<: *legs, arm_sh1: -3.14, arm_el0: 3.06}}\n"

@@ -103,3 +103,28 @@ def test_robot_remembers_its_description(tmp_path: Path, monkeypatch: pytest.Mon
     monkeypatch.undo()  # the path stays valid from elsewhere
     assert robot.description == copy and robot.description.is_file()
     assert load_robot("spot-arm").description == xml
+
+
+@pytest.mark.parametrize("name", ["spot-arm", "g1"])
+def test_put_on_ground_puts_the_lowest_contact_at_the_height(name: str) -> None:
+    """Point and sphere feet by their lowest point, soles by their lowest corner."""
+    robot = load_robot(name)
+    q = robot.pose()
+    q[2] += 0.3
+    for height in (0.0, 0.15):
+        on = robot.put_on_ground(q, height)
+        assert np.array_equal(np.delete(on, 2), np.delete(q, 2))  # only the base height moves
+        points = robot.contact_points(on)
+        assert float(points[:, 2].min()) == pytest.approx(height, abs=1e-12)
+    assert len(points) == sum(4 if f.sole else 1 for f in robot.feet)
+
+
+def test_builtin_poses_stand_on_the_ground() -> None:
+    """Every built-in robot's named poses have their lowest contact within 0.1 mm of z = 0."""
+    from steadyarm.robot import BUILTIN_ROBOTS
+
+    for name in BUILTIN_ROBOTS:
+        robot = load_robot(name)
+        for pose in robot.pose_names:
+            z = float(robot.contact_points(robot.pose(pose))[:, 2].min())
+            assert abs(z) < 1e-4, (name, pose, z)

@@ -12,7 +12,7 @@ end_effector: {frame: j2s6s200_end_effector}
 # torque_limits: the URDF's effort limits (40, 80, 40, 20, 20, 20 N m)
 poses:
   standing_arm_up:   # the SRDF's standing_with_arm_up
-    base: [0, 0, 0.4792, 0, 0, 0, 1]
+    base: [0, 0, 0.4881, 0, 0, 0, 1]   # on the ground (Robot.put_on_ground)
     joints: {LF_HAA: -0.1, LF_HFE: 0.7, LF_KFE: -1.0, RF_HAA: 0.1, RF_HFE: 0.7, RF_KFE: -1.0,
              LH_HAA: -0.1, LH_HFE: -0.7, LH_KFE: 1.0, RH_HAA: 0.1, RH_HFE: -0.7, RH_KFE: 1.0,
              j2s6s200_joint_1: 4.71238898038469, j2s6s200_joint_2: 3.665191429188092,

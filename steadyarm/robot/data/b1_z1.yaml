@@ -10,12 +10,12 @@ end_effector: {frame: gripperMover}
 # torque_limits: the URDF's effort limits (joint2 60 N m, the others 30 N m)
 poses:
   standing_arm_up:   # the SRDF's standing_with_arm_up
-    base: [0, 0, 0.55, 0, 0, 0, 1]
+    base: [0, 0, 0.5277, 0, 0, 0, 1]   # on the ground (Robot.put_on_ground)
     joints: {FL_thigh_joint: 0.8, FL_calf_joint: -1.6, FR_thigh_joint: 0.8, FR_calf_joint: -1.6,
              RL_thigh_joint: 0.8, RL_calf_joint: -1.6, RR_thigh_joint: 0.8, RR_calf_joint: -1.6,
              joint2: 0.26178, joint3: -0.26178}
   reach:
-    base: [0, 0, 0.55, 0, 0, 0, 1]
+    base: [0, 0, 0.5277, 0, 0, 0, 1]   # on the ground (Robot.put_on_ground)
     joints: {FL_thigh_joint: 0.8, FL_calf_joint: -1.6, FR_thigh_joint: 0.8, FR_calf_joint: -1.6,
              RL_thigh_joint: 0.8, RL_calf_joint: -1.6, RR_thigh_joint: 0.8, RR_calf_joint: -1.6,
              joint2: 1.2, joint3: -1.0, joint5: -0.2}

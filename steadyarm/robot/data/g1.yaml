@@ -12,7 +12,7 @@ end_effector: {frame: right_rubber_hand}
 # torque_limits: the URDF's effort limits (shoulders and elbow 25 N m, wrists 5 N m)
 poses:
   reach:   # knees bent, right hand forward at chest height, left arm out of the way
-    base: [0, 0, 0.75, 0, 0, 0, 1]
+    base: [0, 0, 0.7634, 0, 0, 0, 1]   # soles on the ground (Robot.put_on_ground)
     joints: {left_hip_pitch_joint: -0.3, left_knee_joint: 0.6, left_ankle_pitch_joint: -0.3,
              right_hip_pitch_joint: -0.3, right_knee_joint: 0.6, right_ankle_pitch_joint: -0.3,
              right_shoulder_pitch_joint: -0.6, right_elbow_joint: 1.2,

@@ -19,11 +19,11 @@ torque_limits:
   arm_wr1: 23.0
 poses:
   home:   # the MJCF's "home" keyframe: standing, arm stowed
-    base: [0, 0, 0.46, 0, 0, 0, 1]
+    base: [0, 0, 0.4635, 0, 0, 0, 1]   # on the ground (Robot.put_on_ground)
     joints: {fl_hy: 1.04, fl_kn: -1.8, fr_hy: 1.04, fr_kn: -1.8, hl_hy: 1.04, hl_kn: -1.8,
              hr_hy: 1.04, hr_kn: -1.8, arm_sh1: -3.14, arm_el0: 3.06}
   reach:  # standing, arm forward with the gripper level in front of the body
-    base: [0, 0, 0.46, 0, 0, 0, 1]
+    base: [0, 0, 0.4635, 0, 0, 0, 1]   # on the ground (Robot.put_on_ground)
     joints: {fl_hy: 1.04, fl_kn: -1.8, fr_hy: 1.04, fr_kn: -1.8, hl_hy: 1.04, hl_kn: -1.8,
              hr_hy: 1.04, hr_kn: -1.8, arm_sh1: -1.2, arm_el0: 1.9, arm_wr0: -0.7}
 default_pose: reach
