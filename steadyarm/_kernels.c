@@ -16,6 +16,7 @@
 #define NPY_NO_DEPRECATED_API NPY_2_0_API_VERSION
 #include <Python.h>
 #include <numpy/arrayobject.h>
+#include <math.h>
 #include <string.h>
 
 #include "csrc/euclidean.h"
@@ -550,6 +551,134 @@ static PyObject *euclidean_adjust(PyObject *self, PyObject *const *args, Py_ssiz
                          (Py_ssize_t)res.iterations, res.margin);
 }
 
+/* The attribute names the Euclidean tick reads, interned once at import (PyInit__kernels):
+ * PyObject_GetAttrString would build the name anew on every call. */
+static PyObject *name_request, *name_active;
+
+/* The stored optimum nearest to r among `optima` (a sequence of objects with a float64
+ * `request` (n,) and an `active` sequence): the first smallest |x|^2 - 2 r.x, as
+ * TorqueStorage.nearest_optimum picks it; the only one without a distance. Returns a new
+ * reference, None when there are none, or NULL with the error set. */
+static PyObject *nearest_optimum(PyObject *optima, const double *r, int n)
+{
+    PyObject *seq = PySequence_Fast(optima, "optima: expected a sequence");
+    if (seq == NULL) {
+        return NULL;
+    }
+    const Py_ssize_t count = PySequence_Fast_GET_SIZE(seq);
+    PyObject *best = count == 1 ? PySequence_Fast_GET_ITEM(seq, 0) : Py_None;
+    double best_d = INFINITY;
+    for (Py_ssize_t p = 0; count > 1 && p < count; p++) {
+        PyObject *opt = PySequence_Fast_GET_ITEM(seq, p);
+        PyObject *req = PyObject_GetAttr(opt, name_request);
+        Arr x;
+        if (req == NULL || bind(req, &x, "optima[].request", 1, n, -1, 0, 'd') < 0) {
+            Py_XDECREF(req);
+            Py_DECREF(seq);
+            return NULL;
+        }
+        const sa_cvec xv = cvec(&x);
+        double sq = 0.0, rx = 0.0;
+        for (int j = 0; j < n; j++) {
+            sq += SA_AT(xv, j) * SA_AT(xv, j);
+            rx += SA_AT(xv, j) * r[j];
+        }
+        Py_DECREF(req);
+        const double dist = sq - 2.0 * rx;
+        if (dist < best_d || best == Py_None) {
+            best_d = dist;
+            best = opt;
+        }
+    }
+    Py_INCREF(best);
+    Py_DECREF(seq);
+    return best;
+}
+
+PyDoc_STRVAR(euclidean_limit_doc,
+"euclidean_limit(Ht, h, sign, J, ee_point, com, reference, mg, g, fraction, request, optima,\n"
+"                max_iterations, A, b, N, tau, coarse)\n"
+"    -> (g_margin, adjusted, exact, iterations, margin) or None\n\n"
+"The Euclidean tick on six joints in one call: the model's rows at this pose (as torque_rows,\n"
+"from Ht = H^T, C-contiguous (6, m); the base rows into the first m rows of A and b, both\n"
+"C-contiguous, the rows past m the actuator rows as given; N the wrench map); then, when g is\n"
+"inside (g_margin = max(A g - b) <= 0) and the request is not, the stored optimum nearest to\n"
+"the request among optima (objects with request and active, one stance's, as\n"
+"TorqueStorage.nearest_optimum picks it) and euclidean_adjust on those rows from its active\n"
+"rows. tau and coarse get the request itself when it is inside; margin is max(A tau - b).\n"
+"None (nothing written) when J^T is singular or ill-conditioned.\n"
+"Reference: TorqueStorage.nearest_optimum, TorqueRows.update, then EuclideanAdjuster.project.");
+
+static PyObject *euclidean_limit(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("euclidean_limit", 18);
+    PoseArgs P;
+    memset(&P, 0, sizeof P);
+    Arr x[6] = {0}; /* request, A, b, N, tau, coarse */
+    double fraction;
+    Py_ssize_t max_it;
+    if (pose_bind(args, &P, 1) < 0 || get_double(args[9], &fraction, "fraction") < 0 ||
+        bind(args[10], &x[0], "request", 1, 6, -1, 0, 'd') < 0 ||
+        get_index(args[12], &max_it, "max_iterations") < 0 ||
+        bind(args[13], &x[1], "A", 2, -1, 6, 1, 'd') < 0 ||
+        bind(args[14], &x[2], "b", 1, x[1].n0, -1, 1, 'd') < 0 ||
+        bind(args[15], &x[3], "N", 2, 6, 6, 1, 'd') < 0 ||
+        bind(args[16], &x[4], "tau", 1, 6, -1, 1, 'd') < 0 ||
+        bind(args[17], &x[5], "coarse", 1, 6, -1, 1, 'd') < 0) {
+        return NULL;
+    }
+    const Py_ssize_t mt = x[1].n0;
+    if (mt < P.m || x[1].s1 != 8 || x[1].s0 != 48 || x[2].s0 != 8) {
+        PyErr_SetString(PyExc_ValueError,
+                        "A, b: expected C-contiguous (mt, 6) and (mt,) arrays, mt >= m");
+        return NULL;
+    }
+    /* the rows' pass, 9 m doubles: static, not on the stack; the GIL serialises calls */
+    static double scratch[9 * MAXROWS];
+    double r[MAXN], g[MAXN], tau[MAXN], coarse[MAXN];
+    const sa_cvec rv = cvec(&x[0]), gv = cvec(&P.g);
+    for (int j = 0; j < 6; j++) {
+        r[j] = SA_AT(rv, j);
+        g[j] = SA_AT(gv, j);
+    }
+    const sa_pose pose = pose_view(&P);
+    const sa_base_rows rows = rows_view(&P, fraction);
+    double *A = (double *)x[1].buf, *b = (double *)x[2].buf;
+    sa_euclidean_rows_result at;
+    if (!sa_euclidean_rows(&pose, &rows, r, mt, A, b, mat(&x[3]), scratch, &at)) {
+        Py_RETURN_NONE;
+    }
+    if (at.g_margin > 0.0 || at.r_margin <= 0.0) { /* nothing to adjust: the request stands */
+        store(&x[4], r, 6);
+        store(&x[5], r, 6);
+        return Py_BuildValue("(dOOnd)", at.g_margin, Py_False, Py_True, (Py_ssize_t)0,
+                             at.r_margin);
+    }
+    PyObject *stored = nearest_optimum(args[11], r, 6);
+    if (stored == NULL) {
+        return NULL;
+    }
+    ptrdiff_t S[SA_ADJ_MAX_START];
+    int k = 0;
+    if (stored != Py_None) {
+        PyObject *active = PyObject_GetAttr(stored, name_active);
+        k = active == NULL ? -1 : parse_active(active, mt, S);
+        Py_XDECREF(active);
+    }
+    Py_DECREF(stored);
+    if (k < 0) {
+        return NULL;
+    }
+    const sa_rows R = {A, b, mt, 6};
+    sa_euclidean_result res;
+    sa_euclidean_adjust(&R, g, r, S, k, at.worst, max_it, tau, coarse, &res);
+    store(&x[4], tau, 6);
+    store(&x[5], coarse, 6);
+    return Py_BuildValue("(dOOnd)", at.g_margin, Py_True, res.exact ? Py_True : Py_False,
+                         (Py_ssize_t)res.iterations, res.margin);
+}
+
 /* ---------------------------------------------------------------------------------------- */
 
 PyDoc_STRVAR(segment_point_doc,
@@ -593,6 +722,8 @@ static PyMethodDef methods[] = {
      free_motion_limit_doc},
     {"euclidean_adjust", (PyCFunction)(void (*)(void))euclidean_adjust, METH_FASTCALL,
      euclidean_adjust_doc},
+    {"euclidean_limit", (PyCFunction)(void (*)(void))euclidean_limit, METH_FASTCALL,
+     euclidean_limit_doc},
     {NULL, NULL, 0, NULL},
 };
 
@@ -607,5 +738,10 @@ static struct PyModuleDef module = {
 PyMODINIT_FUNC PyInit__kernels(void)
 {
     import_array();
+    name_request = PyUnicode_InternFromString("request");
+    name_active = PyUnicode_InternFromString("active");
+    if (name_request == NULL || name_active == NULL) {
+        return NULL;
+    }
     return PyModule_Create(&module);
 }

@@ -1,4 +1,8 @@
+from collections.abc import Sequence
+
 import numpy as np
+
+from steadyarm.stabilizer.torque_optimizer import OptimizedTorque
 
 def tick_input_check(
     bounds: np.ndarray,
@@ -96,3 +100,23 @@ def euclidean_adjust(
     tau: np.ndarray,
     coarse: np.ndarray,
 ) -> tuple[bool, bool, int, float]: ...
+def euclidean_limit(
+    Ht: np.ndarray,
+    h: np.ndarray,
+    sign: np.ndarray,
+    J: np.ndarray,
+    ee_point: np.ndarray,
+    com: np.ndarray,
+    reference: np.ndarray,
+    mg: np.ndarray,
+    g: np.ndarray,
+    fraction: float,
+    request: np.ndarray,
+    optima: Sequence[OptimizedTorque],
+    max_iterations: int,
+    A: np.ndarray,
+    b: np.ndarray,
+    N: np.ndarray,
+    tau: np.ndarray,
+    coarse: np.ndarray,
+) -> tuple[float, bool, bool, int, float] | None: ...

@@ -5,7 +5,8 @@ present (see ``setup.py``; the maths is in ``steadyarm/csrc``, bound by a thin l
 kernel does in one call the same arithmetic as a NumPy reference in the package: the arm
 limiter's input check, the momentum observer's step, the contact detector's latches, the model
 rows and task limit of :class:`~steadyarm.limiter.torque_rows.TorqueRows`, the coarse step, the
-free-motion limit and the Euclidean active-set step of the high-speed adjuster. The tick is made
+free-motion limit and the Euclidean active-set step of the high-speed adjuster (alone, or with
+the rows and the stored optimum's choice in the same call: the Euclidean tick). The tick is made
 of many tiny array operations, each costing NumPy about a microsecond of call overhead; the
 kernels remove that overhead, not any approximation. Where a kernel does not apply (more than
 six joints, a singular case) the NumPy code runs, about 5x slower.

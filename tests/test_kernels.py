@@ -19,6 +19,7 @@ from steadyarm.limiter.torque_rows import TorqueRows
 from steadyarm.robot import Robot
 from steadyarm.sets import HalfSpace, Polytope
 from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet
+from steadyarm.stabilizer.storage import StoredModel, TorqueStorage
 from steadyarm.stabilizer.torque_optimizer import LowSpeedTorqueOptimizer
 
 K = kernels.built
@@ -271,6 +272,103 @@ def test_euclidean_adjuster_matches_numpy(robot: Robot, base_set: AllowableBaseW
             assert np.linalg.norm(a.tau - request) >= np.linalg.norm(r.tau - request) - 1e-9
         kinds["inside" if not a.adjusted else "exact" if a.exact else "inexact"] += 1
     assert kinds["inside"] >= 10 and kinds["exact"] >= 50
+
+
+@needs_kernels
+def test_euclidean_tick_matches_numpy(robot: Robot, base_set: AllowableBaseWrenchSet) -> None:
+    """The one-call Euclidean tick against the NumPy path: rows, stored optimum, answer.
+
+    The NumPy path: the storage's lookup, TorqueRows.update, then daqp (or the separate
+    compiled step, for the same stored optimum and iterations).
+    """
+    optimizer = LowSpeedTorqueOptimizer("euclidean")
+    rng = np.random.default_rng(7)
+    q0 = robot.pose()
+    t0 = robot.arm_terms(q0)
+    rows0 = TorqueRows(base_set, robot.torque_limits, backend="numpy")
+    A0, b0 = rows0.update(t0.ee_point, t0.com, t0.ee_jacobian, t0.gravity_torques, 0.85)
+    storage = TorqueStorage()
+    for k in range(6):  # optima of several requests, one stance; one a request inside
+        size = 0.0 if k == 2 else 60.0
+        request = t0.gravity_torques + rng.normal(size=robot.n_arm) * size
+        opt = optimizer.optimize(Polytope(A0, b0), request, t0.gravity_torques)
+        storage.put(StoredModel(k * 0.01, q0, None, base_set, opt))
+    entry = storage.latest()
+    assert entry is not None
+    fast_rows = TorqueRows(base_set, robot.torque_limits, backend="compiled")
+    ref_rows = TorqueRows(base_set, robot.torque_limits, backend="numpy")
+    fast, ref = EuclideanAdjuster(backend="compiled"), EuclideanAdjuster(backend="numpy")
+    kinds = {"inside": 0, "exact": 0, "inexact": 0}
+    for _ in range(150):
+        q = q0.copy()
+        q[robot.arm_q_idx] += rng.normal(size=robot.n_arm) * 0.1
+        t = robot.arm_terms(q)
+        g = t.gravity_torques
+        request = g + rng.normal(size=robot.n_arm) * rng.choice([5.0, 50.0, 500.0])
+        frac = float(rng.uniform(0.5, 1.0))
+        a = fast.adjust(fast_rows, t, request, frac, entry, storage)
+        r = ref.adjust(ref_rows, t, request, frac, entry, storage)
+        assert a is not None and r is not None
+        A, b = ref_rows.update(t.ee_point, t.com, t.ee_jacobian, g, frac)
+        assert np.abs(fast_rows.A - A).max() <= 1e-12
+        assert np.abs(fast_rows.b - b).max() <= 1e-10 * (1.0 + np.abs(b).max())
+        assert np.abs(fast_rows.N - ref_rows.N).max() <= 1e-9 * (1.0 + np.abs(ref_rows.N).max())
+        assert fast_rows.g_margin == pytest.approx(ref_rows.g_margin, abs=1e-9)
+        assert a.adjusted == r.adjusted and a.margin <= 1e-9 and r.margin <= 1e-9
+        scale = 1.0 + np.abs(r.tau).max()
+        if not a.adjusted:
+            assert a.tau is request and a.margin == pytest.approx(r.margin, abs=1e-9 * scale)
+            kinds["inside"] += 1
+            continue
+        # the same stored optimum and step as the storage's lookup and the separate kernel
+        stored = storage.nearest_optimum(request, base_set=base_set)
+        assert stored is not None
+        alone = fast.project(A.copy(), b.copy(), g, request, stored)
+        assert np.abs(a.tau - alone.tau).max() <= 1e-9 * scale
+        assert np.abs(a.coarse - alone.coarse).max() <= 1e-9 * scale
+        assert (a.exact, a.iterations) == (alone.exact, alone.iterations)
+        assert np.max(A @ a.tau - b) <= 1e-9
+        if a.exact:
+            assert np.abs(a.tau - r.tau).max() <= 1e-8 * scale
+        else:  # cut short: no nearer than the exact answer
+            assert np.linalg.norm(a.tau - request) >= np.linalg.norm(r.tau - request) - 1e-9
+        kinds["exact" if a.exact else "inexact"] += 1
+    assert kinds["inside"] >= 10 and kinds["exact"] >= 50
+
+
+@needs_kernels
+def test_euclidean_tick_without_optima_or_with_g_outside(
+    robot: Robot, base_set: AllowableBaseWrenchSet
+) -> None:
+    """No stored optimum: the step starts from the most violated row. g(q) outside: None."""
+    t = robot.arm_terms(robot.pose())
+    g = t.gravity_torques
+    storage = TorqueStorage()
+    storage.put(StoredModel(0.0, robot.pose(), None, base_set, None))
+    entry = storage.latest()
+    assert entry is not None
+    rows = TorqueRows(base_set, robot.torque_limits, backend="compiled")
+    ref_rows = TorqueRows(base_set, robot.torque_limits, backend="numpy")
+    fast, ref = EuclideanAdjuster(backend="compiled"), EuclideanAdjuster(backend="numpy")
+    request = g + 400.0
+    a = fast.adjust(rows, t, request, 0.8, entry, storage)
+    r = ref.adjust(ref_rows, t, request, 0.8, entry, storage)
+    assert a is not None and r is not None and a.adjusted and r.adjusted and r.exact
+    A, b = ref_rows.update(t.ee_point, t.com, t.ee_jacobian, g, 0.8)
+    alone = fast.project(A.copy(), b.copy(), g, request, None)
+    assert np.abs(a.tau - alone.tau).max() <= 1e-9 * (1.0 + np.abs(r.tau).max())
+    assert np.max(A @ a.tau - b) <= 1e-9
+    if a.exact:
+        assert np.abs(a.tau - r.tau).max() <= 1e-8 * (1.0 + np.abs(r.tau).max())
+    else:  # a far request can need more rows than max_iterations: no nearer than exact
+        assert np.linalg.norm(a.tau - request) >= np.linalg.norm(r.tau - request) - 1e-9
+    # g(q) beyond an actuator limit: outside the model, nothing adjusted
+    limits = np.abs(g) * 0.5 + 1e-3
+    low = TorqueRows(base_set, limits, backend="compiled")
+    low_ref = TorqueRows(base_set, limits, backend="numpy")
+    assert fast.adjust(low, t, request, 0.8, entry, storage) is None
+    assert ref.adjust(low_ref, t, request, 0.8, entry, storage) is None
+    assert low.g_margin > 0.0 and low.g_margin == pytest.approx(low_ref.g_margin, abs=1e-9)
 
 
 @needs_kernels

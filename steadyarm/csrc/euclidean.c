@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "ray.h"
+#include "spatial.h"
 
 #define ROW(R, i) ((R)->A + (i) * (R)->n)
 
@@ -336,4 +337,144 @@ void sa_euclidean_adjust(const sa_rows *R, const double *g, const double *r,
         }
     }
     res->margin = margin;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+
+/* Row i of H S N (H^T read column by column: H0..H5) and what the rows need of it: its squared
+ * length, its values at g and along d = r - g, and its slack at g (the weight's share H_i w_g
+ * taken in). The sums keep sa_torque_rows' order. */
+#define SA_BASE_ROW(i)                                                                        \
+    const double x0 = H0[i], x1 = H1[i], x2 = H2[i], x3 = H3[i], x4 = H4[i], x5 = H5[i];      \
+    const double c0 = SA_COL(0), c1 = SA_COL(1), c2 = SA_COL(2), c3 = SA_COL(3),              \
+                 c4 = SA_COL(4), c5 = SA_COL(5);                                              \
+    const double nn = 0.0 + c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3 + c4 * c4 + c5 * c5;       \
+    const double ag = 0.0 + c0 * G[0] + c1 * G[1] + c2 * G[2] + c3 * G[3] + c4 * G[4] +      \
+                      c5 * G[5];                                                              \
+    const double ad = c0 * D[0] + c1 * D[1] + c2 * D[2] + c3 * D[3] + c4 * D[4] + c5 * D[5]; \
+    const double pg = x0 * W[0] + x1 * W[1] + x2 * W[2] + x3 * W[3] + x4 * W[4] + x5 * W[5];  \
+    const double slack = fraction * (hoff[i] + sign[i] * pg)
+#define SA_COL(j)                                                                             \
+    (x0 * S[j] + x1 * S[6 + j] + x2 * S[12 + j] + x3 * S[18 + j] + x4 * S[24 + j] +            \
+     x5 * S[30 + j])
+
+/* The base rows at this pose, one independent iteration per row (built for AVX2 and for any
+ * x86-64, like the task limit's pass): row i of H S N divided by its length into the columns
+ * C0..C5, its offset into b, (A g - b)_i and (A r - b)_i, and the length into len. A row
+ * shorter than 1e-12 (divided by 1 instead: a zero row stays zero) is left to tiny_row: the
+ * test would be a branch here, and the loop would not vectorise. */
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("arch=haswell", "default")))
+#endif
+static void unit_rows(const double *Ht, const double *hoff, const double *sign, ptrdiff_t m,
+                      const double *SN, const double *wg, const double *g, const double *d,
+                      double fraction, double *restrict C0, double *restrict C1,
+                      double *restrict C2, double *restrict C3, double *restrict C4,
+                      double *restrict C5, double *restrict b, double *restrict at_g,
+                      double *restrict at_r, double *restrict len)
+{
+    const double *restrict H0 = Ht, *restrict H1 = Ht + m, *restrict H2 = Ht + 2 * m,
+                           *restrict H3 = Ht + 3 * m, *restrict H4 = Ht + 4 * m,
+                           *restrict H5 = Ht + 5 * m;
+    double S[36], G[6], D[6], W[6]; /* locals: the loop keeps them in registers */
+    memcpy(S, SN, sizeof S);
+    memcpy(G, g, sizeof G);
+    memcpy(D, d, sizeof D);
+    memcpy(W, wg, sizeof W);
+    for (ptrdiff_t i = 0; i < m; i++) {
+        SA_BASE_ROW(i);
+        const double norm = sqrt(nn);
+        const double inv = 1.0 / norm;
+        C0[i] = c0 * inv;
+        C1[i] = c1 * inv;
+        C2[i] = c2 * inv;
+        C3[i] = c3 * inv;
+        C4[i] = c4 * inv;
+        C5[i] = c5 * inv;
+        b[i] = (ag + slack) * inv; /* the slack is measured about g: b = A g + slack */
+        at_g[i] = -slack * inv;
+        at_r[i] = (ad - slack) * inv; /* A r - b = A (r - g) - slack */
+        len[i] = norm;
+    }
+}
+
+/* Row i as unit_rows forms it, for a row shorter than 1e-12: not divided (inv = 1). */
+static void tiny_row(const double *Ht, const double *hoff, const double *sign, ptrdiff_t m,
+                     const double *S, const double *W, const double *G, const double *D,
+                     double fraction, ptrdiff_t i, double *cols, double *b, double *at_g,
+                     double *at_r)
+{
+    const double *H0 = Ht, *H1 = Ht + m, *H2 = Ht + 2 * m, *H3 = Ht + 3 * m, *H4 = Ht + 4 * m,
+                 *H5 = Ht + 5 * m;
+    SA_BASE_ROW(i);
+    (void)nn;
+    const double c[6] = {c0, c1, c2, c3, c4, c5};
+    for (int j = 0; j < 6; j++) {
+        cols[j * m + i] = c[j];
+    }
+    b[i] = ag + slack;
+    at_g[i] = -slack;
+    at_r[i] = ad - slack;
+}
+#undef SA_COL
+#undef SA_BASE_ROW
+
+int sa_euclidean_rows(const sa_pose *pose, const sa_base_rows *rows, const double *r,
+                      ptrdiff_t mt, double *A, double *b, sa_mat N, double *scratch,
+                      sa_euclidean_rows_result *out)
+{
+    sa_pose_map map;
+    if (!sa_pose_map_at(pose, &map)) {
+        return 0;
+    }
+    const ptrdiff_t m = rows->H.n1;
+    double g[6], d[6];
+    for (int j = 0; j < 6; j++) {
+        g[j] = SA_AT(pose->g, j);
+        d[j] = r[j] - g[j];
+    }
+    double *cols = scratch, *at_g = scratch + 6 * m, *at_r = scratch + 7 * m,
+           *len = scratch + 8 * m;
+    const double *Ht = rows->H.p, *hoff = rows->h.p, *sign = rows->sign.p;
+    /* the columns as six pointers: offsets of one pointer would defeat the alias analysis */
+    unit_rows(Ht, hoff, sign, m, map.SN, map.wg, g, d, rows->fraction, cols, cols + m,
+              cols + 2 * m, cols + 3 * m, cols + 4 * m, cols + 5 * m, b, at_g, at_r, len);
+    double gm = -INFINITY, rm = -INFINITY;
+    ptrdiff_t worst = 0;
+    for (ptrdiff_t i = 0; i < m; i++) { /* into A's rows, and the largest values */
+        if (len[i] < 1e-12) {
+            tiny_row(Ht, hoff, sign, m, map.SN, map.wg, g, d, rows->fraction, i, cols, b, at_g,
+                     at_r);
+        }
+        for (int j = 0; j < 6; j++) {
+            A[i * 6 + j] = cols[j * m + i];
+        }
+        gm = at_g[i] > gm ? at_g[i] : gm;
+        if (at_r[i] > rm) {
+            rm = at_r[i];
+            worst = i;
+        }
+    }
+    for (ptrdiff_t i = m; i < mt; i++) { /* the actuator rows, as given */
+        const double *a = A + i * 6;
+        double vg = -b[i], vr = -b[i];
+        for (int j = 0; j < 6; j++) {
+            vg += a[j] * g[j];
+            vr += a[j] * r[j];
+        }
+        gm = vg > gm ? vg : gm;
+        if (vr > rm) {
+            rm = vr;
+            worst = i;
+        }
+    }
+    double e[3]; /* N itself: undo S on the moment rows */
+    for (int q = 0; q < 3; q++) {
+        e[q] = SA_AT(pose->ee, q) - SA_AT(pose->ref, q);
+    }
+    for (int j = 0; j < 6; j++) {
+        sa_unshift_wrench(e, map.SN + j, 6, N.p + j * N.s1, N.s0);
+    }
+    *out = (sa_euclidean_rows_result){.g_margin = gm, .r_margin = rm, .worst = worst};
+    return 1;
 }

@@ -5,13 +5,15 @@
  * Every iterate keeps its multipliers >= 0, each step adds the most violated row or drops the
  * row whose multiplier reaches zero first (so a full face, a vertex or a row dependent on the
  * face are ordinary steps), and it is exact when no row is violated. If it has not converged
- * within max_iterations (rows added, each one pass over the rows), the nearer to r of two points pulled into the model along the ray
- * from g (the last iterate and the coarse point) is returned, certified, flagged not exact.
- * Serves EuclideanAdjuster.project.
+ * within max_iterations (rows added, each one pass over the rows), the nearer to r of two points
+ * pulled into the model along the ray from g (the last iterate and the coarse point) is
+ * returned, certified, flagged not exact. Serves EuclideanAdjuster.project, and with the rows
+ * formed in the same call (sa_euclidean_limit) EuclideanAdjuster.adjust.
  */
 #ifndef STEADYARM_EUCLIDEAN_H
 #define STEADYARM_EUCLIDEAN_H
 
+#include "torque_rows.h"
 #include "view.h"
 
 #define SA_ADJ_TOL 1e-9 /* the adjuster's feasibility and multiplier tolerance */
@@ -43,5 +45,23 @@ void sa_euclidean_adjust(const sa_rows *R, const double *g, const double *r,
                          const ptrdiff_t *start, int k, ptrdiff_t worst,
                          ptrdiff_t max_iterations, double *x, double *coarse,
                          sa_euclidean_result *res);
+
+/* The Euclidean tick's rows on six joints, for EuclideanAdjuster.adjust: the model's rows at
+ * this pose as sa_torque_rows forms them, from H^T in one vectorised pass that also gives each
+ * row's value at g and at the request r (then sa_euclidean_adjust runs on them when g is inside
+ * and r is not). */
+typedef struct {
+    double g_margin; /* max(A g - b): > 0, g outside the model */
+    double r_margin; /* max(A r - b), at row `worst`: > 0, r outside */
+    ptrdiff_t worst;
+} sa_euclidean_rows_result;
+
+/* rows->H is H^T, C-contiguous (6, m), h and sign contiguous (as sa_task_limit reads them).
+ * A (mt, 6) and b (mt,) are C-contiguous, mt >= m: the base rows go to the first m, the rows
+ * past m are the actuator rows, as given; N gets the wrench map. scratch: 9 m doubles. Returns
+ * 0 (nothing written) when sa_pose_map_at does. */
+int sa_euclidean_rows(const sa_pose *pose, const sa_base_rows *rows, const double *r,
+                      ptrdiff_t mt, double *A, double *b, sa_mat N, double *scratch,
+                      sa_euclidean_rows_result *out);
 
 #endif

@@ -17,7 +17,9 @@ against the model the arm is actually in.
   ordinary step and it cannot stop on a wrong face; if it has not converged within
   ``max_iterations`` rows added, the nearer to the request of its last iterate and the coarse
   point, each pulled into the model along the ray from g: certified inside, flagged as not
-  exact); on the NumPy backend, and beyond six joints, daqp warm-started from that face.
+  exact); on the NumPy backend, and beyond six joints, daqp warm-started from that face. At
+  1 kHz (compiled, six joints) the rows, the check of the request, the choice of the nearest
+  stored optimum and the step are one kernel call (:meth:`TorqueRows.euclidean_limit`).
 - :class:`EllipsoidAdjuster` (``kind="ellipsoid"``): the inscribed ellipsoid of the current
   rows (rebuilt each tick: it depends on the pose), then the task ray or the exact projection.
 """
@@ -221,6 +223,67 @@ class EuclideanAdjuster(TorqueAdjuster):
         self.max_iterations = max_iterations
         self._eye = np.eye(6)
         self._lower = np.empty(0)
+        # this stance's stored optima, gathered once per storage snapshot (_stance_optima)
+        self._snapshot: tuple[StoredModel, ...] | None = None
+        self._stance: object = None
+        self._optima: tuple[OptimizedTorque, ...] = ()
+
+    def adjust(
+        self,
+        rows: TorqueRows,
+        terms: ArmTerms,
+        request: np.ndarray,
+        fraction: float,
+        entry: StoredModel,
+        storage: TorqueStorage,
+    ) -> Adjustment | None:
+        """Adjust ``request`` onto the model at the pose of ``terms`` (see the base class).
+
+        Compiled, six joints: one kernel call forms the rows, checks the request against them
+        and, only when it is outside, picks the nearest stored optimum and runs the active-set
+        step (:meth:`TorqueRows.euclidean_limit`): the same arithmetic as
+        :meth:`TorqueStorage.nearest_optimum`, :meth:`TorqueRows.update` and :meth:`project`.
+        Otherwise, or where J^T is singular: the base class's path, rows built and projected
+        apart.
+        """
+        if self._kernel is not None:
+            n = request.shape[0]
+            tau, coarse = np.empty(n), np.empty(n)
+            out = rows.euclidean_limit(
+                terms.ee_point, terms.com, terms.ee_jacobian, terms.gravity_torques, request,
+                fraction, self._stance_optima(storage, entry), self.max_iterations, tau, coarse,
+            )  # fmt: skip
+            if out is not None:
+                g_margin, adjusted, exact, iterations, margin = out
+                if g_margin > 0.0:
+                    return None
+                if not adjusted:
+                    return Adjustment(request, request, False, True, 0, margin)
+                return Adjustment(tau, coarse, True, exact, iterations, margin)
+        return super().adjust(rows, terms, request, fraction, entry, storage)
+
+    def _stance_optima(
+        self, storage: TorqueStorage, entry: StoredModel
+    ) -> tuple[OptimizedTorque, ...]:
+        """The stored optima of ``entry``'s stance, newest first.
+
+        The ones :meth:`TorqueStorage.nearest_optimum` chooses from with ``base_set`` (not
+        inside, same contact set), gathered once per storage snapshot (a new one comes with
+        each base tick) and stance, not every tick: the compiled step picks the nearest of them
+        itself, and only when the request is outside.
+        """
+        entries = storage.snapshot()
+        stance = entry.base_set.contact_set
+        if entries is not self._snapshot or stance is not self._stance:
+            self._snapshot, self._stance = entries, stance
+            self._optima = tuple(
+                e.optimized
+                for e in entries
+                if e.optimized is not None
+                and not e.optimized.inside
+                and e.base_set.contact_set is stance
+            )
+        return self._optima
 
     def _without_rows(
         self,

@@ -9,12 +9,15 @@ same rows (:func:`~steadyarm.stabilizer.torque_modeler.joint_torque_rows`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from steadyarm import kernels
 from steadyarm.sets.ray import ratio_test
 from steadyarm.spatial import GRAVITY, gravity_wrench, skew
 from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet
+from steadyarm.stabilizer.torque_optimizer import OptimizedTorque
 
 PINV_RCOND = 1e-6
 """Singular values of J below this fraction of the largest are treated as zero."""
@@ -136,6 +139,46 @@ class TorqueRows:
         self.b[:m] = (A_base @ g + fraction * (self._h + self._sign * P[:, n])) * inv
         self.g_margin = float(np.max(self.A @ g - self.b))
         return self.A, self.b
+
+    def euclidean_limit(
+        self,
+        ee_point: np.ndarray,
+        com: np.ndarray,
+        J: np.ndarray,
+        g: np.ndarray,
+        request: np.ndarray,
+        fraction: float,
+        optima: Sequence[OptimizedTorque],
+        max_iterations: int,
+        tau: np.ndarray,
+        coarse: np.ndarray,
+    ) -> tuple[float, bool, bool, int, float] | None:
+        """:meth:`update`, then the Euclidean adjustment on its rows, in one compiled call.
+
+        The Euclidean tick's arithmetic where the kernels are built (six joints): the rows
+        are formed and the request checked against them in one pass; then, when g(q) is
+        inside and the request is not, the optimum of ``optima`` (this stance's stored optima,
+        newest first) nearest to the request is picked as
+        :meth:`~steadyarm.stabilizer.storage.TorqueStorage.nearest_optimum` picks it, and the
+        compiled step of :meth:`~steadyarm.limiter.torque_adjuster.EuclideanAdjuster.project`
+        runs on the rows from its active rows. ``A``, ``b``, ``N`` and :attr:`g_margin` are left
+        as :meth:`update` leaves them; ``tau`` and ``coarse`` (n,) are written (the request
+        itself when it is inside).
+
+        Returns:
+            ``(g_margin, adjusted, exact, iterations, margin)`` (``margin``: max(A tau - b)
+            [N m]; nothing adjusted when ``g_margin`` > 0), or None where there is no kernel or
+            J^T is singular or ill-conditioned (then nothing is written: use :meth:`update`).
+        """
+        if self._kernel is None:
+            return None
+        out = self._kernel.euclidean_limit(
+            *self._pose(self._Ht, J, ee_point, com, g), fraction, request, optima,
+            max_iterations, self.A, self.b, self.N, tau, coarse,
+        )  # fmt: skip
+        if out is not None:
+            self.g_margin = out[0]
+        return out
 
     def task_limit(
         self,
