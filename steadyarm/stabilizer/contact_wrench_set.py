@@ -3,7 +3,8 @@ r"""Contact wrench set of a stance, in H-representation.
 :meth:`ContactWrenchSet.from_contacts` takes general contacts (points, spheres and rectangular
 soles, each on its own ground plane with its own friction and minimum normal force; see
 :mod:`steadyarm.stabilizer.contact_surfaces`) and any number of them: exact for up to 4 loaded
-contacts (coplanar point feet by :mod:`steadyarm.stabilizer.coplanar_points`, others by the
+contacts (coplanar point feet by :mod:`steadyarm.stabilizer.coplanar_points`, two soles or other
+pairs on one ground normal by :mod:`steadyarm.stabilizer.shared_normal_pair`, others by the
 checked hulls of :mod:`steadyarm.stabilizer.wrench_polyhedron`), beyond that an inner set
 certified within ``CERTIFIED_ACCURACY`` unless exact is asked for. :meth:`ContactWrenchSet.build`
 keeps today's signature for point feet on flat ground and goes through it.
@@ -40,7 +41,7 @@ import numpy as np
 
 from steadyarm.errors import ConfigError, InfeasibleBaseError
 from steadyarm.spatial import point_force_wrench
-from steadyarm.stabilizer import coplanar_points
+from steadyarm.stabilizer import coplanar_points, shared_normal_pair
 from steadyarm.stabilizer.contact_surfaces import ContactSurface, PointContact
 from steadyarm.stabilizer.wrench_polyhedron import (
     MAX_DUAL_CONTACTS,
@@ -255,9 +256,10 @@ class ContactWrenchSet:
 
         with :math:`G_i` contact :math:`i`'s generators and :math:`f_i` its minimum normal
         force. Up to 4 point contacts on one plane, each with :math:`f_i > 0`, get their exact
-        facets by direct enumeration (:mod:`steadyarm.stabilizer.coplanar_points`); any other
-        stance by a checked hull (:mod:`steadyarm.stabilizer.wrench_polyhedron`). ``"reserved"``
-        instead keeps
+        facets by direct enumeration (:mod:`steadyarm.stabilizer.coplanar_points`); two loaded
+        contacts on one ground normal (two soles) by one lifted 6-D hull
+        (:mod:`steadyarm.stabilizer.shared_normal_pair`); any other stance by a checked hull
+        (:mod:`steadyarm.stabilizer.wrench_polyhedron`). ``"reserved"`` instead keeps
         :math:`f_i` along the normal at the contact's centre, with no friction:
         :math:`\sum_i f_i [n_i; c_i \times n_i] + \mathrm{cone}(G)`.
 
@@ -311,11 +313,10 @@ class ContactWrenchSet:
             )
             result = PolyhedronFacets(H, H @ preload, True, 0.0, 0, 0)
         else:
-            direct = coplanar_points.facets(list(contacts), int(sides)) if np.all(f > 0) else None
-            if direct is not None and len(direct):
-                result = PolyhedronFacets(direct, support(direct, groups, f), True, 0.0, 0, 0)
-            else:
-                result = polyhedron_facets(groups, f, rel_tolerance=accuracy)
+            structured = _exact_structured(contacts, groups, f, int(sides))
+            if structured is None:
+                structured = polyhedron_facets(groups, f, rel_tolerance=accuracy)
+            result = structured
         for a in (result.H, result.h, points, G):
             a.setflags(write=False)
         built = cls(
@@ -393,6 +394,33 @@ def _build_cached(
 _CACHE_SIZE = 32
 _FROM_CONTACTS_CACHE: OrderedDict[tuple[object, ...], ContactWrenchSet] = OrderedDict()
 """The last stances built by :meth:`ContactWrenchSet.from_contacts` (sets are immutable)."""
+
+
+def _exact_structured(
+    contacts: tuple[ContactSurface, ...], groups: list[np.ndarray], f: np.ndarray, sides: int
+) -> PolyhedronFacets | None:
+    """The exact facets by a construction that uses the stance's structure, if one applies.
+
+    Up to 4 point contacts on one plane: the direct enumeration of
+    :mod:`steadyarm.stabilizer.coplanar_points` (no hull); two contacts on one ground normal
+    (two soles on flat ground, or on one slope, or one sole higher): the lifted 6-D hull of
+    :mod:`steadyarm.stabilizer.shared_normal_pair`. None: neither applies (or its hull failed),
+    and the general hulls of :mod:`steadyarm.stabilizer.wrench_polyhedron` take over.
+    """
+    from scipy.spatial import QhullError
+
+    if np.all(f > 0):
+        direct = coplanar_points.facets(list(contacts), sides)
+        if direct is not None and len(direct):
+            return PolyhedronFacets(direct, support(direct, groups, f), True, 0.0, 0, 0)
+    if shared_normal_pair.applies(contacts):
+        try:
+            H = shared_normal_pair.facets(groups, contacts[0].normal)
+        except QhullError:
+            return None
+        if len(H):
+            return PolyhedronFacets(H, support(H, groups, f), True, 0.0, 0, 1)
+    return None
 
 
 def _check_span(contacts: tuple[ContactSurface, ...], groups: list[np.ndarray]) -> None:

@@ -132,8 +132,101 @@ def _hull_normals(X: np.ndarray, c: np.ndarray, options: str | None = None) -> n
     spread = float(np.ptp(Y, axis=0).max())
     if np.max(Y @ eq[:, :-1].T + eq[:, -1]) > 1e-9 * max(1.0, spread):
         raise QhullError("the hull leaves an input point outside a facet")
+    if not _closed(np.asarray(hull.simplices), len(Y)):
+        raise QhullError("the triangulated hull is not closed: a facet is missing")
     nu = eq[:, :-1] @ basis.T + eq[:, -1:] * c
     return np.asarray(nu)
+
+
+def _closed(simplices: np.ndarray, n_points: int) -> bool:
+    """Whether every ridge of the triangulated hull lies in an even number of its simplices.
+
+    A hull boundary is closed: each ridge is in two simplices (four where Qhull's triangulation
+    of a degenerate facet leaves a ridge with four neighbours). A facet that Qhull dropped leaves
+    its boundary ridges in one simplex each, an odd count (the input check alone cannot see a
+    missing facet).
+    """
+    m, d = simplices.shape
+    if m == 0:
+        return False
+    idx = np.sort(simplices, axis=1)
+    drop = ~np.eye(d, dtype=bool)  # row r: every vertex but the r-th
+    ridges = np.stack([idx[:, drop[r]] for r in range(d)], axis=1).reshape(-1, d - 1)
+    bits = max(1, int(n_points).bit_length())
+    if bits * (d - 1) <= 62:
+        codes = np.zeros(len(ridges), dtype=np.int64)
+        for col in range(d - 1):
+            codes = (codes << bits) | ridges[:, col].astype(np.int64)
+        _, counts = np.unique(codes, return_counts=True)
+    else:
+        _, counts = np.unique(ridges, axis=0, return_counts=True)
+    return bool(np.all(counts % 2 == 0))
+
+
+def hull_normals_checked(X: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """:func:`_hull_normals` of ``cone(X)`` without pre-merging first, then scipy's options.
+
+    Qhull without pre-merging is fastest but stops on some degenerate inputs; both answers pass
+    the same checks (input inside, hull closed).
+
+    Raises:
+        scipy.spatial.QhullError: Both runs failed.
+    """
+    from scipy.spatial import QhullError
+
+    try:
+        return _hull_normals(X, c, "Q0")
+    except QhullError:
+        return _hull_normals(X, c, None)
+
+
+def unique_rows(A: np.ndarray) -> np.ndarray:
+    """Rows of ``A`` without repeats (compared after rounding to 1e-9), in first-seen order."""
+    return _unique_rows(A)
+
+
+def face_rank_filter(
+    H: np.ndarray, groups: list[np.ndarray], scales: np.ndarray, rel_tol: float = 1e-9
+) -> np.ndarray:
+    r"""The rows of ``H`` (polar-cone directions) whose face of the set has rank 5: its facets.
+
+    The face of :math:`\sum_i f_i \mathrm{conv}(G_i) + \mathrm{cone}(\bigcup G_i)` in
+    direction :math:`a` is spanned by, for each contact, the differences between its maximising
+    generators (when :math:`f_i > 0`) and, where that maximum is 0, those generators
+    themselves (the cone's face). Rank 5 (one zero Gram eigenvalue: :math:`a` itself) makes it a
+    facet; lower ranks are redundant support planes.
+
+    Args:
+        H: Candidate directions, unit rows, shape (m, 6), each with :math:`a^\top g \le 0`.
+        groups: Each contact's generators, shape (k_i, 6).
+        scales: Minimum normal force of each contact, shape (n,) [N] (only whether > 0 matters).
+        rel_tol: Tolerance on values and eigenvalues, relative to the generators' size [-].
+    """
+    m = len(H)
+    if m == 0:
+        return H
+    scale = max(1.0, max(float(np.abs(g).max()) for g in groups))
+    gram = np.zeros((m, DIM, DIM))
+    for G, f in zip(groups, scales, strict=True):
+        vals = H @ G.T  # (m, k)
+        top = vals.max(axis=1, keepdims=True)
+        mask = vals >= top - rel_tol * scale
+        tight = (top >= -rel_tol * scale) & mask
+        GG = (G[:, :, None] * G[:, None, :]).reshape(len(G), DIM * DIM)  # g g^T per generator
+        weight = tight.astype(float)  # the cone's face: tight generators
+        if f > 0.0:
+            # sum over the maximisers of (g - b)(g - b)^T, b the first maximiser, expanded:
+            # sum g g^T - S b^T - b S^T + count b b^T with S the maximisers' sum
+            w = mask.astype(float)
+            weight = weight + w
+            best = G[np.argmax(vals, axis=1)]  # (m, 6)
+            S = w @ G  # (m, 6)
+            cross = S[:, :, None] * best[:, None, :]
+            gram -= cross + cross.transpose(0, 2, 1)
+            gram += w.sum(axis=1)[:, None, None] * (best[:, :, None] * best[:, None, :])
+        gram += (weight @ GG).reshape(m, DIM, DIM)
+    eig = np.linalg.eigvalsh(gram)  # ascending
+    return np.asarray(H[eig[:, 1] > rel_tol * np.maximum(eig[:, -1], 1e-300)])
 
 
 def _hull_any(X: np.ndarray, c: np.ndarray) -> np.ndarray:
