@@ -12,6 +12,7 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -34,6 +35,7 @@ STANCE_OPTIONS = (
     "leg_joint_stiffness",
     "leg_stiffness",
     "load_sharing",
+    "ground",
 )
 """The stance options of ``model`` and ``serve-base``: fields of
 :class:`~steadyarm.params.StanceParams`, each ``--field-name`` on the command line."""
@@ -113,6 +115,14 @@ def _stance_options(m: argparse.ArgumentParser) -> None:
         help="claim 2: largest base translation [m] and rotation [rad] (needs a stiffness)",
     )
     m.add_argument(
+        "--ground",
+        type=_ground,
+        metavar="JSON",
+        help="the ground under the feet: a JSON object for every foot or a list of one per foot, "
+        "keys height [m], normal [x, y, z] or slope_deg/azimuth_deg, friction, in_contact "
+        '(e.g. \'{"slope_deg": 15, "azimuth_deg": 180}\'); default flat ground',
+    )
+    m.add_argument(
         "--leg-joint-stiffness",
         type=_joint_stiffness,
         metavar="K",
@@ -165,6 +175,17 @@ def _number(text: str) -> int | float:
         return float(text)
     except ValueError as e:
         raise argparse.ArgumentTypeError(f"a number, got {text!r}") from e
+
+
+def _ground(text: str) -> dict[str, Any] | list[Any]:
+    """``--ground``: a JSON object or a list of objects (checked by :class:`StanceParams`)."""
+    try:
+        value = json.loads(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"a JSON object or list, got {text!r}") from e
+    if isinstance(value, dict | list):
+        return value
+    raise argparse.ArgumentTypeError(f"a JSON object or list, got {text!r}")
 
 
 def _joint_stiffness(text: str) -> float | dict[str, float] | str:

@@ -22,12 +22,8 @@ def contact_groups(robot: Robot, state: RobotState) -> list[np.ndarray]:
         assert state.foot_rotations is not None
         R = state.foot_rotations[i]
         length, width = foot.sole
-        groups.append(
-            np.array(
-                [p + sx * length / 2 * R[:, 0] + sy * width / 2 * R[:, 1]
-                 for sx in (-1, 1) for sy in (-1, 1)]
-            )  # fmt: skip
-        )
+        corners = [(sx * length / 2, sy * width / 2) for sx in (-1, 1) for sy in (-1, 1)]
+        groups.append(np.array([p + x * R[:, 0] + y * R[:, 1] for x, y in corners]))
     return groups
 
 

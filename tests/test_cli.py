@@ -16,7 +16,7 @@ from steadyarm.cli import main
 from steadyarm.commands.model import DEFAULT_STANCE
 from steadyarm.controller import ArmController
 from steadyarm.errors import ConfigError
-from steadyarm.params import StanceParams
+from steadyarm.params import FootGround, StanceParams
 from steadyarm.sim.scenario import load_scenario
 
 
@@ -153,9 +153,13 @@ STANCE_CASES: dict[str, tuple[list[str], Any]] = {
     "leg_joint_stiffness": (["--leg-joint-stiffness", "500"], 500.0),
     "leg_stiffness": (["--leg-stiffness", "1e4", "1e4", "2e4"], (1e4, 1e4, 2e4)),
     "load_sharing": (["--load-sharing", "best"], "best"),
+    "ground": (
+        ["--ground", '{"slope_deg": 15, "azimuth_deg": 180}'],
+        FootGround.from_mapping({"slope_deg": 15, "azimuth_deg": 180}),
+    ),
 }
-PENDING = {"ground"}
-"""StanceParams fields whose options come with their own change (the per-foot ground)."""
+PENDING: set[str] = set()
+"""StanceParams fields whose options come with their own change."""
 
 
 def test_every_stance_field_has_a_case() -> None:

@@ -19,6 +19,13 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
     min_force_model: exact           # or reserved (StanceParams.min_force_model)
     foot_tolerance: 0.001            # foot movement that reuses the stance's set [m]
     ground_tolerance: 0.03           # how far a configured foot may be off the ground [m]
+    ground: {slope_deg: 15, azimuth_deg: 180}  # the ground (StanceParams.ground), for the model
+                                     # and for MuJoCo alike (steadyarm.sim.terrain): a tilted
+                                     # floor, or one {height: m} per foot (steps under some)
+    gait:                            # feet that lift, move and land (steadyarm.sim.gait)
+      - {foot: 2, start: 0.8, duration: 0.8, lift: 0.05, move: [0.1, 0, 0]}
+    ground: {slope_deg: 15}          # the ground under the feet (StanceParams.ground): one
+                                     # mapping for every foot or a list of one per foot
     duration: 4.0                    # simulated time [s], settling included
     settle_time: 0.5                 # arm holds its start pose first; metrics start after [s]
     seed: 0                          # randomness (sensor noise, ...), passed to the tasks
@@ -76,6 +83,7 @@ from steadyarm.params import LimiterParams, StanceParams
 from steadyarm.sim.balance_stance import BalanceGains, stance_controller
 from steadyarm.sim.faults import FAULT_KINDS as FAULT_KINDS  # the schema's fault kinds
 from steadyarm.sim.faults import Fault, parse_faults
+from steadyarm.sim.gait import GaitStep, parse_gait
 from steadyarm.sim.stance import StanceGains, stance_gains
 from steadyarm.validation import (
     check_keys,
@@ -97,6 +105,7 @@ TASK_KINDS = (
     "lift-payload",
 )
 STANCE_KEYS = (
+    "ground",
     "min_force_model",
     "foot_tolerance",
     "ground_tolerance",
@@ -104,6 +113,7 @@ STANCE_KEYS = (
     "leg_joint_stiffness",
     "leg_stiffness",
     "load_sharing",
+    "ground",
 )
 """Top-level keys read into :attr:`Scenario.stance` beside ``friction`` and ``min_normal_force``
 (each a :class:`~steadyarm.params.StanceParams` field, checked by it)."""
@@ -124,6 +134,7 @@ TOP_LEVEL_KEYS = (
     *STANCE_KEYS,
     "stance_gains",
     "stance_controller",
+    "gait",
 )
 LIMITER_KEYS = (
     "enabled",
@@ -306,6 +317,8 @@ class Scenario:
             ``stance_controller: balance`` or ``{kind: balance, frequency: ..., ...}``,
             :mod:`steadyarm.sim.balance_stance`); None (``pd``, the default): the joint PD of
             ``stance_gains``.
+        gait: Steps of the simulated legs during the task (YAML ``gait``,
+            :mod:`steadyarm.sim.gait`); empty: the feet stay.
     """
 
     name: str
@@ -323,6 +336,7 @@ class Scenario:
     source: Path | None = None
     stance_gains: StanceGains = field(default_factory=StanceGains)
     balance: BalanceGains | None = None
+    gait: tuple[GaitStep, ...] = ()
 
     @property
     def friction(self) -> float:
@@ -357,6 +371,16 @@ def fault_scenario_dir() -> Path:
 def shipped_fault_scenarios() -> list[Path]:
     """The shipped fault-injection scenario files, sorted by name."""
     return sorted(fault_scenario_dir().glob("*.yaml"))
+
+
+def terrain_scenario_dir() -> Path:
+    """Folder of the shipped terrain scenarios (``scenarios/terrain``: slope, stairs, steps)."""
+    return scenario_dir() / "terrain"
+
+
+def shipped_terrain_scenarios() -> list[Path]:
+    """The shipped terrain scenario files, sorted by name; each names its robot."""
+    return sorted(terrain_scenario_dir().glob("*.yaml"))
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -413,6 +437,7 @@ def scenario_from_dict(
         source=source,
         stance_gains=stance_gains(raw.get("stance_gains", "stiff")),
         balance=stance_controller(raw.get("stance_controller", "pd")),
+        gait=parse_gait(raw.get("gait")),
     )
 
 

@@ -11,7 +11,7 @@ import yaml
 
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.observers.contact_detector import ContactLevels
-from steadyarm.params import LimiterParams, StanceParams
+from steadyarm.params import FootGround, LimiterParams, StanceParams
 from steadyarm.sim.scenario import (
     TASK_KINDS,
     TASK_PARAMETERS,
@@ -176,9 +176,18 @@ STANCE_CASES: dict[str, tuple[dict[str, Any], Any]] = {
     "leg_joint_stiffness": ({"leg_joint_stiffness": 500}, 500.0),
     "leg_stiffness": ({"leg_stiffness": [1e4, 1e4, 2e4]}, (1e4, 1e4, 2e4)),
     "load_sharing": ({"load_sharing": "best"}, "best"),
+    "ground": (
+        {"ground": [{"height": 0.15}, {"height": 0.15}, {}, {"in_contact": False}]},
+        (
+            FootGround(height=0.15),
+            FootGround(height=0.15),
+            FootGround(),
+            FootGround(in_contact=False),
+        ),
+    ),
 }
-PENDING = {"ground"}
-"""StanceParams fields whose scenario key comes with their own change (the per-foot ground)."""
+PENDING: set[str] = set()
+"""StanceParams fields whose scenario key comes with their own change."""
 
 
 def test_every_stance_field_has_a_case() -> None:

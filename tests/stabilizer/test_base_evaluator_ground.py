@@ -116,9 +116,7 @@ def test_front_feet_on_a_step() -> None:
     _assert_matches(base, _points(expected, base.reference, np.array([0, 0, 1.0])), 4)
     # told flat ground of unknown height, the same feet are refused: not on one plane
     with pytest.raises(InfeasibleBaseError) as info:
-        BaseEvaluator(robot, friction=MU, min_normal_force=FMIN).evaluate(
-            _moved_state(state, feet)
-        )
+        BaseEvaluator(robot, friction=MU, min_normal_force=FMIN).evaluate(_moved_state(state, feet))
     assert info.value.reason == "foot_off_ground"
 
 
@@ -161,7 +159,7 @@ def test_per_foot_friction() -> None:
     base = BaseEvaluator(robot, friction=MU, min_normal_force=FMIN, ground=ground).evaluate(state)
     feet = state.foot_points.copy()
     feet[:, 2] = feet[:, 2].mean()
-    contacts = [
+    contacts: list[ContactSurface] = [
         PointContact(position=p - base.reference, friction=0.2 if r else MU, min_normal_force=FMIN)
         for p, r in zip(feet, rear, strict=True)
     ]
@@ -200,7 +198,9 @@ def test_a_robot_above_the_floor_is_refused() -> None:
     q = robot.pose()
     state = robot.evaluate(q)
     q[2] += 0.3 - float(state.foot_points[:, 2].min())
-    evaluator = BaseEvaluator(robot, friction=MU, min_normal_force=FMIN, ground=FootGround(height=0))
+    evaluator = BaseEvaluator(
+        robot, friction=MU, min_normal_force=FMIN, ground=FootGround(height=0)
+    )
     with pytest.raises(InfeasibleBaseError) as info:
         evaluator.evaluate(robot.evaluate(q))
     assert info.value.reason == "foot_off_ground"
@@ -237,7 +237,9 @@ def test_stiffness_sharing_refuses_a_stance_it_cannot_model() -> None:
         evaluator.evaluate(robot.evaluate(robot.pose()))
     assert info.value.reason == "stance_unsupported"
     with pytest.raises(ConfigError, match="leg_joint_stiffness"):
-        BaseEvaluator(robot_named("g1"), friction=MU, min_normal_force=FMIN, leg_stiffness=(1, 1, 1))
+        BaseEvaluator(
+            robot_named("g1"), friction=MU, min_normal_force=FMIN, leg_stiffness=(1, 1, 1)
+        )
 
 
 @pytest.mark.parametrize(
