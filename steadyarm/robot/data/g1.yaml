@@ -18,3 +18,10 @@ poses:
              right_shoulder_pitch_joint: -0.6, right_elbow_joint: 1.2,
              left_shoulder_roll_joint: 0.3, left_elbow_joint: 1.0}
 default_pose: reach
+# Largest |external torque estimate| of the momentum observer in free motion (fast-swing,
+# 1.25-2 Hz, 0.12-0.22 m, limiter on, on its soles, measured 2026-12-16) [N m]; no derived
+# contact level is near 3 times it (levels 0.64 and 0.13 N m).
+observer_noise: {right_shoulder_pitch_joint: 0.07, right_shoulder_roll_joint: 0.035,
+                 right_shoulder_yaw_joint: 0.006, right_elbow_joint: 0.03,
+                 right_wrist_roll_joint: 0.003, right_wrist_pitch_joint: 0.007,
+                 right_wrist_yaw_joint: 0.001}
