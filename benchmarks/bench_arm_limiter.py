@@ -220,9 +220,18 @@ def main() -> None:
     name = f"fixed job: {reps} x 6x6 solve (machine tail)"
     print(f"{name:44s}{med:10.1f}{p99:10.1f}{np.median(fixed) / baseline:17.1f}")
     task_p99 = float(np.percentile(split_times["task"], 99))
+    fixed_p99 = float(np.percentile(fixed, 99))
     print(
-        f"arm_tick (task) p99 / fixed job p99: {task_p99 / np.percentile(fixed, 99):.2f} "
+        f"arm_tick (task) p99 / fixed job p99: {task_p99 / fixed_p99:.2f} "
         "(1.0: arm_tick's tail is the machine's)"
+    )
+    eu = split_times["euclidean"]
+    eu_p99 = float(np.percentile(eu, 99))
+    print(
+        "arm_tick (euclidean), base ticks elsewhere, against the task tick and the fixed job: "
+        f"median {np.median(eu) / np.median(split_times['task']):.2f}x / "
+        f"{np.median(eu) / np.median(fixed):.2f}x, "
+        f"p99 {eu_p99 / task_p99:.2f}x / {eu_p99 / fixed_p99:.2f}x"
     )
 
     # the adjuster alone against exact solvers on the same rows and requests
@@ -279,6 +288,20 @@ def main() -> None:
         f"max {errs_a.max():.2e}; "
         f"certified exact on {flags.mean() * 100:.1f}% of ticks (max error there "
         f"{errs_a[flags].max() if flags.any() else float('nan'):.1e}); outputs outside: {outside}"
+    )
+    # what the Euclidean arm_tick itself sent (the interleaved run), against the exact answer
+    tick_errs, tick_outside = [], 0
+    for (A, b, _g, request, tau, _stored), P in zip(cases, P_cache, strict=True):
+        if np.max(A @ request - b) <= 0.0:
+            continue  # inside: the request is its own projection
+        ex = P.project(request).point
+        tick_outside += np.max(A @ tau - b) > 1e-9
+        tick_errs.append(float(np.linalg.norm(tau - ex)) / float(np.linalg.norm(request - ex)))
+    te = np.array(tick_errs)
+    print(
+        f"arm_tick (euclidean) output vs exact on its {len(te)} requests outside, relative to "
+        f"the correction: median {np.median(te):.2e}, p99 {np.percentile(te, 99):.2e}, "
+        f"max {te.max():.2e}, over 5 %: {int((te > 0.05).sum())}; outside: {tick_outside}"
     )
     for projection, (ctrl, *_rest) in results.items():
         print(
