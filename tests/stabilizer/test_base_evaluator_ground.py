@@ -81,14 +81,24 @@ def test_flat_ground_given_equals_the_default() -> None:
     assert np.array_equal(default.A, given.A) and np.array_equal(default.b, given.b)
 
 
-def test_a_foot_in_swing_is_no_support() -> None:
-    """A lifted foot given in_contact false: three feet, the LP's three-foot limits."""
-    robot = robot_named("spot-arm")
-    q = robot.pose()
-    idx = robot.model.joints[robot.model.getJointId("hl_kn")].idx_q
-    q[idx] -= 0.25  # a hind foot lifts (the arm keeps the centre of gravity forward)
-    state = robot.evaluate(q)
-    lifted = int(np.argmax(state.foot_points[:, 2]))
+QUADRUPEDS = ["spot-arm", "b1-z1", "anymal-kinova"]
+
+
+@pytest.mark.parametrize("name", QUADRUPEDS)
+def test_a_foot_in_swing_is_no_support(name: str) -> None:
+    """A foot given in_contact false: three feet, the LP's three-foot limits.
+
+    The foot whose triangle of the other three keeps the centre of gravity farthest inside.
+    """
+    from steadyarm.stabilizer.base_evaluator import point_in_polygon, support_polygon
+
+    robot = robot_named(name)
+    state = robot.evaluate(robot.pose())
+    margins = [
+        point_in_polygon(state.com[:2], support_polygon(np.delete(state.foot_points, i, 0)[:, :2]))
+        for i in range(4)
+    ]
+    lifted = int(np.argmax(margins))
     ground = [FootGround(in_contact=i != lifted) for i in range(4)]
     base = BaseEvaluator(robot, friction=MU, min_normal_force=FMIN, ground=ground).evaluate(state)
     feet = np.delete(state.foot_points, lifted, axis=0)
@@ -97,33 +107,46 @@ def test_a_foot_in_swing_is_no_support() -> None:
     _assert_matches(base, _points(feet, base.reference, np.array([0, 0, 1.0])), 8)
 
 
-def test_front_feet_on_a_step() -> None:
-    """Front feet 15 cm higher, each on its own ground height: modelled as they stand."""
+def test_a_lifted_foot_in_swing_builds() -> None:
+    """spot-arm's hind foot lifted 6 cm and given in_contact false: modelled on three feet."""
     robot = robot_named("spot-arm")
+    q = robot.pose()
+    q[robot.model.joints[robot.model.getJointId("hl_kn")].idx_q] -= 0.25
+    state = robot.evaluate(q)
+    lifted = int(np.argmax(state.foot_points[:, 2]))
+    assert state.foot_points[lifted, 2] - state.foot_points[:, 2].min() > 0.05
+    ground = [FootGround(in_contact=i != lifted) for i in range(4)]
+    base = BaseEvaluator(robot, friction=MU, min_normal_force=FMIN, ground=ground).evaluate(state)
+    assert len(base.foot_points) == 3
+
+
+@pytest.mark.parametrize("name", QUADRUPEDS)
+def test_front_feet_on_a_step(name: str) -> None:
+    """Front feet 15 cm higher, each on its own ground height: modelled as they stand."""
+    robot = robot_named(name)
     state = robot.evaluate(robot.pose())
     feet = state.foot_points.copy()
     front = feet[:, 0] > feet[:, 0].mean()
     feet[front, 2] += 0.15
     base_z = float(state.foot_points[:, 2].min())
     ground = [FootGround(height=base_z + (0.15 if f else 0.0)) for f in front]
-    evaluator = BaseEvaluator(
-        robot, friction=MU, min_normal_force=FMIN, friction_sides=4, ground=ground
-    )
+    evaluator = BaseEvaluator(robot, friction=MU, min_normal_force=FMIN, ground=ground)
     base = evaluator.evaluate(_moved_state(state, feet))
     expected = feet.copy()
     expected[:, 2] = base_z + 0.15 * front
     assert np.allclose(np.sort(base.foot_points, axis=0), np.sort(expected, axis=0), atol=1e-9)
-    _assert_matches(base, _points(expected, base.reference, np.array([0, 0, 1.0])), 4)
+    _assert_matches(base, _points(expected, base.reference, np.array([0, 0, 1.0])), 8)
     # told flat ground of unknown height, the same feet are refused: not on one plane
     with pytest.raises(InfeasibleBaseError) as info:
         BaseEvaluator(robot, friction=MU, min_normal_force=FMIN).evaluate(_moved_state(state, feet))
     assert info.value.reason == "foot_off_ground"
 
 
+@pytest.mark.parametrize("name", QUADRUPEDS)
 @pytest.mark.parametrize("slope_deg", [10.0, 20.0])
-def test_standing_on_a_slope_facing_up(slope_deg: float) -> None:
+def test_standing_on_a_slope_facing_up(slope_deg: float, name: str) -> None:
     """All feet on one inclined plane: pyramids about its normal; the LP agrees."""
-    robot = robot_named("spot-arm")
+    robot = robot_named(name)
     state = robot.evaluate(robot.pose())
     a = math.radians(slope_deg)
     feet = state.foot_points.copy()
@@ -150,9 +173,10 @@ def _ray(base: AllowableBaseWrenchSet, d: np.ndarray) -> float:
     return float(np.min(base.b[Ad > 1e-12] / Ad[Ad > 1e-12]))
 
 
-def test_per_foot_friction() -> None:
+@pytest.mark.parametrize("name", QUADRUPEDS)
+def test_per_foot_friction(name: str) -> None:
     """One pair of feet on slippery ground (mu 0.2): the LP with the same frictions agrees."""
-    robot = robot_named("spot-arm")
+    robot = robot_named(name)
     state = robot.evaluate(robot.pose())
     rear = state.foot_points[:, 0] < state.foot_points[:, 0].mean()
     ground = [FootGround(friction=0.2 if r else None) for r in rear]
