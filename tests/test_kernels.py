@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 
 import numpy as np
@@ -362,6 +363,18 @@ def test_euclidean_tick_without_optima_or_with_g_outside(
         assert np.abs(a.tau - r.tau).max() <= 1e-8 * (1.0 + np.abs(r.tau).max())
     else:  # a far request can need more rows than max_iterations: no nearer than exact
         assert np.linalg.norm(a.tau - request) >= np.linalg.norm(r.tau - request) - 1e-9
+    # a zero row (it constrains nothing) stays zero, as the reference leaves it
+    H, h = base_set.rows.copy(), base_set.row_offsets.copy()
+    H[3], h[3] = 0.0, 1.0
+    zero = dataclasses.replace(base_set, rows=H, row_offsets=h)
+    z_fast = TorqueRows(zero, robot.torque_limits, backend="compiled")
+    z_ref = TorqueRows(zero, robot.torque_limits, backend="numpy")
+    a = fast.adjust(z_fast, t, request, 0.8, entry, storage)
+    r = ref.adjust(z_ref, t, request, 0.8, entry, storage)
+    assert a is not None and r is not None
+    A, b = z_ref.update(t.ee_point, t.com, t.ee_jacobian, g, 0.8)
+    assert not A[3].any() and np.abs(z_fast.A - A).max() <= 1e-12
+    assert np.abs(z_fast.b - b).max() <= 1e-10 * (1.0 + np.abs(b).max())
     # g(q) beyond an actuator limit: outside the model, nothing adjusted
     limits = np.abs(g) * 0.5 + 1e-3
     low = TorqueRows(base_set, limits, backend="compiled")
