@@ -186,7 +186,7 @@ def unique_rows(A: np.ndarray) -> np.ndarray:
 
 
 def face_rank_filter(
-    H: np.ndarray, groups: list[np.ndarray], scales: np.ndarray, rel_tol: float = 1e-9
+    H: np.ndarray, groups: list[np.ndarray], scales: np.ndarray, rel_tol: float = 1e-7
 ) -> np.ndarray:
     r"""The rows of ``H`` (polar-cone directions) whose face of the set has rank 5: its facets.
 
@@ -200,7 +200,10 @@ def face_rank_filter(
         H: Candidate directions, unit rows, shape (m, 6), each with :math:`a^\top g \le 0`.
         groups: Each contact's generators, shape (k_i, 6).
         scales: Minimum normal force of each contact, shape (n,) [N] (only whether > 0 matters).
-        rel_tol: Tolerance on values and eigenvalues, relative to the generators' size [-].
+        rel_tol: How close to the maximum a generator's value must be to count as maximising,
+            relative to the generators' size [-]. Loose on purpose (hull normals carry
+            roundoff): a generator counted in wrongly can only raise the rank, so a true facet
+            is never dropped; at worst a redundant row stays.
     """
     m = len(H)
     if m == 0:
@@ -226,7 +229,7 @@ def face_rank_filter(
             gram += w.sum(axis=1)[:, None, None] * (best[:, :, None] * best[:, None, :])
         gram += (weight @ GG).reshape(m, DIM, DIM)
     eig = np.linalg.eigvalsh(gram)  # ascending
-    return np.asarray(H[eig[:, 1] > rel_tol * np.maximum(eig[:, -1], 1e-300)])
+    return np.asarray(H[eig[:, 1] > 1e-9 * np.maximum(eig[:, -1], 1e-300)])
 
 
 def _hull_any(X: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -316,7 +319,9 @@ def dual_facets(
     m = np.stack([(a @ groups[i].T).max(axis=1) for i in loaded], axis=1)  # (rows, n)
     scale = max(1.0, float(np.abs(G).max()))
     tight = np.all(np.abs(y + m) <= 1e-7 * scale, axis=1) & np.all(m <= 1e-9 * scale, axis=1)
-    H = _unique_rows(a[tight])
+    # without pre-merging Qhull can keep a near-flat pair of simplices as two facets: a row
+    # that only supports a lower face of W; keep the rows whose face has rank 5
+    H = face_rank_filter(_unique_rows(a[tight]), groups, scales)
     return PolyhedronFacets(H, support(H, groups, scales), True, 0.0, 0, 1)
 
 
