@@ -6,7 +6,11 @@ rays), and cold (a new stance every call) and warm (the same stance again: the c
 times, median and p99, in milliseconds and as ratios to a fixed job timed next to each row
 (the machine is shared: ratios move less than times).
 
-Run from the repository root: ``python benchmarks/bench_contact_sets.py [--quick]``.
+The first rows are the base evaluator's stances: (a) G1 on two soles (flat, and one sole 15 cm
+higher), (b) spot-arm with its front pair on a 15 cm step, (c) spot-arm on a 15 deg slope, (d)
+three of spot-arm's feet (flat, and on the step), each with a minimum force per contact.
+
+Run from the repository root: ``python benchmarks/bench_contact_sets.py [--quick] [--stances]``.
 """
 
 from __future__ import annotations
@@ -126,8 +130,63 @@ def spot_arm() -> Callable[[float], list[ContactSurface]]:
     return make
 
 
-def cases(quick: bool) -> list[Case]:
-    out = [Case("spot-arm stance", "flat", 4, 8, spot_arm())]
+def spot_arm_stance(terrain: str, n: int = 4) -> Callable[[float], list[ContactSurface]]:
+    """spot-arm's standing feet (about their mean) on ``terrain``, the first ``n`` of them.
+
+    "step 15 cm": the front pair 15 cm higher, every normal world z; "slope 15 deg": every foot
+    on one plane tilted 15 deg about y through the feet's mean, normals along its normal.
+    """
+    from steadyarm import load_robot
+
+    robot = load_robot("spot-arm")
+    feet = np.array(robot.evaluate(robot.pose()).foot_points, dtype=float)
+    feet[:, 2] = feet[:, 2].mean()
+    feet -= feet.mean(axis=0)
+    feet[:, 2] -= 0.45
+    normal = slope_normal(0.0)
+    if terrain == "step 15 cm":
+        feet[np.argsort(-feet[:, 0])[:2], 2] += RISE
+    elif terrain == "slope 15 deg":
+        c, s = np.cos(SLOPE), np.sin(SLOPE)
+        R = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        feet = feet @ R.T
+        normal = R @ normal
+    feet = feet[:n]
+
+    def make(jitter: float) -> list[ContactSurface]:
+        return [
+            PointContact(
+                position=p + jitter,
+                normal=normal,
+                friction=FRICTION,
+                min_normal_force=F_MIN_FOOT,
+                name=f"foot{i}",
+            )
+            for i, p in enumerate(feet)
+        ]
+
+    return make
+
+
+def stance_cases(quick: bool) -> list[Case]:
+    """The base evaluator's stances: (a) G1 on two soles, (b) a step, (c) a slope, (d) 3 feet."""
+    out = []
+    for k in [8] if quick else [4, 8, 16]:
+        out.append(Case("(a) G1 two soles", "flat", 2, k, soles("flat")))
+        out.append(Case("(a) G1 two soles", "one sole 15 cm higher", 2, k,
+                        soles("pair 15 cm higher")))  # fmt: skip
+        out.append(Case("(b) spot-arm", "step 15 cm", 4, k, spot_arm_stance("step 15 cm")))
+        out.append(Case("(c) spot-arm", "slope 15 deg", 4, k, spot_arm_stance("slope 15 deg")))
+        out.append(Case("(d) spot-arm 3 feet", "flat", 3, k, spot_arm_stance("flat", 3)))
+        out.append(Case("(d) spot-arm 3 feet", "step 15 cm", 3, k,
+                        spot_arm_stance("step 15 cm", 3)))  # fmt: skip
+    return out
+
+
+def cases(quick: bool, stances_only: bool = False) -> list[Case]:
+    out = [Case("spot-arm stance", "flat", 4, 8, spot_arm()), *stance_cases(quick)]
+    if stances_only:
+        return out
     terrains = ["flat", "slope 15 deg", "pair 15 cm higher"]
     sides = [8] if quick else [4, 8, 16]
     for k in sides:
@@ -158,14 +217,21 @@ def reference_job() -> float:
 
 
 def lp_worst_shortfall(cws: ContactWrenchSet, contacts: list[ContactSurface], sides: int) -> float:
-    """Largest 1 - (set's ray limit) / (LP's) over 24 random rays from the standing load."""
+    """Largest 1 - (set's ray limit) / (LP's) over 24 random rays from the standing load.
+
+    The load is :data:`LOAD`'s force over the centroid of the contact points (inside the
+    support polygon however many feet stand).
+    """
+    centroid = np.vstack([c.contact_points() for c in contacts]).mean(axis=0)
+    load = LOAD.copy()
+    load[3:] = np.cross(centroid, LOAD[:3])
     rng = np.random.default_rng(1)
     worst = 0.0
     for d in rng.normal(size=(24, 6)) * np.array([1, 1, 1, 0.3, 0.3, 0.3]):
-        lp = ray_limit(contacts, sides, LOAD, d)
+        lp = ray_limit(contacts, sides, load, d)
         rate = cws.H @ d
         pos = rate > 1e-12
-        got = np.min((cws.h - cws.H @ LOAD)[pos] / rate[pos]) if np.any(pos) else np.inf
+        got = np.min((cws.h - cws.H @ load)[pos] / rate[pos]) if np.any(pos) else np.inf
         if np.isfinite(lp) and lp > 0:
             worst = max(worst, 1.0 - got / lp)
     return worst
@@ -200,9 +266,12 @@ def run(case: Case) -> dict[str, object]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="k 8 only and fewer contacts")
+    parser.add_argument(
+        "--stances", action="store_true", help="only the base evaluator's stances (a)-(d)"
+    )
     args = parser.parse_args()
     rows = []
-    for case in tqdm(cases(args.quick), desc="contact sets", unit="case"):
+    for case in tqdm(cases(args.quick, args.stances), desc="contact sets", unit="case"):
         r = run(case)
         cws: ContactWrenchSet = r["cws"]  # type: ignore[assignment]
         cold: np.ndarray = r["cold"]  # type: ignore[assignment]
@@ -227,7 +296,8 @@ def main() -> None:
         print(row)
     print(
         "\nref: median of 15 runs of a fixed job (Qhull of 300 fixed points in 4-D), timed "
-        "before each row. LP worst shortfall: 24 random rays from a 600 N standing load."
+        "before each row. LP worst shortfall: 24 random rays from a 600 N standing load over "
+        "the contacts' centroid."
     )
 
 
