@@ -90,7 +90,8 @@ class AllowableBaseWrenchSet:
         mass: Whole-robot mass [kg].
         foot_points: Contact points of the feet in contact, on their ground planes, shape
             (n_points, 3) [m]: one per point or sphere foot, a sole's four corners.
-        support_polygon: Convex hull of the contact points in x-y, counter-clockwise [m].
+        support_polygon: Convex hull of the contact points in x-y, counter-clockwise [m], as
+            they were when the stance's set was built (within ``foot_tolerance``).
         reference: Point the contact set was built about (contact points' centroid), shape
             (3,) [m].
         contact_set: Contact wrench set about ``reference``.
@@ -248,6 +249,8 @@ class BaseEvaluator:
                 "none with sole feet: the stance compliance models point or sphere feet",
             )
         self._cache: list[tuple[tuple[object, ...], np.ndarray, ContactWrenchSet]] = []
+        self._point_cache: list[tuple[np.ndarray, ContactWrenchSet]] = []
+        self._points_only = all(f.sole is None for f in robot.feet)
         self._cache_size = cache_size
         self._stances: list[_StanceRows] = []
         self.contact_set_builds = 0
@@ -282,15 +285,26 @@ class BaseEvaluator:
         self.ground = self._per_foot(ground, "ground")
 
     def contact_set_for(self, relative_points: np.ndarray) -> ContactWrenchSet:
-        """The contact wrench set for point feet at ``relative_points`` on flat ground (cached)."""
-        contacts = [
-            PointContact(
-                position=p, friction=self.friction, min_normal_force=self.min_normal_force,
-                name=f"feet[{i}]",
-            )
-            for i, p in enumerate(np.asarray(relative_points, dtype=float))
-        ]  # fmt: skip
-        return self._contact_set(contacts)
+        """The contact wrench set for point feet at ``relative_points`` on flat ground (cached).
+
+        The base ticks of a stance of point or sphere feet on flat ground come here: no contact
+        objects are made unless the stance is new.
+        """
+        points = np.asarray(relative_points, dtype=float)
+        for cached_points, cached in self._point_cache:
+            if (
+                cached_points.shape == points.shape
+                and np.max(np.abs(cached_points - points)) <= self.foot_tolerance
+            ):
+                return cached
+        built = ContactWrenchSet.build(
+            points, self.friction, self.friction_sides, self.min_normal_force,
+            self.min_force_model,
+        )  # fmt: skip
+        self.contact_set_builds += 1
+        self._point_cache.insert(0, (points.copy(), built))
+        del self._point_cache[self._cache_size :]
+        return built
 
     def _contact_set(self, contacts: Sequence[ContactSurface]) -> ContactWrenchSet:
         """The set of ``contacts`` (relative to the reference), cached per stance.
@@ -318,13 +332,25 @@ class BaseEvaluator:
         if all(type(c) is PointContact for c in contacts) and all(
             c.normal[2] == 1.0 and c.friction == self.friction for c in contacts
         ):
-            # point feet on one flat ground: the shared, memoised build of today's callers
+            # point feet on one flat ground: the shared, memoised build
             points = np.array([c.contact_points()[0] for c in contacts])
             return ContactWrenchSet.build(
                 points, self.friction, self.friction_sides, self.min_normal_force,
                 self.min_force_model,
             )  # fmt: skip
         return ContactWrenchSet.from_contacts(contacts, self.friction_sides, self.min_force_model)
+
+    def _flat(self, state: RobotState) -> tuple[ContactWrenchSet, np.ndarray, np.ndarray]:
+        """Point or sphere feet all down on flat ground of unknown height: the cheap path.
+
+        The contact points at their mean height (the plane through them), the set about their
+        centroid; the same set :meth:`contacts` would give, without its objects.
+        """
+        feet = state.foot_points.copy()
+        self._check_on_ground(feet, None, None)
+        feet[:, 2] = feet[:, 2].mean()
+        o = feet.mean(axis=0)
+        return self.contact_set_for(feet - o), feet, o
 
     def contacts(
         self, state: RobotState, ground: tuple[FootGround, ...] | None = None
@@ -451,19 +477,22 @@ class BaseEvaluator:
         )
 
     def _stance_rows(
-        self, contact: ContactWrenchSet, state: RobotState, o: np.ndarray
+        self, contact: ContactWrenchSet, state: RobotState, o: np.ndarray, feet: np.ndarray
     ) -> _StanceRows:
-        """The rows of this stance: built once per contact set, with the pose it was set at."""
+        """The rows of this stance: built once per contact set, with the pose it was set at.
+
+        So is its support polygon (a hull costs more than the rest of a warm evaluation).
+        """
         for cached in self._stances:
             if cached.contact is contact:
                 return cached
-        built = self._build_rows(contact, state, o)
+        built = self._build_rows(contact, state, o, _ro(support_polygon(feet[:, :2])))
         self._stances.insert(0, built)
         del self._stances[self._cache_size :]
         return built
 
     def _build_rows(
-        self, contact: ContactWrenchSet, state: RobotState, o: np.ndarray
+        self, contact: ContactWrenchSet, state: RobotState, o: np.ndarray, polygon: np.ndarray
     ) -> _StanceRows:
         r"""Contact rows, then the feet as the stance shares the load, then claim 2's rows.
 
@@ -507,7 +536,7 @@ class BaseEvaluator:
         offsets = np.concatenate(offsets_list)
         weight = np.concatenate(weights)
         K = None if compliance is None else compliance.base_stiffness
-        return _StanceRows(contact, _ro(rows), _ro(offsets), _ro(weight), K, compliance)
+        return _StanceRows(contact, _ro(rows), _ro(offsets), _ro(weight), K, compliance, polygon)
 
     def _compliance_applies(self, grounds: tuple[FootGround, ...]) -> bool:
         return all(
@@ -571,20 +600,21 @@ class BaseEvaluator:
     def _check_on_ground(self, points: np.ndarray, normals: np.ndarray, index: list[int]) -> None:
         """Refuse feet on ground of unknown height that are not all on one plane.
 
-        Each foot's height is taken along its ground normal; on flat ground, its height above
-        the lowest foot.
+        Each foot's height is taken along its ground normal (``normals``, None: world z); on
+        flat ground, its height above the lowest foot. ``index``: the feet's numbers (None:
+        ``0..n-1``).
 
         Raises:
             InfeasibleBaseError: A foot is more than ``ground_tolerance`` above the lowest one
                 (reason ``foot_off_ground``, the foot and its height in ``details``).
         """
-        along = np.einsum("ij,ij->i", points - points.mean(axis=0), normals)
+        along = points[:, 2] if normals is None else np.einsum("ij,ij->i", points, normals)
         heights = along - along.min()
         k = int(np.argmax(heights))
         height = float(heights[k])
         if height <= self.ground_tolerance:
             return
-        worst = index[k]
+        worst = k if index is None else index[k]
         frame = self.robot.config.feet[worst].frame
         raise InfeasibleBaseError(
             f"foot {worst} ({frame}) is {100 * height:.1f} cm above the lowest foot, "
@@ -608,34 +638,37 @@ class BaseEvaluator:
                 or cannot balance even with no external wrench.
             ConfigError: ``ground`` is not one ground per foot.
         """
-        grounds = None if ground is None else self._per_foot(ground, "ground")
-        contacts, o = self.contacts(state, grounds)
-        if self.has_stiffness and not self._compliance_applies(grounds or self.ground):
-            raise InfeasibleBaseError(
-                "the stance compliance (leg_joint_stiffness / leg_stiffness) models every "
-                "configured foot in contact on flat ground with the stance's friction: not "
-                "this stance (a foot in swing, a slope or step, or its own friction)",
-                reason="stance_unsupported",
-                details={"feet": [f.name for f in self.robot.feet]},
-            )
-        contact = self._contact_set(contacts)
-        feet = np.vstack([c.contact_points() for c in contacts]) + o
+        grounds = self.ground if ground is None else self._per_foot(ground, "ground")
+        if self._points_only and all(g is _FLAT or g == _FLAT for g in grounds):
+            contact, feet, o = self._flat(state)
+        else:
+            if self.has_stiffness and not self._compliance_applies(grounds):
+                raise InfeasibleBaseError(
+                    "the stance compliance (leg_joint_stiffness / leg_stiffness) models every "
+                    "configured foot in contact on flat ground with the stance's friction: not "
+                    "this stance (a foot in swing, a slope or step, or its own friction)",
+                    reason="stance_unsupported",
+                    details={"feet": [f.name for f in self.robot.feet]},
+                )
+            contacts, o = self.contacts(state, grounds)
+            contact = self._contact_set(contacts)
+            feet = np.vstack([c.contact_points() for c in contacts]) + o
         m, c = state.mass, state.com
         gravity_force = m * GRAVITY
         w_grav = gravity_wrench(m, c, o)
-        stance = self._stance_rows(contact, state, o)
+        stance = self._stance_rows(contact, state, o, feet)
         rows, row_offsets, weight = stance.rows, stance.row_offsets, stance.weight
         # the contact wrench about o is -(w_ext + w_grav); contact rows: H w <= h_c
         h = row_offsets + weight * (rows @ w_grav)
         A = -rows @ shift_matrix(c - o)
-        polygon = support_polygon(feet[:, :2])
+        polygon = stance.polygon
         base = AllowableBaseWrenchSet(
             A=_ro(A),
             b=_ro(h),
             com=c,
             mass=m,
             foot_points=_ro(feet),
-            support_polygon=_ro(polygon),
+            support_polygon=polygon,
             reference=_ro(o),
             contact_set=contact,
             offset=_ro(h.copy()),
@@ -684,6 +717,7 @@ class _StanceRows:
     weight: np.ndarray
     base_stiffness: np.ndarray | None
     compliance: StanceCompliance | None
+    polygon: np.ndarray
 
 
 def least_norm_weight_sharing(foot_points: np.ndarray, com: np.ndarray, mass: float) -> np.ndarray:
