@@ -50,18 +50,24 @@ CASES = {
 
 
 def lp_limit(
-    state: RobotState, direction: np.ndarray, mu: float, f_min: float, sides: int = 8
+    state: RobotState,
+    points: np.ndarray,
+    direction: np.ndarray,
+    mu: float,
+    f_min: float,
+    sides: int = 8,
 ) -> float:
     """Largest s with the EE exerting F = s d on the world while the feet hold [N].
 
-    Unknowns: the pyramid-edge weights of every foot (>= 0) and s (>= 0). Forces on the robot:
-    sum_i f_i + m g - F = 0, sum_i p_i x f_i + c x m g - p_e x F = 0.
+    Unknowns: the pyramid-edge weights at every contact point (>= 0; a sole's four corners)
+    and s (>= 0). Forces on the robot: sum_i f_i + m g - F = 0,
+    sum_i p_i x f_i + c x m g - p_e x F = 0.
     """
-    n = len(state.foot_points)
+    n = len(points)
     ang = 2 * np.pi * np.arange(sides) / sides
     edges = np.stack([mu * np.cos(ang), mu * np.sin(ang), np.ones(sides)], axis=1)  # (k, 3)
     cols = []
-    for p in state.foot_points:
+    for p in points:
         for v in edges:
             cols.append(np.concatenate([v, np.cross(p, v)]))
     d = direction / np.linalg.norm(direction)
@@ -149,8 +155,9 @@ def main(argv: list[str] | None = None) -> None:
             pose_name = pose or robot.config.default_pose or "neutral"
             q = settle(scene, robot.pose(pose))
             state = robot.evaluate(q)
+            points = robot.contact_points(q)
             for dname, d in DIRECTIONS.items():
-                lp = lp_limit(state, d, FRICTION, MIN_NORMAL_FORCE)
+                lp = lp_limit(state, points, d, FRICTION, MIN_NORMAL_FORCE)
                 predicted = model_limit(robot, q, dname)
                 if not math.isfinite(predicted):
                     predicted = lp
