@@ -6,9 +6,12 @@ synthetic traces.
 
 Definitions (all from the end of settling on, task time ``t >= 0``):
 
-* foot lift: the gap under a foot sphere's lowest point (negative while it sinks into the soft
-  floor); tilt: the angle between the base's z axis now and at the end of settling;
-  foot slip: horizontal travel of the material point at the bottom of each foot sphere.
+* foot lift: the gap under a foot geom's lowest point, along its ground's normal (on a slope,
+  from the tilted floor; on a step, from the step's top; negative while it sinks into the soft
+  floor); a foot in swing (a gait, NaN in the trace) is left out while it swings;
+  tilt: the angle between the base's z axis now and at the end of settling (on a slope: from
+  the tilted start); foot slip: travel along the ground of the material point at the bottom of
+  each foot geom while it is a support.
 * tipped: tilt above :data:`TIP_TILT_DEG`, or the simulation went unstable.
 * failed: tipped, or slip above :data:`MAX_SLIP`, or lift above :data:`MAX_LIFT`.
 * contact reached: a contact task's end effector pushed on its object with more than
@@ -16,7 +19,8 @@ Definitions (all from the end of settling on, task time ``t >= 0``):
 * verdict: ``"failed"`` when the base failed; else ``"no contact"`` when a contact task never
   reached its contact (a hand that stopped short of the wall held nothing); else ``"held"``.
 * foot load: the normal forces on the configured feet only (their contact geoms; the scene keeps
-  the robot's other geoms off the floor, :mod:`steadyarm.sim.contact_settings`).
+  the robot's other geoms off the floor, :mod:`steadyarm.sim.contact_settings`), and only on
+  the ticks each is a support (a foot in swing carries nothing by design).
 * end-effector force: the force the robot exerts on the task's objects (wall, table, handle,
   obstacle, payload), world axes. Its direction is the mean direction while in contact; the
   quasi-static limit along it is the torque-limit model's ``max_ee_force`` at the start pose
@@ -317,6 +321,8 @@ def _base_summary(trace: Trace, keep: np.ndarray) -> _BaseSummary:
     slip = trace.foot_slip[keep]
     normal = trace.foot_normal[keep]
     max_tilt = float(tilt.max()) if n else 0.0
+    swing = np.isnan(gap)  # a foot in swing: no lift to measure, no load expected
+    gap = np.where(swing, -np.inf, gap)
     max_lift = float(max(0.0, gap.max())) if n else 0.0
     max_slip = float(slip.max()) if n else 0.0
     friction_used = math.nan
@@ -344,7 +350,7 @@ def _base_summary(trace: Trace, keep: np.ndarray) -> _BaseSummary:
         max_tilt=max_tilt,
         max_lift=max_lift,
         max_slip=max_slip,
-        min_normal=float(normal.min()) if n else math.nan,
+        min_normal=float(np.where(swing, np.inf, normal).min()) if n else math.nan,
         friction_used=friction_used,
         tipped=bool(max_tilt > TIP_TILT_DEG or trace.unstable),
         failure=tuple(failure),

@@ -8,11 +8,13 @@ the force ramp and the real-time MuJoCo backend all step through it.
 Measured from MuJoCo's state, never shown to the controller:
 
 * tilt: the angle between the base's z axis now and at the reference (:meth:`mark_reference`);
-* foot gap: the height of the lowest point of each foot sphere above the floor (negative while it
-  sinks into the soft floor);
-* foot slip: the horizontal travel, since the reference, of the material point at the bottom of
-  each foot sphere (its velocity integrated every step: the sphere's centre also moves when the
-  foot rolls as the base tilts, the contact point does not);
+* foot gap: the distance of the lowest point of each foot geom above its ground, along the
+  ground's normal (negative while it sinks into the soft floor); the ground is the floor at z = 0
+  unless ``ground`` gives each foot a plane (a slope, a step: :mod:`steadyarm.sim.terrain`);
+* foot slip: the travel along its ground, since the reference, of the material point at the
+  bottom of each foot geom (its velocity integrated every step: the sphere's centre also moves
+  when the foot rolls as the base tilts, the contact point does not); a foot in swing
+  (:meth:`PhysicsStep.set_swing`) does not add to it;
 * foot forces: normal and tangential (friction) contact force on each foot.
 """
 
@@ -46,6 +48,7 @@ class PhysicsStep:
         hold_arm: bool = False,
         track_slip: bool = True,
         balance: BalanceGains | None = None,
+        ground: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
         """Hold the stance at ``q_stand``; take the current state as the reference.
 
@@ -60,6 +63,9 @@ class PhysicsStep:
             balance: Stand on the torque-controlled balance stance with these gains
                 (:mod:`steadyarm.sim.balance_stance`; ``gains`` is then not used); None: the
                 joint PD stance.
+            ground: Each foot's ground plane: unit normals, world axes (n_feet, 3) [-], and
+                offsets ``n . x`` [m] (n_feet,) (:meth:`Terrain.foot_planes`); None: the floor
+                z = 0 under every foot.
         """
         self.scene = scene
         self.stance = (
@@ -71,15 +77,26 @@ class PhysicsStep:
         self.track_slip = track_slip
         self._feet = np.asarray(scene.foot_geom_ids)
         self._foot_index = {int(g): i for i, g in enumerate(self._feet)}
+        n = len(self._feet)
         self._box = bool(np.any(m.geom_type[self._feet] == mujoco.mjtGeom.mjGEOM_BOX))
+        self._is_box = m.geom_type[self._feet] == mujoco.mjtGeom.mjGEOM_BOX
         self._radius = m.geom_size[self._feet, 0].copy()
-        self._down = np.zeros((len(self._feet), 3))
-        self._down[:, 2] = -self._radius  # sphere centre -> lowest point, world axes
+        if ground is None:
+            self._normal = np.tile([0.0, 0.0, 1.0], (n, 1))
+            self._offset = np.zeros(n)
+        else:
+            self._normal = np.asarray(ground[0], dtype=float).reshape(n, 3)
+            self._offset = np.asarray(ground[1], dtype=float).reshape(n)
+        self._flat = ground is None or bool(
+            np.all(self._normal[:, 2] == 1.0) and not np.any(self._offset)
+        )
+        self._down = -self._normal * self._radius[:, None]  # centre -> lowest point, world
         self._foot_bodies = m.geom_bodyid[self._feet]
         self._foot_roots = m.body_rootid[self._foot_bodies]
         self._f6 = np.zeros(6)
         self._z0 = np.zeros(3)
-        self._slip = np.zeros((len(self._feet), 2))
+        self._slip = np.zeros((n, 3))
+        self._stance = np.ones(n)  # 0 for a foot in swing
         self.mark_reference()
 
     @property
@@ -102,12 +119,31 @@ class PhysicsStep:
         mujoco.mj_step(m, d)
         if self.track_slip:
             if self._box:  # a sole's lowest point moves with the foot's tilt
-                self._down[:, 2] = -foot_depths(m, d, self._feet)
+                self._down = -self._normal * self._depths()[:, None]
             # cvel is [angular; linear] at the subtree centre of mass of the body's root
             cvel = d.cvel[self._foot_bodies]
             r = d.geom_xpos[self._feet] + self._down - d.subtree_com[self._foot_roots]
-            self._slip += (cvel[:, 3:5] + np.cross(cvel[:, :3], r)[:, :2]) * m.opt.timestep
+            v = cvel[:, 3:] + np.cross(cvel[:, :3], r)
+            v -= self._normal * np.einsum("ij,ij->i", v, self._normal)[:, None]  # along ground
+            self._slip += v * (self._stance * m.opt.timestep)[:, None]
         return tau
+
+    def _depths(self) -> np.ndarray:
+        """How far each foot geom reaches below its centre along its ground's normal [m]."""
+        m, d = self.scene.model, self.scene.data
+        if self._flat:
+            return foot_depths(m, d, self._feet)
+        depth = self._radius.copy()
+        if self._box:
+            box = self._feet[self._is_box]
+            R = d.geom_xmat[box].reshape(-1, 3, 3)
+            local = np.abs(np.einsum("kji,kj->ki", R, self._normal[self._is_box]))
+            depth[self._is_box] = np.einsum("ki,ki->k", local, m.geom_size[box])
+        return depth
+
+    def set_swing(self, swing: np.ndarray) -> None:
+        """Feet in swing (True) do not add to the slip from now on, (n_feet,) [-]."""
+        self._stance = np.where(np.asarray(swing, dtype=bool), 0.0, 1.0)
 
     def mark_reference(self) -> None:
         """Measure tilt and slip from now on (the base's z axis now; slip zero)."""
@@ -129,14 +165,26 @@ class PhysicsStep:
         return math.degrees(math.acos(self.tilt_cos()))
 
     def foot_gap(self) -> np.ndarray:
-        """Gap under the lowest point of each foot geom [m], (n_feet,)."""
+        """Gap under the lowest point of each foot geom, along its ground's normal [m], (n_feet,).
+
+        NaN for a foot in swing (:meth:`set_swing`): it is meant to be off the ground.
+        """
         d = self.scene.data
-        if self._box:
-            return d.geom_xpos[self._feet, 2] - foot_depths(self.scene.model, d, self._feet)
-        return d.geom_xpos[self._feet, 2] - self._radius
+        if self._flat:
+            if self._box:
+                gap = d.geom_xpos[self._feet, 2] - foot_depths(self.scene.model, d, self._feet)
+            else:
+                gap = d.geom_xpos[self._feet, 2] - self._radius
+        else:
+            c = np.einsum("ij,ij->i", d.geom_xpos[self._feet], self._normal)
+            gap = c - self._depths() - self._offset
+        return np.asarray(np.where(self._stance > 0, gap, np.nan))
 
     def foot_slip(self) -> np.ndarray:
-        """Horizontal slip of each foot's contact point since the reference [m], (n_feet,)."""
+        """Slip of each foot's contact point along its ground since the reference [m], (n_feet,).
+
+        On the flat floor: horizontal.
+        """
         return np.linalg.norm(self._slip, axis=1)
 
     def foot_forces(self) -> tuple[np.ndarray, np.ndarray]:

@@ -40,8 +40,10 @@ from steadyarm.controller import ArmCommand, ArmController
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.torque_instructor import EndEffectorTarget, ImpedanceInstructor
 from steadyarm.limiter.torque_transmitter import HeldArm, TorqueTransmitter
+from steadyarm.params import FootGround
 from steadyarm.robot import Robot, load_robot
 from steadyarm.sim.faults import FaultInjector, PendingUpdate, physics_friction
+from steadyarm.sim.gait import GaitPlayer
 from steadyarm.sim.metrics import SCHEMA, RunMetrics, Trace, compute_metrics
 from steadyarm.sim.mujoco_state import MujocoState
 from steadyarm.sim.payload import PayloadForce, attach_point_mass
@@ -58,6 +60,7 @@ from steadyarm.sim.scene import (
 )
 from steadyarm.sim.task_clock import TaskClock
 from steadyarm.sim.tasks import Task, TaskContext, make_task
+from steadyarm.sim.terrain import Terrain, add_to_spec, stand_on_terrain, terrain_of
 from steadyarm.stabilizer.torque_modeler import TorqueLimitModel
 
 LIMITER_OFF_MODEL_HZ = 2.0
@@ -146,7 +149,13 @@ def start_configuration(scenario: Scenario, robot: Robot) -> np.ndarray:
     return robot.check_configuration(q, "start_pose")
 
 
-def build_task_scene(scenario: Scenario, robot: Robot, task: Task, q_start: np.ndarray) -> Scene:
+def build_task_scene(
+    scenario: Scenario,
+    robot: Robot,
+    task: Task,
+    q_start: np.ndarray,
+    terrain: Terrain | None = None,
+) -> Scene:
     """Build the MuJoCo scene of the scenario: the robot, a floor and the task's geometry.
 
     Args:
@@ -155,7 +164,9 @@ def build_task_scene(scenario: Scenario, robot: Robot, task: Task, q_start: np.n
         robot: Its robot.
         task: Its task; :meth:`Task.add_geometry` edits the spec, :meth:`Task.bind` gets the ids.
         q_start: Start configuration; the geometry is placed relative to the end effector there,
-            with the lowest foot on the floor.
+            with the lowest foot on the floor (on a terrain other than the flat floor: as
+            given, already standing on it, :func:`~steadyarm.sim.terrain.stand_on_terrain`).
+        terrain: The scenario's ground in MuJoCo (a tilted floor, steps); None: flat.
 
     Returns:
         The compiled scene.
@@ -167,10 +178,12 @@ def build_task_scene(scenario: Scenario, robot: Robot, task: Task, q_start: np.n
     )
     description = scenario.robot.description
     plain = build_scene(robot, options, description)
+    terrain = terrain or Terrain()
     q = q_start.copy()
     state = robot.evaluate(q)
-    q[2] -= float(np.min(state.foot_points[:, 2]))
-    state = robot.evaluate(q)
+    if terrain.flat:
+        q[2] -= float(np.min(state.foot_points[:, 2]))
+        state = robot.evaluate(q)
     ctx = TaskContext(
         ee_body=plain.model.body(plain.ee_body_id).name,
         ee_point_in_body=np.asarray(plain.ee_point_in_body, dtype=float).copy(),
@@ -178,9 +191,13 @@ def build_task_scene(scenario: Scenario, robot: Robot, task: Task, q_start: np.n
         ee_rotation=np.asarray(state.ee_rotation, dtype=float).copy(),
         robot_mass=robot.mass,
     )
-    scene = build_scene(
-        robot, options, description, edit_spec=lambda spec: task.add_geometry(spec, ctx)
-    )
+
+    def edit(spec: Any) -> None:
+        if not terrain.flat:
+            add_to_spec(spec, robot, q, terrain)
+        task.add_geometry(spec, ctx)
+
+    scene = build_scene(robot, options, description, edit_spec=edit)
     task.bind(scene.model, scene.root_body_id, scene.ee_body_id)
     return scene
 
@@ -206,6 +223,11 @@ class RunResult:
         base_faults: Base-tick faults by reason code [-]; empty with the limiter off.
         injected: What the fault injector did (base updates sent, dropped, delivered, the
             oldest on arrival [s]); empty without a base-updates fault.
+        stale_ticks: Arm ticks the limiter spent in its stale mode (no base tick for longer
+            than ``stale_after``) [-]; 0 with the limiter off.
+        contact_set_builds: Contact wrench sets the base evaluator built (one per new stance;
+            a stance within ``foot_tolerance`` of a cached one reuses it) [-].
+        stance_changes: Times the feet in contact changed during the task (a gait) [-].
     """
 
     scenario: Scenario
@@ -221,6 +243,9 @@ class RunResult:
     controller_faults: Mapping[str, int] = field(default_factory=dict)
     base_faults: Mapping[str, int] = field(default_factory=dict)
     injected: Mapping[str, Any] = field(default_factory=dict)
+    stale_ticks: int = 0
+    contact_set_builds: int = 0
+    stance_changes: int = 0
 
     def limit_bound_by(self) -> str | None:
         """What binds the quasi-static limit along the force direction: ``base`` or ``actuators``.
@@ -256,9 +281,22 @@ class RunResult:
             "duration_s": s.duration,
             "seed": s.seed,
             "limit_bound_by": self.limit_bound_by(),
+            "ground": _ground_json(s.stance.ground),
+            "gait_steps": len(s.gait),
+            "stance_changes": self.stance_changes,
+            "stale_ticks": self.stale_ticks,
+            "contact_set_builds": self.contact_set_builds,
             "metrics": self.metrics.to_json(),
             "notes": list(self.notes),
         }
+
+
+def _ground_json(ground: FootGround | tuple[FootGround, ...] | None) -> Any:
+    if ground is None:
+        return None
+    if isinstance(ground, FootGround):
+        return dataclasses.asdict(ground)
+    return [dataclasses.asdict(g) for g in ground]
 
 
 class Runner:
@@ -281,8 +319,14 @@ class Runner:
         self.progress = progress
         self.robot = load_scenario_robot(scenario)
         self.q_start = start_configuration(scenario, self.robot)
+        self.terrain = terrain_of(scenario.stance.ground, len(self.robot.feet))
+        if not self.terrain.flat:
+            self.q_start = stand_on_terrain(self.robot, self.q_start, self.terrain)
         self.task = make_task(scenario)
-        self.scene = build_task_scene(scenario, self.robot, self.task, self.q_start)
+        self.scene = build_task_scene(scenario, self.robot, self.task, self.q_start, self.terrain)
+        if scenario.gait and scenario.balance is not None:
+            raise ConfigError("gait", "with stance_controller balance", "the pd stance")
+        self.gait = GaitPlayer(self.robot, self.q_start, scenario.gait) if scenario.gait else None
         self.controller = make_controller(scenario, self.robot)
         self.faults = FaultInjector(scenario.faults, n_arm=self.robot.n_arm, seed=scenario.seed)
         self.payload: PayloadForce | None = None
@@ -310,20 +354,23 @@ class Runner:
         m, d = scene.model, scene.data
         dt = m.opt.timestep
         n_steps, n_settle = round(sc.duration / dt), round(sc.settle_time / dt)
-        self._start_episode(settle(scene, self.q_start))
+        self._start_episode(settle(scene, self.q_start, on_floor=self.terrain.flat))
         rec = Recorder(
             n_steps // self.n_arm, len(scene.foot_geom_ids), self.robot.n_arm, task.direction, dt
         )
         notes: list[str] = []
         wall0 = time.perf_counter()
         gains = sc.stance_gains  # the simulated legs (the controller is told its own)
-        physics_step = PhysicsStep(scene, self._q0, gains, balance=sc.balance)
+        planes = None if self.terrain.flat else self.terrain.foot_planes(len(scene.foot_geom_ids))
+        physics_step = PhysicsStep(scene, self._q0, gains, balance=sc.balance, ground=planes)
         with physics_step as physics, self._progress_bar(n_steps) as bar:
             for k in range(n_steps):
                 t_task = (k - n_settle) * dt
                 if k == n_settle:
                     self._start_task(physics)
                 if k % self.n_arm == 0:
+                    if self.gait is not None:
+                        self._gait_tick(physics, t_task)
                     self._control_tick(k, k >= n_settle, t_task)
                 task.before_step(m, d, t_task)
                 physics.step(self._arm.torque)
@@ -359,6 +406,9 @@ class Runner:
         self._model: TorqueLimitModel | None = None
         self._start_model: TorqueLimitModel | None = None
         self._t_model = -math.inf
+        self._stale_ticks = 0
+        self._stance_changes = 0
+        self._contact: np.ndarray | None = None
         self._ee_rest = self.scene.ee_point_world().copy()
         self._R_rest = self.robot.evaluate(q0).ee_rotation.copy()
         self.clock = TaskClock()
@@ -396,6 +446,39 @@ class Runner:
         self._transmitter.transmit(self._cmd.tau)  # [0058]
         if started:
             self.clock.advance(arm_dt, self._cmd)
+            if self._cmd.mode == "stale":
+                self._stale_ticks += 1
+
+    def _gait_tick(self, physics: PhysicsStep, t_task: float) -> None:
+        """The gait's stance targets and feed-forward for the simulated legs at ``t_task``."""
+        assert self.gait is not None
+        stance = physics.stance
+        q_target, ff = self.gait.targets(t_task)
+        jm = self.scene.joints
+        stance.q_ref = q_target[jm.pin_q_idx]
+        if ff is not None:
+            full = np.zeros(self.robot.model.nv)
+            full[6:] = ff
+            stance.leg_feedforward = full[jm.pin_v_idx]
+        contact = self.gait.in_contact(t_task)
+        physics.set_swing(~contact)
+        if self._contact is not None and np.any(contact != self._contact):
+            self._stance_changes += 1
+        self._contact = contact
+
+    def _tick_ground(self, t: float) -> tuple[FootGround, ...] | None:
+        """The ground the base tick at time ``t`` [s] is given: the gait's feet in contact."""
+        if self.gait is None:
+            return None
+        t_task = t - self.scenario.settle_time
+        contact = self.gait.in_contact(t_task)
+        base = self.scenario.stance.ground
+        n = len(contact)
+        grounds = (base or FootGround(),) * n if not isinstance(base, tuple) else base
+        return tuple(
+            g if c else dataclasses.replace(g, in_contact=False)
+            for g, c in zip(grounds, contact, strict=True)
+        )
 
     def _base_tick(self, update: PendingUpdate) -> None:
         """Run the base tick of an update that arrived; keep the model it built.
@@ -407,7 +490,8 @@ class Runner:
         if not on and update.t - self._t_model < 1.0 / LIMITER_OFF_MODEL_HZ - 1e-12:
             return
         self._t_model = update.t
-        result = self.controller.base_tick(update.q, update.tau_request, t=update.t)
+        ground = self._tick_ground(update.t)
+        result = self.controller.base_tick(update.q, update.tau_request, t=update.t, ground=ground)
         if on or result.model is not None:
             self._model = result.model
 
@@ -453,6 +537,9 @@ class Runner:
             controller_faults=dict(ctrl.diagnostics.faults) if on else {},
             base_faults=dict(ctrl.diagnostics.base_faults) if on else {},
             injected=self.faults.summary(),
+            stale_ticks=self._stale_ticks,
+            contact_set_builds=ctrl.stabilizer.base_evaluator.contact_set_builds,
+            stance_changes=self._stance_changes,
         )
 
 

@@ -24,8 +24,6 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
                                      # floor, or one {height: m} per foot (steps under some)
     gait:                            # feet that lift, move and land (steadyarm.sim.gait)
       - {foot: 2, start: 0.8, duration: 0.8, lift: 0.05, move: [0.1, 0, 0]}
-    ground: {slope_deg: 15}          # the ground under the feet (StanceParams.ground): one
-                                     # mapping for every foot or a list of one per foot
     duration: 4.0                    # simulated time [s], settling included
     settle_time: 0.5                 # arm holds its start pose first; metrics start after [s]
     seed: 0                          # randomness (sensor noise, ...), passed to the tasks
@@ -105,7 +103,6 @@ TASK_KINDS = (
     "lift-payload",
 )
 STANCE_KEYS = (
-    "ground",
     "min_force_model",
     "foot_tolerance",
     "ground_tolerance",

@@ -198,7 +198,7 @@ def pin_to_mj_v(scene: Scene, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return scene.joints.to_mj_v(q, v)
 
 
-def settle(scene: Scene, q: np.ndarray | None = None) -> np.ndarray:
+def settle(scene: Scene, q: np.ndarray | None = None, *, on_floor: bool = True) -> np.ndarray:
     """Reset the simulation to ``q`` with the lowest foot sphere touching the floor.
 
     The base is moved vertically so that the lowest point of the lowest foot sphere is at z = 0;
@@ -207,6 +207,8 @@ def settle(scene: Scene, q: np.ndarray | None = None) -> np.ndarray:
     Args:
         scene: The scene; its ``data`` is overwritten.
         q: Pinocchio configuration; the robot's default pose when None.
+        on_floor: Move the base to put the lowest foot on z = 0; False keeps ``q`` as it is
+            (a pose already placed on a slope or a step, :mod:`steadyarm.sim.terrain`).
 
     Returns:
         The configuration actually set (Pinocchio ordering), base height adjusted [m].
@@ -217,8 +219,8 @@ def settle(scene: Scene, q: np.ndarray | None = None) -> np.ndarray:
     mujoco.mj_resetData(m, d)
     d.qpos[:] = scene.joints.to_mj_q(q)
     mujoco.mj_kinematics(m, d)
-    lowest = float(np.min(scene.foot_points_world()[:, 2]))
-    q[2] -= lowest
+    if on_floor:
+        q[2] -= float(np.min(scene.foot_points_world()[:, 2]))
     d.qpos[:] = scene.joints.to_mj_q(q)
     mujoco.mj_forward(m, d)
     return q

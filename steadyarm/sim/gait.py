@@ -1,0 +1,224 @@
+"""A gait schedule for the simulated legs: feet that lift, move and land during a task.
+
+A scenario's ``gait`` is a list of steps (YAML)::
+
+    gait:
+      - {foot: 2, start: 0.8, duration: 0.8, lift: 0.05, move: [0.1, 0, 0]}
+      - {foot: 3, start: 1.8, duration: 0.8, lift: 0.05, move: [0.1, 0, 0]}
+
+``foot`` is an index into the robot's configured feet, ``start`` the task time the step begins
+[s], ``duration`` its length [s], ``lift`` the apex height of the swing above the straight path
+[m], ``move`` the foot's displacement from lift-off to touchdown, world axes [m]. Steps may not
+overlap.
+
+Each step has three phases: the foot unloads (the first :data:`UNLOAD_SHARE` of the step: the
+legs' feed-forward moves the weight onto the other feet, the foot stays), swings (its leg's
+joint targets follow a leg IK trajectory, :func:`~steadyarm.sim.leg_ik.move_feet`: the path
+plus ``lift * 4 s (1 - s)`` up) and loads (the last :data:`UNLOAD_SHARE`: the feed-forward moves
+back). For the whole step the foot is not a support: :meth:`GaitPlayer.in_contact` is what a
+contact estimate would report, and the runner gives it to the controller's base tick.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from steadyarm.errors import ConfigError
+from steadyarm.robot import Robot
+from steadyarm.sim.leg_ik import move_feet
+from steadyarm.validation import check_keys, finite_float, integer, mapping, vector3
+
+UNLOAD_SHARE = 0.2
+"""Share of a step spent unloading the foot before it lifts, and loading it after [-]."""
+SWING_SAMPLES = 40
+"""Leg IK samples along a swing; the joint targets are interpolated between them [-]."""
+STEP_KEYS = ("foot", "start", "duration", "lift", "move")
+
+
+@dataclass(frozen=True)
+class GaitStep:
+    """One foot's step (see the module docstring).
+
+    Attributes:
+        foot: Index of the configured foot [-].
+        start: Task time the step begins [s], >= 0.
+        duration: Length of the step [s], > 0.
+        lift: Apex of the swing above the straight path [m], >= 0.
+        move: Displacement of the foot, world axes [m], (3,).
+    """
+
+    foot: int
+    start: float
+    duration: float
+    lift: float = 0.05
+    move: tuple[float, float, float] = (0.1, 0.0, 0.0)
+
+    @property
+    def end(self) -> float:
+        """Task time the step ends [s]."""
+        return self.start + self.duration
+
+
+def parse_gait(raw: Any) -> tuple[GaitStep, ...]:
+    """The ``gait`` list of a scenario, checked (non-overlapping steps in time order).
+
+    Raises:
+        ConfigError: A wrong key or value, or steps that overlap (the field names the step).
+    """
+    if raw is None:
+        return ()
+    if not isinstance(raw, list | tuple):
+        raise ConfigError("gait", raw, "a list of steps {foot, start, duration, lift, move}")
+    steps = []
+    for i, item in enumerate(raw):
+        where = f"gait[{i}]"
+        item = mapping(where, item)
+        check_keys(where, item, STEP_KEYS, required=("foot", "start", "duration"))
+        steps.append(
+            GaitStep(
+                foot=integer(f"{where}.foot", item["foot"], minimum=0),
+                start=finite_float(f"{where}.start", item["start"], nonneg=True),
+                duration=finite_float(f"{where}.duration", item["duration"], positive=True),
+                lift=finite_float(f"{where}.lift", item.get("lift", 0.05), nonneg=True),
+                move=vector3(f"{where}.move", item.get("move", (0.1, 0.0, 0.0))),
+            )
+        )
+    for i in range(1, len(steps)):
+        if steps[i].start < steps[i - 1].end:
+            raise ConfigError(f"gait[{i}].start", steps[i].start, "after the previous step ends")
+    return tuple(steps)
+
+
+def swing_offset(step: GaitStep, s: float) -> np.ndarray:
+    """The swing foot's displacement at swing phase ``s`` in [0, 1], world [m], (3,)."""
+    s = float(np.clip(s, 0.0, 1.0))
+    return np.asarray(step.move) * s + np.array([0.0, 0.0, step.lift * 4.0 * s * (1.0 - s)])
+
+
+def support_feedforward(robot: Robot, q: np.ndarray, support: np.ndarray) -> np.ndarray:
+    """Joint torques that hold ``q`` with the weight on the ``support`` feet only, (nv-6,) [N m].
+
+    The vertical forces of the supports are the minimum-norm solution of the three static
+    equations vertical forces can meet (weight, moments about x and y at the centre of
+    gravity), as :func:`~steadyarm.sim.stance.stance_feedforward` for every foot; a foot not in
+    ``support`` carries nothing (its leg gets its gravity torques only).
+
+    Args:
+        robot: The robot.
+        q: Configuration (Pinocchio order).
+        support: Which feet carry weight, (n_feet,) bool.
+
+    Returns:
+        Torques of the joints in Pinocchio velocity order after the free-flyer [N m].
+    """
+    model = robot.model
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    com = pin.centerOfMass(model, data, q, False)
+    points = robot.foot_points(data)
+    p = points - com
+    A = np.vstack([np.ones(len(p)), p[:, 1], -p[:, 0]])[:, support]
+    fz = np.zeros(len(p))
+    fz[support] = np.linalg.pinv(A) @ np.array([robot.mass * 9.81, 0.0, 0.0])
+    g = pin.computeGeneralizedGravity(model, data, q).copy()
+    J = robot.foot_point_jacobians(data, points)
+    return np.asarray((g - J[:, 2, :].T @ fz)[6:])
+
+
+@dataclass(frozen=True)
+class _PlannedStep:
+    step: GaitStep
+    q_lift: np.ndarray  # the stance at lift-off (Pinocchio q)
+    swing_q: np.ndarray  # (SWING_SAMPLES + 1, nq) along the swing
+    ff_all: np.ndarray  # every foot a support, at lift-off [N m]
+    ff_swing: np.ndarray  # the step's foot not a support [N m]
+    ff_landed: np.ndarray  # every foot a support, after touchdown [N m]
+
+
+class GaitPlayer:
+    """Plays a gait on the simulated stance: joint targets, feed-forward and contact flags."""
+
+    def __init__(self, robot: Robot, q_stand: np.ndarray, steps: Sequence[GaitStep]) -> None:
+        """Plan every step from ``q_stand`` on (each from where the previous one landed).
+
+        Raises:
+            ConfigError: A step names a foot the robot does not have, or its swing is out of the
+                leg's reach.
+        """
+        self.robot = robot
+        self.steps = tuple(steps)
+        n = len(robot.feet)
+        q = robot.check_configuration(q_stand).copy()
+        every = np.ones(n, dtype=bool)
+        plans = []
+        for i, step in enumerate(self.steps):
+            if step.foot >= n:
+                raise ConfigError(f"gait[{i}].foot", step.foot, f"a foot index below {n}")
+            swing = every.copy()
+            swing[step.foot] = False
+            samples = [q]
+            for k in range(1, SWING_SAMPLES + 1):
+                d = swing_offset(step, k / SWING_SAMPLES)
+                samples.append(move_feet(robot, q, {step.foot: d}, q_guess=samples[-1]))
+            traj = np.array(samples)
+            landed = traj[-1]
+            plans.append(
+                _PlannedStep(
+                    step=step,
+                    q_lift=q,
+                    swing_q=traj,
+                    ff_all=support_feedforward(robot, q, every),
+                    ff_swing=support_feedforward(robot, q, swing),
+                    ff_landed=support_feedforward(robot, landed, every),
+                )
+            )
+            q = landed
+        self._plans = plans
+        self.q_stand = robot.check_configuration(q_stand).copy()
+
+    def _active(self, t: float) -> _PlannedStep | None:
+        for plan in self._plans:
+            if plan.step.start <= t < plan.step.end:
+                return plan
+        return None
+
+    def in_contact(self, t: float) -> np.ndarray:
+        """Which feet are supports at task time ``t`` [s], (n_feet,) bool."""
+        out = np.ones(len(self.robot.feet), dtype=bool)
+        plan = self._active(t)
+        if plan is not None:
+            out[plan.step.foot] = False
+        return out
+
+    def targets(self, t: float) -> tuple[np.ndarray, np.ndarray | None]:
+        """Stance joint targets (Pinocchio q) and leg feed-forward (nv-6,) at task time ``t``.
+
+        The feed-forward is None before the first step (the stance controller keeps its own).
+        """
+        if not self._plans or t < self._plans[0].step.start:
+            return self.q_stand, None
+        plan = self._active(t)
+        if plan is None:  # between steps or after the last: stand where the last one landed
+            done = [p for p in self._plans if p.step.end <= t]
+            last = done[-1]
+            return last.swing_q[-1], last.ff_landed
+        step = plan.step
+        phase = (t - step.start) / step.duration
+        if phase < UNLOAD_SHARE:
+            a = phase / UNLOAD_SHARE
+            return plan.q_lift, (1 - a) * plan.ff_all + a * plan.ff_swing
+        if phase > 1.0 - UNLOAD_SHARE:
+            a = (phase - (1.0 - UNLOAD_SHARE)) / UNLOAD_SHARE
+            return plan.swing_q[-1], (1 - a) * plan.ff_swing + a * plan.ff_landed
+        s = (phase - UNLOAD_SHARE) / (1.0 - 2 * UNLOAD_SHARE)
+        x = s * SWING_SAMPLES
+        k = min(int(x), SWING_SAMPLES - 1)
+        w = x - k
+        q = (1 - w) * plan.swing_q[k] + w * plan.swing_q[k + 1]
+        return q, plan.ff_swing

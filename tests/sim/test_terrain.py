@@ -1,0 +1,114 @@
+"""Terrain of a scenario: one ground for the model and MuJoCo, the pose on a slope or a step."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from steadyarm.errors import ConfigError
+from steadyarm.params import FootGround
+from steadyarm.robot import load_robot
+from steadyarm.sim.runner import Runner
+from steadyarm.sim.scenario import load_scenario, terrain_scenario_dir
+from steadyarm.sim.terrain import (
+    STEP_PREFIX,
+    Terrain,
+    place_on_slope,
+    plane_distance,
+    slope_rotation,
+    stand_on_terrain,
+    terrain_of,
+)
+
+SLOPE_UP = FootGround.from_mapping({"slope_deg": 15, "azimuth_deg": 180})
+
+
+def test_slope_rotation_takes_z_to_the_normal() -> None:
+    """The rotation is proper and maps world z onto the normal; flat ground is the identity."""
+    n = np.array(SLOPE_UP.normal)
+    R = slope_rotation(n)
+    assert np.allclose(R @ [0, 0, 1], n)
+    assert np.isclose(np.linalg.det(R), 1.0)
+    assert np.allclose(slope_rotation((0, 0, 1)), np.eye(3))
+
+
+@pytest.mark.parametrize("azimuth", [180.0, 90.0])
+def test_spot_on_the_slope_has_every_foot_on_the_plane(azimuth: float) -> None:
+    """Tilted with the ground: every foot within 1 mm of the plane, the base tilted 15 deg."""
+    robot = load_robot("spot-arm")
+    ground = FootGround.from_mapping({"slope_deg": 15, "azimuth_deg": azimuth})
+    q = stand_on_terrain(robot, robot.pose(), terrain_of(ground, 4))
+    n = np.array(ground.normal)
+    assert np.all(np.abs(plane_distance(robot, q, n)) < 1e-3)
+    R = pin.XYZQUATToSE3(q[:7]).rotation
+    assert np.degrees(np.arccos(R[:, 2] @ [0, 0, 1])) == pytest.approx(15.0, abs=1e-6)
+    assert np.allclose(q[7:], robot.pose()[7:])  # joints as on flat ground
+
+
+def test_g1_stands_upright_with_its_soles_on_the_slope() -> None:
+    """Soles turned onto the slope by the legs (all 8 corners within 1 mm), the base upright."""
+    robot = load_robot("g1")
+    q = stand_on_terrain(robot, robot.pose(), terrain_of(SLOPE_UP, 2))
+    n = np.array(SLOPE_UP.normal)
+    assert np.all(np.abs(robot.contact_points(q) @ n) < 1e-3)
+    assert np.allclose(q[3:7], robot.pose()[3:7])
+
+
+def test_g1_across_the_slope_is_out_of_its_ankle_roll_range() -> None:
+    """15 deg across needs the ankle roll beyond its 0.2618 rad stop: refused, naming it."""
+    robot = load_robot("g1")
+    across = FootGround.from_mapping({"slope_deg": 15, "azimuth_deg": 90})
+    with pytest.raises(ConfigError, match="ankle_roll"):
+        stand_on_terrain(robot, robot.pose(), terrain_of(across, 2))
+
+
+def test_place_on_flat_ground_changes_nothing_but_height() -> None:
+    """A flat normal: the pose with its lowest contact at z = 0."""
+    robot = load_robot("spot-arm")
+    q = place_on_slope(robot, robot.pose(), (0.0, 0.0, 1.0))
+    assert np.allclose(q, robot.put_on_ground(robot.pose()), atol=1e-12)
+
+
+def test_terrain_of_steps_and_refusals() -> None:
+    """Per-foot heights give steps; mixed normals, steps on a slope, a wrong count are refused."""
+    t = terrain_of([FootGround(height=0.15), FootGround(height=0.0)], 2)
+    assert t.has_steps and not t.tilted and t.step_heights == (0.15, 0.0)
+    assert terrain_of(None, 4) == Terrain() and Terrain().flat
+    assert terrain_of(SLOPE_UP, 4).tilted
+    with pytest.raises(ConfigError):
+        terrain_of([FootGround(), SLOPE_UP], 2)
+    with pytest.raises(ConfigError):
+        terrain_of([dataclasses.replace(SLOPE_UP, height=0.1), SLOPE_UP], 2)
+    with pytest.raises(ConfigError):
+        terrain_of([FootGround()] * 3, 4)
+
+
+def test_slope_scenario_tilts_the_floor_and_stands_on_it() -> None:
+    """The scenario's ground reaches MuJoCo (a tilted floor) and the model; 0.3 s of physics.
+
+    The feet stay on the tilted floor (gap along its normal within 5 mm), the base holds.
+    """
+    sc = load_scenario(terrain_scenario_dir() / "slope.yaml")
+    sc = dataclasses.replace(sc, duration=0.3, settle_time=0.2)
+    runner = Runner(sc)
+    assert runner.controller.stance.ground == sc.stance.ground  # the model's ground
+    m = runner.scene.model
+    floor = next(i for i in range(m.ngeom) if m.geom_type[i] == mujoco.mjtGeom.mjGEOM_PLANE)
+    R = np.empty(9)
+    mujoco.mju_quat2Mat(R, m.geom_quat[floor])
+    assert np.allclose(R.reshape(3, 3)[:, 2], sc.stance.ground.normal)  # type: ignore[union-attr]
+    result = runner.run()
+    gap = result.trace.foot_gap
+    assert np.all(np.abs(gap[0]) < 1e-3)  # placed on the tilted floor
+    d = runner.scene.data
+    dist = {int(d.contact[i].geom2): float(d.contact[i].dist) for i in range(d.ncon)}
+    dist |= {int(d.contact[i].geom1): float(d.contact[i].dist) for i in range(d.ncon)}
+    feet = [int(g) for g in runner.scene.foot_geom_ids]
+    # the lift is measured along the tilted floor's normal: MuJoCo's own contact distance
+    assert np.allclose(gap[-1], [dist[g] for g in feet], atol=1e-4)
+    assert result.metrics.max_tilt_deg < 2.0
+    assert not any(n.startswith(STEP_PREFIX) for n in [m.geom(i).name for i in range(m.ngeom)])
