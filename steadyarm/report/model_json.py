@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 from steadyarm.params import StanceParams
@@ -30,6 +31,9 @@ def model_parameters(stance: StanceParams, kind: str | None = None) -> dict[str,
         params["kind"] = kind
     if stance.min_force_model != "exact":
         params["min_force_model"] = stance.min_force_model
+    if stance.ground is not None:
+        grounds = stance.ground if isinstance(stance.ground, tuple) else (stance.ground,)
+        params["ground"] = [dataclasses.asdict(g) for g in grounds]
     return params
 
 
@@ -63,5 +67,11 @@ def model_to_json(
             "point_m": model.arm_set.point.tolist(),
         },
         "base_wrench_set": {"A": base.A.tolist(), "b": base.b.tolist()},
+        "contact_set": {
+            "exact": bool(base.contact_set.exact),
+            "shortfall": float(base.contact_set.shortfall),
+            "facets": len(base.contact_set.h),
+            "min_force_model": base.contact_set.min_force_model,
+        },
         "ee_force_limits": model.ee_force_limits(),
     }
