@@ -13,6 +13,7 @@ Runs (``--runs``, comma-separated):
 * ``thread-si``: the same with the interpreter's switch interval at 0.1 ms instead of 5 ms;
 * ``log``: the process mode against a recorded log instead of MuJoCo;
 * ``zenoh``: the base stabilizer in ``steadyarm serve-base`` (a child process, loopback Zenoh);
+  ``zenoh-fifo`` with the fast loop at SCHED_FIFO 50 (and the Zenoh threads at 49);
 * ``process-rt`` / ``zenoh-rt``: the same as ``process`` / ``zenoh`` with the fast loop pinned
   to CPU 1, the base stabilizer (and serve-base, and the fast loop's process's other threads)
   on the other CPUs, and the memory locked (``cpus``, ``lock_memory``);
@@ -71,6 +72,7 @@ RUNS: dict[str, dict[str, Any]] = {
     "thread-si": {"base_mode": "thread", "switch_interval": 1e-4},
     "log": {"base_mode": "process"},
     "zenoh": {"base_mode": "zenoh"},
+    "zenoh-fifo": {"base_mode": "zenoh", "priority": 50},
     "process-rt": {"base_mode": "process", **RT},
     "zenoh-rt": {"base_mode": "zenoh", **RT},
     "process-rt-fifo": {"base_mode": "process", "priority": 50, **RT},

@@ -3,6 +3,8 @@
 - :mod:`~steadyarm.realtime.config`: what to build (:class:`ControllerSpec`) and the rates
   (:class:`RealtimeConfig`);
 - :mod:`~steadyarm.realtime.pacing`: tick slots, :func:`sleep_until`, SCHED_FIFO;
+- :mod:`~steadyarm.realtime.os_grants`: CPU affinity and locked memory, what the OS granted;
+- :mod:`~steadyarm.realtime.miss_probe`: the cause of each missed deadline;
 - :mod:`~steadyarm.realtime.channel`: the seqlock shared-memory channel and the state messages;
 - :mod:`~steadyarm.realtime.wire`: the checked wire format of the models (no pickle);
 - :mod:`~steadyarm.realtime.base_loop`: the base stabilizer in a process or a thread;

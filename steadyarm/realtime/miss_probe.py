@@ -40,6 +40,7 @@ Schema of :meth:`MissReport.as_dict` (JSON-ready; times in seconds, counts unitl
      "steal_seen": n,              # misses with /proc/stat steal ticks in their window
      "run_steal_s": float, "run_irq_s": float,   # steal and irq+softirq of the loop's CPU(s)
                                    # over the whole run, from /proc/stat [s]
+     "off_cpu_s": float,           # off-CPU time summed over the "off_cpu" misses [s]
      "records": [{"tick", "t", "kind", "cause", "lateness", "compute", "window", "cpu_time",
                   "run_delay", "slept", "off_cpu", "involuntary", "voluntary", "minor_faults",
                   "major_faults", "steal_ticks", "irq_ticks", "cpu"}, ...]}  # first RECORD_CAP
@@ -147,6 +148,8 @@ class MissReport:
         steal_seen: Misses with steal in ``/proc/stat`` since the last baseline [-].
         run_steal_s: Steal time of the loop's CPU over the run (all CPUs if it moved) [s].
         run_irq_s: irq + softirq time of the same CPU(s) over the run [s].
+        off_cpu_s: Off-CPU time summed over the misses classed ``"off_cpu"`` [s]: at most
+            ``run_steal_s + run_irq_s`` when steal and interrupts explain them.
         records: The first :data:`RECORD_CAP` misses.
     """
 
@@ -157,6 +160,7 @@ class MissReport:
     steal_seen: int = 0
     run_steal_s: float = 0.0
     run_irq_s: float = 0.0
+    off_cpu_s: float = 0.0
     records: tuple[MissRecord, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
@@ -174,8 +178,9 @@ class MissReport:
         causes = ", ".join(f"{k} {n}" for k, n in self.causes.items() if n)
         return (
             f"misses {self.misses}: {kinds or 'none'}; causes {causes or 'none'}; steal seen near "
-            f"{self.steal_seen}; the loop's CPU over the run: steal {1e3 * self.run_steal_s:.0f} "
-            f"ms, irq {1e3 * self.run_irq_s:.0f} ms"
+            f"{self.steal_seen}; off-CPU in them {1e3 * self.off_cpu_s:.0f} ms; the loop's CPU "
+            f"over the run: steal {1e3 * self.run_steal_s:.0f} ms, irq "
+            f"{1e3 * self.run_irq_s:.0f} ms"
         )
 
 
@@ -224,6 +229,7 @@ class MissProbe:
         self._kinds = dict.fromkeys(KINDS, 0)
         self._causes = dict.fromkeys(CAUSES, 0)
         self._steal_seen = 0
+        self._off_cpu = 0.0
         self._cpus: set[int] = set()
         self._prev: tuple[float, float, int, Any] = (0.0, 0.0, 0, None)
         self._base: dict[int, tuple[int, int]] = {}
@@ -313,6 +319,8 @@ class MissProbe:
         self._kinds[kind] += 1
         self._causes[cause] += 1
         self._steal_seen += steal > 0
+        if cause == "off_cpu":
+            self._off_cpu += off_cpu
         if len(self._records) < RECORD_CAP:
             self._records.append(
                 MissRecord(
@@ -357,6 +365,7 @@ class MissProbe:
             steal_seen=self._steal_seen,
             run_steal_s=steal / USER_HZ,
             run_irq_s=irq / USER_HZ,
+            off_cpu_s=self._off_cpu,
             records=tuple(self._records),
         )
 
