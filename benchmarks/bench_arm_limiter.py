@@ -139,6 +139,7 @@ def main() -> None:
 
     results = {}
     split_times = {}
+    handed_by: dict[str, list] = {}
     for projection in ("task", "euclidean"):
         # as deployed (steadyarm.realtime): base ticks run elsewhere and hand their results
         # over; here they are computed ahead, one per 5 arm ticks
@@ -147,6 +148,7 @@ def main() -> None:
         for k in tqdm(range(0, TICKS, 5), desc=f"base ticks ({projection})", unit="tick"):
             base_side.base_tick(stream[k][0], stream[k][1], t=k * 1e-3)
             handed.append(base_side.storage.latest())
+        handed_by[projection] = handed
         arm_side = ArmController(robot, friction=0.6, min_normal_force=15.0, projection=projection)
         times = np.empty(TICKS)
         for k, (q, request) in enumerate(stream):
@@ -187,6 +189,27 @@ def main() -> None:
     one = float(np.median(timed(lambda: np.linalg.solve(M, v), 2000)))  # the machine now
     reps = max(1, round(float(np.median(split_times["task"])) / one))
     fixed = timed(lambda: [np.linalg.solve(M, v) for _ in range(reps)], TICKS)
+
+    # The same ticks again, both projections and the fixed job interleaved tick by tick: a burst
+    # of load on this shared machine then hits all three alike (each loop above ran alone). The
+    # two share the robot's Pinocchio data, warm for the second: they take turns going first.
+    sides = {
+        p: ArmController(robot, friction=0.6, min_normal_force=15.0, projection=p)
+        for p in ("task", "euclidean")
+    }
+    inter = {name: np.empty(TICKS) for name in ("task", "euclidean", "fixed")}
+    for k, (q, request) in enumerate(stream):
+        turn = list(sides.items())
+        for projection, side in turn if k % 2 == 0 else turn[::-1]:
+            if k % 5 == 0:
+                side.receive_base_update(handed_by[projection][k // 5])
+            t0 = time.perf_counter()
+            side.arm_tick(q, dq, request, request, contact=True, t=k * 1e-3)
+            inter[projection][k] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            np.linalg.solve(M, v)
+        inter["fixed"][k] = time.perf_counter() - t0
 
     # the model rows each tick was limited on, for the comparisons below
     cases = []
@@ -232,6 +255,14 @@ def main() -> None:
         f"median {np.median(eu) / np.median(split_times['task']):.2f}x / "
         f"{np.median(eu) / np.median(fixed):.2f}x, "
         f"p99 {eu_p99 / task_p99:.2f}x / {eu_p99 / fixed_p99:.2f}x"
+    )
+
+    (t_med, t_p99), (e_med, e_p99), (f_med, f_p99) = (stats(inter[k]) for k in inter)
+    print(
+        "interleaved tick by tick, median / p99 us: "
+        f"task {t_med:.1f} / {t_p99:.1f}, euclidean {e_med:.1f} / {e_p99:.1f}, "
+        f"fixed job {f_med:.1f} / {f_p99:.1f}; euclidean p99 / task p99 {e_p99 / t_p99:.2f}, "
+        f"/ fixed job p99 {e_p99 / f_p99:.2f}"
     )
 
     # the adjuster alone against exact solvers on the same rows and requests
