@@ -670,7 +670,9 @@ static PyObject *euclidean_limit(PyObject *self, PyObject *const *args, Py_ssize
     if (k < 0) {
         return NULL;
     }
-    const sa_rows R = {A, b, mt, 6};
+    /* the base rows' columns, still in scratch, make the step's passes over the rows vectorise;
+     * (A g - b)'s m doubles are free for its work */
+    const sa_rows R = {A, b, mt, 6, scratch, scratch + 6 * P.m, P.m};
     sa_euclidean_result res;
     sa_euclidean_adjust(&R, g, r, S, k, at.worst, max_it, tau, coarse, &res);
     store(&x[4], tau, 6);

@@ -47,11 +47,50 @@ SA_INLINE double worst_row(const double *A, const double *b, ptrdiff_t m, int n,
     return best;
 }
 
+/* v_i = (A x - b)_i over the rows' columns C (6 of length mc), summed as worst_row sums a row:
+ * independent iterations, built for AVX2 and for any x86-64 like the other passes over the
+ * rows. */
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("arch=haswell", "default")))
+#endif
+static void column_values(const double *C, const double *b, ptrdiff_t mc, const double *x,
+                          double *restrict v)
+{
+    const double *restrict C0 = C, *restrict C1 = C + mc, *restrict C2 = C + 2 * mc,
+                           *restrict C3 = C + 3 * mc, *restrict C4 = C + 4 * mc,
+                           *restrict C5 = C + 5 * mc, *restrict B = b;
+    const double x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4], x5 = x[5];
+    for (ptrdiff_t i = 0; i < mc; i++) {
+        v[i] = -B[i] + C0[i] * x0 + C1[i] * x1 + C2[i] * x2 + C3[i] * x3 + C4[i] * x4 +
+               C5[i] * x5;
+    }
+}
+
 double sa_worst_row(const sa_rows *R, const double *x, ptrdiff_t *arg)
 {
     /* the hot loop of the adjuster: its n = 6 copy is unrolled (SA_INLINE) */
-    return R->n == 6 ? worst_row(R->A, R->b, R->m, 6, x, arg)
-                     : worst_row(R->A, R->b, R->m, R->n, x, arg);
+    if (R->cols == NULL || R->n != 6) {
+        return R->n == 6 ? worst_row(R->A, R->b, R->m, 6, x, arg)
+                         : worst_row(R->A, R->b, R->m, R->n, x, arg);
+    }
+    const ptrdiff_t mc = R->mc;
+    column_values(R->cols, R->b, mc, x, R->work);
+    double best = -INFINITY;
+    ptrdiff_t at = 0;
+    for (ptrdiff_t i = 0; i < mc; i++) { /* the first largest, as worst_row finds it */
+        if (R->work[i] > best) {
+            best = R->work[i];
+            at = i;
+        }
+    }
+    ptrdiff_t rest;
+    const double v = worst_row(R->A + mc * 6, R->b + mc, R->m - mc, 6, x, &rest);
+    if (v > best) {
+        best = v;
+        at = mc + rest;
+    }
+    *arg = at;
+    return best;
 }
 
 /* The working set: rows[0..k) with multipliers lam, A_W^T = Q R (q_p = Q[p], R[i][p], i <= p). */

@@ -26,6 +26,12 @@ typedef struct {
     const double *A, *b; /* (m, n) rows and (m,) offsets, C-contiguous */
     ptrdiff_t m;
     int n; /* <= SA_MAXN */
+    /* Optional (NULL: unused), n = 6 only: the first mc rows of A once more, column by column
+     * (cols[j mc + i] = A[i][j]), and mc doubles of scratch; the pass over the rows then
+     * vectorises (same sums in the same order: the same values). */
+    const double *cols;
+    double *work;
+    ptrdiff_t mc;
 } sa_rows;
 
 /* max_i (A x - b)_i, and its row in *arg (0 when m = 0). */
