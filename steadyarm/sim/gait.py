@@ -95,9 +95,14 @@ def parse_gait(raw: Any) -> tuple[GaitStep, ...]:
 
 
 def swing_offset(step: GaitStep, s: float) -> np.ndarray:
-    """The swing foot's displacement at swing phase ``s`` in [0, 1], world [m], (3,)."""
+    """The swing foot's displacement at swing phase ``s`` in [0, 1], world [m], (3,).
+
+    Along the path a smoothstep (``3 s^2 - 2 s^3``: the foot leaves and lands at rest), up a
+    parabola ``lift * 4 s (1 - s)``.
+    """
     s = float(np.clip(s, 0.0, 1.0))
-    return np.asarray(step.move) * s + np.array([0.0, 0.0, step.lift * 4.0 * s * (1.0 - s)])
+    along = s * s * (3.0 - 2.0 * s)
+    return np.asarray(step.move) * along + np.array([0.0, 0.0, step.lift * 4.0 * s * (1.0 - s)])
 
 
 def support_feedforward(robot: Robot, q: np.ndarray, support: np.ndarray) -> np.ndarray:

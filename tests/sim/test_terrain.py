@@ -112,3 +112,25 @@ def test_slope_scenario_tilts_the_floor_and_stands_on_it() -> None:
     assert np.allclose(gap[-1], [dist[g] for g in feet], atol=1e-4)
     assert result.metrics.max_tilt_deg < 2.0
     assert not any(n.startswith(STEP_PREFIX) for n in [m.geom(i).name for i in range(m.ngeom)])
+
+
+def test_stairs_scenario_puts_a_step_under_the_front_feet() -> None:
+    """Front feet on a 15 cm box, hind feet on the floor, 0.3 s of physics.
+
+    Every foot on its own ground (gap within 2 cm, the soft floor's sink), the model told the
+    same heights.
+    """
+    sc = load_scenario(terrain_scenario_dir() / "stairs-push.yaml")
+    sc = dataclasses.replace(sc, duration=0.3, settle_time=0.2)
+    runner = Runner(sc)
+    heights = [g.height for g in runner.controller.stance.ground]  # type: ignore[union-attr]
+    assert heights == [0.15, 0.15, 0.0, 0.0]
+    m = runner.scene.model
+    (box,) = [i for i in range(m.ngeom) if m.geom(i).name.startswith(STEP_PREFIX)]
+    assert m.geom_pos[box][2] + m.geom_size[box][2] == pytest.approx(0.15)
+    points = runner.robot.contact_points(runner.q_start)
+    assert np.allclose(points[:, 2], heights, atol=1e-4)
+    result = runner.run()
+    assert np.all(np.abs(result.trace.foot_gap) < 0.02)
+    assert result.metrics.max_tilt_deg < 2.0
+    assert result.trace.foot_normal[-1].min() > 50.0  # every foot carries weight

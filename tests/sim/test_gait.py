@@ -1,0 +1,80 @@
+"""Gait: the schedule, the swing foot's IK trajectory, and a short physics run of one step."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from steadyarm.errors import ConfigError
+from steadyarm.robot import load_robot
+from steadyarm.sim.gait import UNLOAD_SHARE, GaitPlayer, GaitStep, parse_gait, swing_offset
+from steadyarm.sim.runner import Runner
+from steadyarm.sim.scenario import load_scenario, terrain_scenario_dir
+
+
+def test_parse_gait_checks_steps() -> None:
+    """Defaults filled in; an overlap or a bad value is a ConfigError naming the step."""
+    (step,) = parse_gait([{"foot": 2, "start": 0.5, "duration": 0.6}])
+    assert step == GaitStep(foot=2, start=0.5, duration=0.6, lift=0.05, move=(0.1, 0.0, 0.0))
+    with pytest.raises(ConfigError, match=r"gait\[1\]\.start"):
+        parse_gait(
+            [{"foot": 2, "start": 0, "duration": 1}, {"foot": 3, "start": 0.5, "duration": 1}]
+        )
+    with pytest.raises(ConfigError, match=r"gait\[0\]\.duration"):
+        parse_gait([{"foot": 2, "start": 0, "duration": 0}])
+    with pytest.raises(ConfigError, match=r"gait\[0\]"):
+        parse_gait([{"foot": 2, "start": 0, "duration": 1, "height": 0.1}])
+
+
+def test_swing_offset_lifts_and_lands() -> None:
+    """Apex ``lift`` at mid-swing, the full move at the end, at rest at both ends."""
+    step = GaitStep(foot=0, start=0.0, duration=1.0, lift=0.05, move=(-0.1, 0.0, 0.0))
+    assert np.allclose(swing_offset(step, 0.0), 0.0)
+    assert np.allclose(swing_offset(step, 0.5), [-0.05, 0.0, 0.05])
+    assert np.allclose(swing_offset(step, 1.0), [-0.1, 0.0, 0.0])
+    eps = 1e-4
+    assert abs(swing_offset(step, eps)[0]) < 1e-6  # smoothstep: no horizontal speed at lift-off
+
+
+def test_gait_player_moves_the_swing_foot_only() -> None:
+    """The swing foot follows its path (5 cm apex, 10 cm back), the other feet stay."""
+    robot = load_robot("spot-arm")
+    q0 = robot.put_on_ground(robot.pose())
+    step = GaitStep(foot=2, start=1.0, duration=1.0, lift=0.05, move=(-0.1, 0.0, 0.0))
+    gait = GaitPlayer(robot, q0, [step])
+    assert gait.in_contact(0.5).all() and not gait.in_contact(1.5)[2]
+    assert gait.in_contact(1.5).sum() == 3 and gait.in_contact(2.0).all()
+    feet0 = robot.contact_points(q0)
+    q_mid, ff = gait.targets(1.5)
+    assert ff is not None
+    mid = robot.contact_points(q_mid)
+    assert mid[2, 2] == pytest.approx(0.05, abs=1e-4)
+    assert np.allclose(np.delete(mid, 2, axis=0), np.delete(feet0, 2, axis=0), atol=1e-9)
+    q_end, _ = gait.targets(2.5)
+    assert np.allclose(robot.contact_points(q_end)[2] - feet0[2], [-0.1, 0, 0], atol=1e-4)
+    q_unload, _ = gait.targets(1.0 + 0.5 * UNLOAD_SHARE)
+    assert np.array_equal(q_unload, q0)  # the foot unloads before it lifts
+
+
+def test_one_step_in_physics_rebuilds_the_model_and_never_goes_stale() -> None:
+    """A hind foot steps 10 cm back in MuJoCo (0.9 s): the model follows every stance.
+
+    Two stance changes, a model built for each stance, no stale tick, and the foot lands where
+    it was sent (to 2 cm).
+    """
+    sc = load_scenario(terrain_scenario_dir() / "step-while-pushing.yaml")
+    step = GaitStep(foot=2, start=0.1, duration=0.5, lift=0.05, move=(-0.1, 0.0, 0.0))
+    sc = dataclasses.replace(sc, duration=0.9, settle_time=0.2, gait=(step,))
+    runner = Runner(sc)
+    foot0 = runner.robot.contact_points(runner.q_start)[2]
+    result = runner.run()
+    assert result.stance_changes == 2
+    assert result.contact_set_builds >= 3  # the four-foot stance, three feet, the new four
+    assert result.stale_ticks == 0
+    assert not result.base_faults
+    landed = runner.scene.foot_points_world()[2]
+    assert np.allclose(landed[:2] - foot0[:2], [-0.1, 0.0], atol=0.02)
+    gap = result.trace.foot_gap
+    assert np.isnan(gap[:, 2]).any() and not np.isnan(gap[:, [0, 1, 3]]).any()
