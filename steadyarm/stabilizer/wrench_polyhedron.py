@@ -227,7 +227,9 @@ def face_rank_filter(
             cross = S[:, :, None] * best[:, None, :]
             gram -= cross + cross.transpose(0, 2, 1)
             gram += w.sum(axis=1)[:, None, None] * (best[:, :, None] * best[:, None, :])
-        gram += (weight @ GG).reshape(m, DIM, DIM)
+        # einsum, not matmul: a (m, k) x (k, 36) BLAS product starts OpenBLAS's threads, which on a
+        # busy 2-core machine made this line 50-100 times slower (5-16 ms against 0.1 ms)
+        gram += np.einsum("mk,kq->mq", weight, GG).reshape(m, DIM, DIM)
     eig = np.linalg.eigvalsh(gram)  # ascending
     return np.asarray(H[eig[:, 1] > 1e-9 * np.maximum(eig[:, -1], 1e-300)])
 
