@@ -82,7 +82,7 @@ def facets(groups: Sequence[np.ndarray], normal: np.ndarray) -> np.ndarray:
     upper = c > 1e-12 * scale
     lower = c < -1e-12 * scale
     rows = [
-        cone_facets(G),
+        _cone_facets(G),
         b[upper],
         b[lower] + c[lower, None] * n_w,
         -n_w[None, :],
@@ -94,3 +94,17 @@ def facets(groups: Sequence[np.ndarray], normal: np.ndarray) -> np.ndarray:
     tol = 1e-9 * max(1.0, float(np.abs(G).max()))
     A = A[(A @ G.T).max(axis=1) <= tol]  # in the polar cone: a bounded support
     return face_rank_filter(A, [G1, G2], np.ones(2))
+
+
+def _cone_facets(G: np.ndarray) -> np.ndarray:
+    """:func:`cone_facets` without pre-merging first (2-10 times faster), then with scipy's.
+
+    Raises:
+        scipy.spatial.QhullError: Both failed.
+    """
+    from scipy.spatial import QhullError
+
+    try:
+        return cone_facets(G, "Q0")
+    except QhullError:
+        return cone_facets(G, None)
