@@ -164,20 +164,24 @@ def _closed(simplices: np.ndarray, n_points: int) -> bool:
 
 
 def hull_normals_checked(X: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """:func:`_hull_normals` of ``cone(X)`` without pre-merging first, then scipy's options.
+    """:func:`_hull_normals` of ``cone(X)`` without pre-merging first, then other merging rules.
 
-    Qhull without pre-merging is fastest but stops on some degenerate inputs; both answers pass
-    the same checks (input inside, hull closed).
+    Qhull without pre-merging is fastest but stops on some degenerate inputs; scipy's options
+    (exact pre-merge) can stop on a wide merge (QH6271) where another rule gets through. Every
+    answer passes the same checks (input inside, hull closed).
 
     Raises:
-        scipy.spatial.QhullError: Both runs failed.
+        scipy.spatial.QhullError: Every run failed.
     """
     from scipy.spatial import QhullError
 
-    try:
-        return _hull_normals(X, c, "Q0")
-    except QhullError:
-        return _hull_normals(X, c, None)
+    errors = []
+    for options in ("Q0", None, "C-0", "Q14"):
+        try:
+            return _hull_normals(X, c, options)
+        except QhullError as e:
+            errors.append(f"{options}: {e}")
+    raise QhullError("; ".join(errors))
 
 
 def unique_rows(A: np.ndarray) -> np.ndarray:

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from steadyarm.stabilizer import shared_normal_pair
 from steadyarm.stabilizer.contact_surfaces import PointContact, SoleContact, slope_normal
 from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet
-from steadyarm.stabilizer.wrench_polyhedron import dual_facets, support
-from tests.stabilizer.test_contact_wrench_set import assert_same_set
+from steadyarm.stabilizer.wrench_polyhedron import dual_facets, polyhedron_facets, support
+from tests.stabilizer.contact_lp import ray_limit
+from tests.stabilizer.test_contact_wrench_set import assert_same_set, directions, model_ray_limit
 
 
 def frame(normal: np.ndarray, yaw: float) -> np.ndarray:
@@ -21,11 +23,30 @@ def frame(normal: np.ndarray, yaw: float) -> np.ndarray:
     return np.stack([x, np.cross(normal, x), normal], axis=1)
 
 
+def sole_pair(
+    normal: np.ndarray,
+    yaws: tuple[float, float],
+    rise: float,
+    friction: list[float],
+    fmin: list[float],
+) -> list[SoleContact]:
+    """Two 0.22 x 0.08 m soles on the plane of ``normal``, the first ``rise`` [m] higher."""
+    return [
+        SoleContact(
+            centre_position=np.array([0.03 * s, 0.11 * s, -0.7]) + (s > 0) * rise * normal,
+            rotation=frame(normal, yaw), length=0.22, width=0.08, friction=mu,
+            min_normal_force=f, name=f"sole{s}",
+        )
+        for s, yaw, mu, f in zip((1, -1), yaws, friction, fmin, strict=True)
+    ]  # fmt: skip
+
+
 @settings(max_examples=8, deadline=None)
 @given(
     tilt=st.one_of(st.just(0.0), st.floats(np.radians(2.0), np.radians(20.0))),
     azimuth=st.floats(-np.pi, np.pi),
-    yaws=st.lists(st.floats(-0.6, 0.6), min_size=2, max_size=2),
+    yaw=st.floats(-0.6, 0.6),
+    turn=st.one_of(st.just(0.0), st.floats(1e-3, 0.6), st.floats(-0.6, -1e-3)),
     rise=st.floats(-0.2, 0.2),
     friction=st.lists(st.floats(0.3, 1.0), min_size=2, max_size=2),
     fmin=st.lists(st.floats(1.0, 40.0), min_size=2, max_size=2),
@@ -33,29 +54,44 @@ def frame(normal: np.ndarray, yaw: float) -> np.ndarray:
 def test_random_sole_pairs_equal_the_dual_hull(
     tilt: float,
     azimuth: float,
-    yaws: list[float],
+    yaw: float,
+    turn: float,
     rise: float,
     friction: list[float],
     fmin: list[float],
 ) -> None:
     """Soles turned, one raised along the normal, on one tilted plane: the same facets (k 4)."""
     n = slope_normal(tilt, azimuth)
-    contacts = [
-        SoleContact(
-            centre_position=np.array([0.03 * s, 0.11 * s, -0.7]) + (rise if s > 0 else 0.0) * n,
-            rotation=frame(n, yaw), length=0.22, width=0.08, friction=mu,
-            min_normal_force=f, name=f"sole{s}",
-        )
-        for s, yaw, mu, f in zip((1, -1), yaws, friction, fmin, strict=True)
-    ]  # fmt: skip
+    contacts = sole_pair(n, (yaw, yaw + turn), rise, friction, fmin)
     assert shared_normal_pair.applies(contacts)
     groups = [c.generators(4) for c in contacts]
     f = np.array(fmin)
-    dual = dual_facets(groups, f)
-    reference = ContactWrenchSet(dual.H, dual.h, np.zeros((0, 3)), np.zeros((0, 6)), "exact")
+    hull = polyhedron_facets(groups, f)
+    reference = ContactWrenchSet(hull.H, hull.h, np.zeros((0, 3)), np.zeros((0, 6)), "exact")
     H = shared_normal_pair.facets(groups, n)
     lifted = ContactWrenchSet(H, support(H, groups, f), np.zeros((0, 3)), np.zeros((0, 6)), "exact")
     assert_same_set(reference, lifted)
+
+
+@pytest.mark.parametrize("turn", [1e-12, 1e-9, 1e-7])
+def test_nearly_parallel_soles_still_build_exactly(turn: float) -> None:
+    """Soles turned by a hair (Qhull's hardest input): a set that matches the LP (k 4 and 8).
+
+    Near-parallel soles have sliver facets that the constructions round differently, so the
+    check is the set's limit along rays, not its rows.
+    """
+    contacts = sole_pair(slope_normal(0.0), (0.0, turn), 0.125, [1.0, 1.0], [1.0, 1.0])
+    load = np.array([0.0, 0.0, 340.0, 0.0, 0.0, 0.0])
+    for sides in (4, 8):
+        cws = ContactWrenchSet.from_contacts(contacts, sides=sides)
+        assert cws.exact
+        for d in directions(15, seed=21):
+            lp = ray_limit(contacts, sides, load, d)
+            got = model_ray_limit(cws, load, d)
+            if np.isinf(lp):
+                assert np.isinf(got) or got > 1e6
+                continue
+            assert got == pytest.approx(lp, rel=5e-3, abs=1e-6), d
 
 
 def test_a_sole_and_a_point_foot_on_one_plane() -> None:
