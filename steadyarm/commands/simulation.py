@@ -36,6 +36,7 @@ from steadyarm.sim.scenario import (
     scenario_dir,
     shipped_fault_scenarios,
     shipped_scenarios,
+    shipped_terrain_scenarios,
 )
 from steadyarm.sim.sweep import SweepSpec, parse_vary
 from steadyarm.sim.sweep_executor import run_sweep
@@ -89,7 +90,8 @@ def _scenario(scenario_path: str | Path, limiter: str | None) -> Scenario:
     """The scenario from a file or a shipped scenario's name, its limiter ``"on"``/``"off"``."""
     path = Path(scenario_path)
     if not path.exists():
-        by_name = {p.stem: p for p in [*shipped_scenarios(), *shipped_fault_scenarios()]}
+        shipped = [*shipped_scenarios(), *shipped_fault_scenarios(), *shipped_terrain_scenarios()]
+        by_name = {p.stem: p for p in shipped}
         path = by_name.get(str(scenario_path), path)
     scenario = load_scenario(path)
     if limiter is None:
@@ -120,6 +122,20 @@ def demo_scenarios(robots: Sequence[str] = (DEMO_ROBOT,)) -> list[Scenario]:
     for robot in robots:
         for path in shipped_scenarios():
             s = _on_robot(load_scenario(path), robot)
+            out += [s.with_limiter(True), s.with_limiter(False)]
+    return out
+
+
+def terrain_demo_scenarios(robots: Sequence[str] = (DEMO_ROBOT,)) -> list[Scenario]:
+    """The shipped terrain scenarios (slope, stairs, steps) whose robot is in ``robots``.
+
+    Each file names its robot (its ground is per foot, its pose robot-specific); limiter on,
+    then off.
+    """
+    out = []
+    for path in shipped_terrain_scenarios():
+        s = load_scenario(path)
+        if s.robot.label in robots:
             out += [s.with_limiter(True), s.with_limiter(False)]
     return out
 
@@ -214,7 +230,8 @@ def run_demo(
         steadyarm error.
     """
     folder = Path(report_dir)
-    results, wall = _run_all(demo_scenarios(robots), "scenarios")
+    scenarios = demo_scenarios(robots) + terrain_demo_scenarios(robots)
+    results, wall = _run_all(scenarios, "scenarios")
     fault_runs: list[RunResult] = []
     fault_wall = 0.0
     if faults and DEMO_ROBOT in robots:

@@ -319,7 +319,7 @@ class Runner:
         self.progress = progress
         self.robot = load_scenario_robot(scenario)
         self.q_start = start_configuration(scenario, self.robot)
-        self.terrain = terrain_of(scenario.stance.ground, len(self.robot.feet))
+        self.terrain = terrain_of(scenario.stance.ground, len(self.robot.feet), scenario.slope_pose)
         if not self.terrain.flat:
             self.q_start = stand_on_terrain(self.robot, self.q_start, self.terrain)
         self.task = make_task(scenario)

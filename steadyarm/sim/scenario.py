@@ -22,6 +22,8 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
     ground: {slope_deg: 15, azimuth_deg: 180}  # the ground (StanceParams.ground), for the model
                                      # and for MuJoCo alike (steadyarm.sim.terrain): a tilted
                                      # floor, or one {height: m} per foot (steps under some)
+    slope_pose: tilted               # on a slope: tilted with it (point feet's default) or
+                                     # upright, the legs putting the feet on it (soles' default)
     gait:                            # feet that lift, move and land (steadyarm.sim.gait)
       - {foot: 2, start: 0.8, duration: 0.8, lift: 0.05, move: [0.1, 0, 0]}
     duration: 4.0                    # simulated time [s], settling included
@@ -132,6 +134,7 @@ TOP_LEVEL_KEYS = (
     "stance_gains",
     "stance_controller",
     "gait",
+    "slope_pose",
 )
 LIMITER_KEYS = (
     "enabled",
@@ -316,6 +319,8 @@ class Scenario:
             ``stance_gains``.
         gait: Steps of the simulated legs during the task (YAML ``gait``,
             :mod:`steadyarm.sim.gait`); empty: the feet stay.
+        slope_pose: How the robot stands on a sloped ``ground``: ``tilted`` or ``upright``
+            (:mod:`steadyarm.sim.terrain`); None: upright on soles, else tilted.
     """
 
     name: str
@@ -334,6 +339,7 @@ class Scenario:
     stance_gains: StanceGains = field(default_factory=StanceGains)
     balance: BalanceGains | None = None
     gait: tuple[GaitStep, ...] = ()
+    slope_pose: str | None = None
 
     @property
     def friction(self) -> float:
@@ -435,7 +441,14 @@ def scenario_from_dict(
         stance_gains=stance_gains(raw.get("stance_gains", "stiff")),
         balance=stance_controller(raw.get("stance_controller", "pd")),
         gait=parse_gait(raw.get("gait")),
+        slope_pose=_slope_pose(raw.get("slope_pose")),
     )
+
+
+def _slope_pose(raw: Any) -> str | None:
+    if raw is None or raw in ("tilted", "upright"):
+        return raw
+    raise ConfigError("slope_pose", raw, "tilted or upright")
 
 
 def _robot(raw: Any, base_dir: Path) -> RobotSpec:

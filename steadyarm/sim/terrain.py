@@ -36,6 +36,8 @@ STEP_MARGIN = 0.12
 STEP_PREFIX = "terrain_step_"
 """Name prefix of the step boxes added to the world."""
 FLAT_NORMAL = (0.0, 0.0, 1.0)
+SLOPE_POSES = ("tilted", "upright")
+"""How a robot stands on a slope (scenario key ``slope_pose``)."""
 
 
 @dataclass(frozen=True)
@@ -47,10 +49,18 @@ class Terrain:
             the world origin with this normal.
         step_heights: Height of the ground under each foot above the floor [m], (n_feet,);
             0 where the foot stands on the floor. Only on a flat floor.
+        slope_pose: ``tilted``, ``upright`` (:data:`SLOPE_POSES`), or None: upright on soles,
+            else tilted.
     """
 
     normal: tuple[float, float, float] = FLAT_NORMAL
     step_heights: tuple[float, ...] = ()
+    slope_pose: str | None = None
+
+    def __post_init__(self) -> None:
+        """Check ``slope_pose``."""
+        if self.slope_pose is not None and self.slope_pose not in SLOPE_POSES:
+            raise ConfigError("slope_pose", self.slope_pose, f"one of {', '.join(SLOPE_POSES)}")
 
     @property
     def tilted(self) -> bool:
@@ -76,7 +86,9 @@ class Terrain:
         return normals, offsets
 
 
-def terrain_of(ground: FootGround | Sequence[FootGround] | None, n_feet: int) -> Terrain:
+def terrain_of(
+    ground: FootGround | Sequence[FootGround] | None, n_feet: int, slope_pose: str | None = None
+) -> Terrain:
     """The simulated terrain of a scenario's ``ground`` (see the module docstring).
 
     Raises:
@@ -85,7 +97,7 @@ def terrain_of(ground: FootGround | Sequence[FootGround] | None, n_feet: int) ->
     """
     value = ground_params(ground)
     if value is None:
-        return Terrain()
+        return Terrain(slope_pose=slope_pose)
     grounds = (value,) * n_feet if isinstance(value, FootGround) else tuple(value)
     if len(grounds) != n_feet:
         raise ConfigError("ground", len(grounds), f"one ground per configured foot ({n_feet})")
@@ -98,7 +110,8 @@ def terrain_of(ground: FootGround | Sequence[FootGround] | None, n_feet: int) ->
         raise ConfigError("ground.height", min(heights), "heights >= 0 (the floor is at 0)")
     if any(h > 0 for h in heights) and normal[2] < 1.0 - 1e-12:
         raise ConfigError("ground", "steps on a slope", "steps on a flat floor only")
-    return Terrain(normal=normal, step_heights=heights if any(h > 0 for h in heights) else ())
+    steps = heights if any(h > 0 for h in heights) else ()
+    return Terrain(normal=normal, step_heights=steps, slope_pose=slope_pose)
 
 
 def slope_rotation(normal: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -180,7 +193,10 @@ def stand_on_terrain(robot: Robot, q: np.ndarray, terrain: Terrain) -> np.ndarra
             z = min(float(np.min(points[per_foot[i], 2])) for i in low)
             q[2] -= z
     if terrain.tilted:
-        if any(f.sole is not None for f in robot.feet):
+        pose = terrain.slope_pose
+        if pose is None:
+            pose = "upright" if any(f.sole is not None for f in robot.feet) else "tilted"
+        if pose == "upright":
             q = place_upright_on_slope(robot, q, terrain.normal)
         else:
             q = place_on_slope(robot, q, terrain.normal)

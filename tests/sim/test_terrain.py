@@ -134,3 +134,43 @@ def test_stairs_scenario_puts_a_step_under_the_front_feet() -> None:
     assert np.all(np.abs(result.trace.foot_gap) < 0.02)
     assert result.metrics.max_tilt_deg < 2.0
     assert result.trace.foot_normal[-1].min() > 50.0  # every foot carries weight
+
+
+def test_shipped_terrain_scenarios_load_and_pair_in_the_demo() -> None:
+    """Every terrain scenario loads with a ground or a gait; the demo runs it on and off."""
+    from steadyarm.commands.simulation import terrain_demo_scenarios
+    from steadyarm.sim.scenario import shipped_terrain_scenarios
+
+    paths = shipped_terrain_scenarios()
+    names = {p.stem for p in paths}
+    assert {"slope", "slope-across", "stairs-push", "stairs-pull", "step-while-pushing"} <= names
+    assert {"slope-g1", "stairs-push-g1", "stairs-pull-g1"} <= names
+    for p in paths:
+        s = load_scenario(p)
+        assert s.stance.ground is not None or s.gait
+    demo = terrain_demo_scenarios(("spot-arm", "g1"))
+    assert len(demo) == 2 * len(paths)
+    assert [s.limiter.enabled for s in demo[:2]] == [True, False]
+    assert not terrain_demo_scenarios(("b1-z1",))
+
+
+def test_slope_pose_key() -> None:
+    """``slope_pose`` reaches the scenario; an unknown value is refused naming the key."""
+    from steadyarm.sim.scenario import scenario_from_dict
+
+    raw = {"name": "x", "robot": "spot-arm", "task": {"kind": "push-wall"}}
+    assert scenario_from_dict({**raw, "slope_pose": "upright"}).slope_pose == "upright"
+    assert scenario_from_dict(raw).slope_pose is None
+    with pytest.raises(ConfigError, match="slope_pose"):
+        scenario_from_dict({**raw, "slope_pose": "sideways"})
+    with pytest.raises(ConfigError, match="slope_pose"):
+        Terrain(slope_pose="sideways")
+
+
+def test_upright_spot_across_the_slope_keeps_its_base_level() -> None:
+    """Upright: base orientation kept, the uphill feet raised onto the plane (within 1 mm)."""
+    robot = load_robot("spot-arm")
+    across = FootGround.from_mapping({"slope_deg": 15, "azimuth_deg": 90})
+    q = stand_on_terrain(robot, robot.pose(), terrain_of(across, 4, "upright"))
+    assert np.allclose(q[3:7], robot.pose()[3:7])
+    assert np.all(np.abs(plane_distance(robot, q, np.array(across.normal))) < 1e-3)

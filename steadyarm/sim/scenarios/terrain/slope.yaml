@@ -13,7 +13,7 @@ task:
   ramp_time: 1.5
 friction: 0.6
 min_normal_force: 15.0
-duration: 3.0
+duration: 2.5
 settle_time: 0.5
 seed: 0
 limiter: {enabled: true, limit_fraction: 0.85, projection: task, observer: momentum}

@@ -14,7 +14,7 @@ task:
   ramp_time: 1.5
 friction: 0.6
 min_normal_force: 15.0
-duration: 3.0
+duration: 4.0      # [s] the g1 arm (25 N m) needs the time to build its push
 settle_time: 0.5
 seed: 0
 limiter: {enabled: true, limit_fraction: 0.85, projection: task, observer: momentum}

@@ -15,8 +15,8 @@ task:
 friction: 0.6
 min_normal_force: 15.0
 foot_tolerance: 0.02     # [m] reuse the stance set while the feet move this little: a new set
-                         # for feet on a step (not coplanar) takes 16-19 s to build today
-duration: 3.0
+                         # for feet on a step (not coplanar) takes about 19 s to build today
+duration: 2.5
 settle_time: 0.5
 seed: 0
 limiter: {enabled: true, limit_fraction: 0.85, projection: task, observer: momentum}
