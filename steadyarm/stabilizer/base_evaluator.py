@@ -597,7 +597,9 @@ class BaseEvaluator:
         norms = np.linalg.norm(R, axis=1)
         return R / norms[:, None], off / norms
 
-    def _check_on_ground(self, points: np.ndarray, normals: np.ndarray, index: list[int]) -> None:
+    def _check_on_ground(
+        self, points: np.ndarray, normals: np.ndarray | None, index: list[int] | None
+    ) -> None:
         """Refuse feet on ground of unknown height that are not all on one plane.
 
         Each foot's height is taken along its ground normal (``normals``, None: world z); on
