@@ -486,7 +486,8 @@ class BaseEvaluator:
         for cached in self._stances:
             if cached.contact is contact:
                 return cached
-        built = self._build_rows(contact, state, o, _ro(support_polygon(feet[:, :2])))
+        # about o: a stance of the same shape elsewhere (one sole or the other) shares the set
+        built = self._build_rows(contact, state, o, _ro(support_polygon((feet - o)[:, :2])))
         self._stances.insert(0, built)
         del self._stances[self._cache_size :]
         return built
@@ -663,14 +664,14 @@ class BaseEvaluator:
         # the contact wrench about o is -(w_ext + w_grav); contact rows: H w <= h_c
         h = row_offsets + weight * (rows @ w_grav)
         A = -rows @ shift_matrix(c - o)
-        polygon = stance.polygon
+        polygon = stance.polygon + o[:2]
         base = AllowableBaseWrenchSet(
             A=_ro(A),
             b=_ro(h),
             com=c,
             mass=m,
             foot_points=_ro(feet),
-            support_polygon=polygon,
+            support_polygon=_ro(polygon),
             reference=_ro(o),
             contact_set=contact,
             offset=_ro(h.copy()),

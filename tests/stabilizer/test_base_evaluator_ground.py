@@ -302,3 +302,24 @@ def test_two_point_feet_are_refused_with_the_reason(tmp_path: object) -> None:
     robot = load_robot(description, RobotConfig.from_dict(raw))
     with pytest.raises(ConfigError, match="at least 3 contact points"):
         BaseEvaluator(robot, friction=MU, min_normal_force=FMIN)
+
+
+def test_one_sole_or_the_other_each_reports_its_own_polygon() -> None:
+    """G1 on one sole: refused (its centre of gravity is beside the sole), each by its own margin.
+
+    Both one-sole stances have the same shape about their centroid and share one contact set;
+    the support polygon must still be the sole the robot stands on.
+    """
+    from steadyarm.stabilizer.base_evaluator import point_in_polygon, support_polygon
+
+    robot = robot_named("g1")
+    state = robot.evaluate(robot.pose())
+    evaluator = BaseEvaluator(robot, friction=MU, min_normal_force=FMIN)
+    corners = np.split(BaseEvaluator(robot, friction=MU, min_normal_force=FMIN).evaluate(
+        state).foot_points, 2)  # fmt: skip
+    for stand in (0, 1):
+        ground = [FootGround(in_contact=i == stand) for i in range(2)]
+        with pytest.raises(InfeasibleBaseError) as info:
+            evaluator.evaluate(state, ground=ground)
+        expected = point_in_polygon(state.com[:2], support_polygon(corners[stand][:, :2]))
+        assert info.value.details["com_margin_m"] == pytest.approx(expected, abs=1e-9)
