@@ -176,12 +176,27 @@ def hull_normals_checked(X: np.ndarray, c: np.ndarray) -> np.ndarray:
     from scipy.spatial import QhullError
 
     errors = []
+    shape = X.shape
     for options in ("Q0", None, "C-0", "Q14"):
+        if options == "Q0" and _UNMERGED_FAILED.get(shape, False):
+            continue  # it failed on an input of this shape (e.g. two soles at k 8)
         try:
-            return _hull_normals(X, c, options)
+            nu = _hull_normals(X, c, options)
         except QhullError as e:
             errors.append(f"{options}: {e}")
+            if options == "Q0":
+                _UNMERGED_FAILED[shape] = True
+            continue
+        if options == "Q0":
+            _UNMERGED_FAILED[shape] = False
+        return nu
     raise QhullError("; ".join(errors))
+
+
+_UNMERGED_FAILED: dict[tuple[int, ...], bool] = {}
+"""Per input shape, whether Qhull without pre-merging has failed on an input of that shape: then
+it is skipped (a stepping robot's stances are alike; a failed try costs 6 ms for two soles at k 8).
+Skipping only costs time where it would have worked; every answer is checked the same way."""
 
 
 def unique_rows(A: np.ndarray) -> np.ndarray:
