@@ -193,7 +193,7 @@ def hull_normals_checked(X: np.ndarray, c: np.ndarray) -> np.ndarray:
     raise QhullError("; ".join(errors))
 
 
-_UNMERGED_FAILED: dict[tuple[int, ...], bool] = {}
+_UNMERGED_FAILED: dict[tuple[object, ...], bool] = {}
 """Per input shape, whether Qhull without pre-merging has failed on an input of that shape: then
 it is skipped (a stepping robot's stances are alike; a failed try costs 6 ms for two soles at k 8).
 Skipping only costs time where it would have worked; every answer is checked the same way."""
@@ -391,13 +391,17 @@ def polyhedron_facets(
         # Qhull without pre-merging fails on some degenerate inputs depending on the order
         # of the points; a failure that comes quickly is worth a retry in another order
         # before the merging run, which costs 2-10 times more (same facets either way)
+        # (skipped for an input shape on which it failed before: a slow failure costs 24 ms of
+        # a 250 ms build for four feet on a step at k 8)
+        shape = ("dual", *(len(g) for g in groups), *(scales > 0.0))
         started = time.perf_counter()
-        for order_seed in (None, 1, 2, 3):
+        for order_seed in () if _UNMERGED_FAILED.get(shape, False) else (None, 1, 2, 3):
             try:
                 return dual_facets(groups, scales, "Q0", order_seed=order_seed)
             except QhullError as e:
                 errors.append(str(e))
             if time.perf_counter() - started > QUICK_RETRY_S:
+                _UNMERGED_FAILED[shape] = True
                 break
         try:
             return dual_facets(groups, scales, None)
