@@ -19,24 +19,12 @@ import numpy as np
 from steadyarm.commands.exit_codes import USAGE
 from steadyarm.commands.model import DEFAULT_STANCE, run_model
 from steadyarm.errors import ConfigError
-from steadyarm.params import KINDS, LOAD_SHARINGS, MIN_FORCE_MODELS, StanceParams
+from steadyarm.params import KINDS, LOAD_SHARINGS, MIN_FORCE_MODELS, STANCE_FIELDS, StanceParams
 from steadyarm.realtime.config import check_endpoint
 from steadyarm.robot import DEFAULT_ROBOT
 from steadyarm.robot.config import ACTUATORS
 
-STANCE_OPTIONS = (
-    "friction",
-    "min_normal_force",
-    "friction_sides",
-    "min_force_model",
-    "foot_tolerance",
-    "ground_tolerance",
-    "max_base_displacement",
-    "leg_joint_stiffness",
-    "leg_stiffness",
-    "load_sharing",
-    "ground",
-)
+STANCE_OPTIONS = STANCE_FIELDS
 """The stance options of ``model`` and ``serve-base``: fields of
 :class:`~steadyarm.params.StanceParams`, each ``--field-name`` on the command line."""
 

@@ -361,6 +361,10 @@ def split_fields(
     return stance, limiter
 
 
+STANCE_FIELDS = tuple(f.name for f in dataclasses.fields(StanceParams))
+"""Every :class:`StanceParams` field, in declaration order: what each entry point accepts."""
+
+
 def stance_params(stance: StanceParams | None, fields: Mapping[str, Any]) -> StanceParams:
     """``stance`` with ``fields`` (named after its fields) on top.
 

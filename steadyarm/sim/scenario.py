@@ -79,7 +79,7 @@ from typing import Any
 
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.observers.contact_detector import ContactLevels, joint_levels
-from steadyarm.params import LimiterParams, StanceParams
+from steadyarm.params import STANCE_FIELDS, LimiterParams, StanceParams
 from steadyarm.sim.balance_stance import BalanceGains, stance_controller
 from steadyarm.sim.faults import FAULT_KINDS as FAULT_KINDS  # the schema's fault kinds
 from steadyarm.sim.faults import Fault, parse_faults
@@ -104,15 +104,8 @@ TASK_KINDS = (
     "surprise-bump",
     "lift-payload",
 )
-STANCE_KEYS = (
-    "min_force_model",
-    "foot_tolerance",
-    "ground_tolerance",
-    "max_base_displacement",
-    "leg_joint_stiffness",
-    "leg_stiffness",
-    "load_sharing",
-    "ground",
+STANCE_KEYS = tuple(
+    f for f in STANCE_FIELDS if f not in ("friction", "min_normal_force", "friction_sides")
 )
 """Top-level keys read into :attr:`Scenario.stance` beside ``friction`` and ``min_normal_force``
 (each a :class:`~steadyarm.params.StanceParams` field, checked by it)."""
