@@ -8,7 +8,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from steadyarm.stabilizer import shared_normal_pair
-from steadyarm.stabilizer.contact_surfaces import PointContact, SoleContact, slope_normal
+from steadyarm.stabilizer.contact_surfaces import (
+    ContactSurface,
+    PointContact,
+    SoleContact,
+    slope_normal,
+)
 from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet
 from steadyarm.stabilizer.wrench_polyhedron import dual_facets, polyhedron_facets, support
 from tests.stabilizer.contact_lp import ray_limit
@@ -80,7 +85,9 @@ def test_nearly_parallel_soles_still_build_exactly(turn: float) -> None:
     Near-parallel soles have sliver facets that the constructions round differently, so the
     check is the set's limit along rays, not its rows.
     """
-    contacts = sole_pair(slope_normal(0.0), (0.0, turn), 0.125, [1.0, 1.0], [1.0, 1.0])
+    contacts: list[ContactSurface] = [
+        *sole_pair(slope_normal(0.0), (0.0, turn), 0.125, [1.0, 1.0], [1.0, 1.0])
+    ]
     load = np.array([0.0, 0.0, 340.0, 0.0, 0.0, 0.0])
     for sides in (4, 8):
         cws = ContactWrenchSet.from_contacts(contacts, sides=sides)
