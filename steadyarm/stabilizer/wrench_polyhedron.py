@@ -205,7 +205,7 @@ def unique_rows(A: np.ndarray) -> np.ndarray:
 
 
 def face_rank_filter(
-    H: np.ndarray, groups: list[np.ndarray], scales: np.ndarray, rel_tol: float = 1e-7
+    H: np.ndarray, groups: list[np.ndarray], scales: np.ndarray, rel_tol: float = 1e-6
 ) -> np.ndarray:
     r"""The rows of ``H`` (polar-cone directions) whose face of the set has rank 5: its facets.
 
