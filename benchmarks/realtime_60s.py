@@ -231,7 +231,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"{1e3 * rec.run_delay:.2f} + slept {1e3 * rec.slept:.2f} + off-CPU "
                     f"{1e3 * rec.off_cpu:.2f}; invol {rec.involuntary}, vol {rec.voluntary}, "
                     f"faults {rec.minor_faults}/{rec.major_faults}, steal "
-                    f"{rec.steal_ticks}, irq {rec.irq_ticks}, cpu {rec.cpu}"
+                    f"{rec.steal_ticks}, irq {rec.irq_ticks}, cpu {rec.cpu}; arm_tick "
+                    f"{1e3 * rec.arm_tick:.2f} ms, backend {1e3 * rec.backend:.2f} ms"
                 )
     print(f"\nafter: {uptime()}\n")
     print(table(rows))

@@ -43,18 +43,22 @@ Schema of :meth:`MissReport.as_dict` (JSON-ready; times in seconds, counts unitl
      "off_cpu_s": float,           # off-CPU time summed over the "off_cpu" misses [s]
      "records": [{"tick", "t", "kind", "cause", "lateness", "compute", "window", "cpu_time",
                   "run_delay", "slept", "off_cpu", "involuntary", "voluntary", "minor_faults",
-                  "major_faults", "steal_ticks", "irq_ticks", "cpu"}, ...]}  # first RECORD_CAP
+                  "major_faults", "steal_ticks", "irq_ticks", "cpu", "arm_tick", "backend"},
+                 ...]}                     # the first RECORD_CAP misses
 """
 
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 import resource
 import time
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
+
+import numpy as np
 
 CAUSES = ("preempted", "page_fault", "blocked", "off_cpu", "on_cpu")
 KINDS = ("late", "long", "late+long")
@@ -96,6 +100,9 @@ class MissRecord:
             :data:`STAT_EVERY` ticks before) [1/USER_HZ s].
         irq_ticks: The same for irq + softirq [1/USER_HZ s].
         cpu: CPU the loop was on at the end of the tick (-1 unknown).
+        arm_tick: The tick's ``arm_tick`` alone [s] (NaN until :meth:`MissReport.with_parts`).
+        backend: The tick's backend read + send [s] (NaN until then); the rest of
+            ``compute`` is the base side's part (share, poll, request, publish).
     """
 
     tick: int
@@ -116,6 +123,8 @@ class MissRecord:
     steal_ticks: int
     irq_ticks: int
     cpu: int
+    arm_tick: float = math.nan
+    backend: float = math.nan
 
 
 def classify(run_delay: float, major_faults: int, off_cpu: float, blocked: bool) -> str:
@@ -162,6 +171,16 @@ class MissReport:
     run_irq_s: float = 0.0
     off_cpu_s: float = 0.0
     records: tuple[MissRecord, ...] = ()
+
+    def with_parts(self, arm_tick: np.ndarray, backend: np.ndarray) -> MissReport:
+        """The report with each record's ``arm_tick`` and ``backend`` times from per-tick arrays."""
+        records = tuple(
+            replace(r, arm_tick=float(arm_tick[r.tick]), backend=float(backend[r.tick]))
+            if r.tick < len(arm_tick)
+            else r
+            for r in self.records
+        )
+        return replace(self, records=records)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form (schema in the module docstring)."""

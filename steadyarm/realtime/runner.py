@@ -281,6 +281,6 @@ class RealtimeRunner:
             backend_info=info() if callable(info) else {},
             base_error=base_error,
             grants=grants,
-            misses=fast.misses,
+            misses=fast.misses.with_parts(samples.arm_tick[:n], samples.backend[:n]),
             trace=samples.trace(n),
         )

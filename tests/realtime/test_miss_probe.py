@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from steadyarm.realtime.miss_probe import (
@@ -56,7 +57,10 @@ def test_a_late_and_a_long_tick_are_recorded_and_counted() -> None:
     for r in report.records:
         assert r.cause in CAUSES and r.window > 0.0 and r.cpu_time >= 0.0
         assert math.isclose(r.off_cpu, r.window - r.cpu_time - r.run_delay - r.slept)
-    data = json.loads(json.dumps(report.as_dict()))
+    parts = report.with_parts(np.full(3, 1e-4), np.full(3, 2e-4))
+    assert [(r.arm_tick, r.backend) for r in parts.records] == [(1e-4, 2e-4)] * 2
+    assert math.isnan(report.records[0].arm_tick)  # the report itself is unchanged
+    data = json.loads(json.dumps(parts.as_dict()))
     assert data["misses"] == 2 and data["records"][0]["kind"] == "late"
     assert "misses 2" in report.summary()
 
