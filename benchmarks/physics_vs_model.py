@@ -14,7 +14,12 @@ normal force >= f_min, static balance with gravity and the reaction -F at the en
 A 5 mm slip is one foot sliding while the others hold: with ``--slip 0.02`` the same runs end
 by lift-off or whole-base sliding, closer to the quasi-static limit.
 
-Run: ``.venv/bin/python benchmarks/physics_vs_model.py [--quick] [--slip 0.02] [--robots ...]``.
+``--terrain slope`` stands the robot on a 15 deg incline facing up it (the floor tilted in
+MuJoCo, the model told the same ground); ``--terrain stairs`` puts its front feet (g1: its left
+sole) on a 15 cm step; lift is then measured along the ground's normal.
+
+Run: ``.venv/bin/python benchmarks/physics_vs_model.py [--quick] [--slip 0.02] [--robots ...]
+[--terrain flat|slope|stairs]``.
 """
 
 from __future__ import annotations
@@ -23,14 +28,18 @@ import argparse
 import math
 import time
 
+import mujoco
 import numpy as np
 from scipy.optimize import linprog
 
+from steadyarm.params import FootGround
 from steadyarm.robot import GRAVITY, Robot, RobotState, load_robot
 from steadyarm.sim import SceneOptions, build_scene, settle
 from steadyarm.sim.balance_stance import BalanceGains
 from steadyarm.sim.force_ramp import FailureCriteria, ForceRamp, run_force_ramp
 from steadyarm.sim.stance import StanceGains
+from steadyarm.sim.terrain import Terrain, add_to_spec, stand_on_terrain, terrain_of
+from steadyarm.stabilizer.contact_surfaces import pyramid_edges, tangent_basis
 
 DIRECTIONS = {
     "+x": np.array([1.0, 0.0, 0.0]),
@@ -56,6 +65,7 @@ def lp_limit(
     mu: float,
     f_min: float,
     sides: int = 8,
+    normal: np.ndarray | None = None,
 ) -> float:
     """Largest s with the EE exerting F = s d on the world while the feet hold [N].
 
@@ -64,8 +74,11 @@ def lp_limit(
     sum_i p_i x f_i + c x m g - p_e x F = 0.
     """
     n = len(points)
-    ang = 2 * np.pi * np.arange(sides) / sides
-    edges = np.stack([mu * np.cos(ang), mu * np.sin(ang), np.ones(sides)], axis=1)  # (k, 3)
+    if normal is None:
+        ang = 2 * np.pi * np.arange(sides) / sides
+        edges = np.stack([mu * np.cos(ang), mu * np.sin(ang), np.ones(sides)], axis=1)  # (k, 3)
+    else:  # the pyramid about the ground's normal
+        edges = pyramid_edges(normal, tangent_basis(normal), mu, sides)
     cols = []
     for p in points:
         for v in edges:
@@ -90,14 +103,32 @@ def lp_limit(
     return float(res.x[-1])
 
 
-def model_limit(robot: Robot, q: np.ndarray, name: str) -> float:
+def model_limit(
+    robot: Robot, q: np.ndarray, name: str, ground: FootGround | list[FootGround] | None = None
+) -> float:
     """The base limit from ``steadyarm.torque_limit_model``; NaN when it is not available."""
     try:
         from steadyarm import torque_limit_model
     except ImportError:
         return math.nan
-    model = torque_limit_model(robot, q, friction=FRICTION, min_normal_force=MIN_NORMAL_FORCE)
+    model = torque_limit_model(
+        robot, q, friction=FRICTION, min_normal_force=MIN_NORMAL_FORCE, ground=ground
+    )
     return float(model.ee_force_limits()[name]["base_limit_N"])
+
+
+def terrain_ground(
+    robot: Robot, q: np.ndarray, terrain: str
+) -> FootGround | list[FootGround] | None:
+    """The ``ground`` of ``--terrain``: None (flat), a 15 deg slope, or a 15 cm step."""
+    if terrain == "flat":
+        return None
+    if terrain == "slope":
+        return FootGround.from_mapping({"slope_deg": 15.0, "azimuth_deg": 180.0})
+    # the front feet, or a biped's first sole, on the step
+    x = robot.evaluate(q).foot_points[:, 0]
+    raised = [0] if len(x) == 2 else [i for i in range(len(x)) if x[i] > x.mean()]
+    return [FootGround(height=0.15 if i in raised else 0.0) for i in range(len(x))]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -120,6 +151,12 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument(
         "--balance-frequency", type=float, default=None, help="its body-pose PD frequency [Hz]"
+    )
+    parser.add_argument(
+        "--terrain",
+        choices=("flat", "slope", "stairs"),
+        default="flat",
+        help="a 15 deg incline facing up it, or the front feet on a 15 cm step",
     )
     args = parser.parse_args(argv)
     gains = StanceGains(leg_kp=500.0, leg_kv=40.0) if args.soft else StanceGains()
@@ -145,20 +182,33 @@ def main(argv: list[str] | None = None) -> None:
     total_sim = total_wall = 0.0
     for name in args.robots:
         robot = load_robot(name)
-        try:
-            # unlimited motors: the base is under test, not the arm's actuators
-            scene = build_scene(robot, SceneOptions(friction=FRICTION, actuator_limits=False))
-        except Exception as e:  # a robot whose scene does not build is reported, not fatal
-            print(f"{name:14s} scene failed: {e}")
-            continue
         for pose in CASES.get(name, (None,)):
             pose_name = pose or robot.config.default_pose or "neutral"
-            q = settle(scene, robot.pose(pose))
+            ground = terrain_ground(robot, robot.pose(pose), args.terrain)
+            terrain = terrain_of(ground, len(robot.feet))
+            planes = None if terrain.flat else terrain.foot_planes(len(robot.feet))
+            try:
+                q0 = stand_on_terrain(robot, robot.pose(pose), terrain)
+
+                def edit(
+                    spec: mujoco.MjSpec, r: Robot = robot, q0: np.ndarray = q0, t: Terrain = terrain
+                ) -> None:
+                    add_to_spec(spec, r, q0, t)
+
+                # unlimited motors: the base is under test, not the arm's actuators
+                scene = build_scene(
+                    robot, SceneOptions(friction=FRICTION, actuator_limits=False), edit_spec=edit
+                )
+            except Exception as e:  # a robot whose scene does not build is reported, not fatal
+                print(f"{name:14s} scene failed: {e}")
+                continue
+            q = settle(scene, q0, on_floor=planes is None)
             state = robot.evaluate(q)
             points = robot.contact_points(q)
+            normal = None if ground is None or not terrain.tilted else np.array(terrain.normal)
             for dname, d in DIRECTIONS.items():
-                lp = lp_limit(state, points, d, FRICTION, MIN_NORMAL_FORCE)
-                predicted = model_limit(robot, q, dname)
+                lp = lp_limit(state, points, d, FRICTION, MIN_NORMAL_FORCE, normal=normal)
+                predicted = model_limit(robot, q, dname, ground)
                 if not math.isfinite(predicted):
                     predicted = lp
                 if not (math.isfinite(predicted) and predicted > 0):
@@ -168,7 +218,7 @@ def main(argv: list[str] | None = None) -> None:
                 t0 = time.perf_counter()
                 res = run_force_ramp(
                     scene, q, ramp, criteria=FailureCriteria(slip=args.slip), gains=gains,
-                    balance=balance,
+                    balance=balance, ground=planes,
                 )  # fmt: skip
                 total_wall += time.perf_counter() - t0
                 total_sim += res.sim_time

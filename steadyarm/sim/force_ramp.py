@@ -177,6 +177,7 @@ def run_force_ramp(
     arm_feedforward: bool = True,
     stop_on_failure: bool = True,
     trace_period: float = 0.01,
+    ground: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> RampResult:
     """Settle the robot at ``q``, ramp the end-effector force and watch the base fail.
 
@@ -191,11 +192,15 @@ def run_force_ramp(
             pose; without it the arm's PD alone resists and the arm deflects.
         stop_on_failure: End the run at the first failure.
         trace_period: Sampling period of the trace [s].
+        ground: Each foot's ground plane, unit normals (n_feet, 3) and offsets ``n . x`` [m]
+            (:meth:`~steadyarm.sim.terrain.Terrain.foot_planes`): ``q`` is then used as it
+            stands on that terrain and lift is measured along the normals; None: flat floor,
+            the lowest foot put on it.
 
     Returns:
         The result, with the force at failure.
     """
-    q = settle(scene, q)
+    q = settle(scene, q, on_floor=ground is None)
     dt = scene.model.opt.timestep
     n_steps = round(ramp.duration / dt)
     n_settle = round(ramp.settle_time / dt)
@@ -205,7 +210,7 @@ def run_force_ramp(
     trace: list[tuple[float, float, float, float, float]] = []
     ee0 = _ee_in_base(scene)
     wall0 = time.perf_counter()
-    with PhysicsStep(scene, q, gains, hold_arm=True, balance=balance) as physics:
+    with PhysicsStep(scene, q, gains, hold_arm=True, balance=balance, ground=ground) as physics:
         for k in range(n_steps):
             t = k * dt
             s = push.apply(t)
