@@ -1,7 +1,7 @@
 # Push a wall while standing on a 15 deg incline, facing up the slope. The one `ground` key is
 # both what the model is told (StanceParams.ground) and the MuJoCo floor (tilted, the robot
 # placed on it with its base tilted with the ground).
-name: slope-g1
+name: slope
 robot: g1
 ground: {slope_deg: 15, azimuth_deg: 180}   # the floor rises towards +x (the robot faces +x)
 task:

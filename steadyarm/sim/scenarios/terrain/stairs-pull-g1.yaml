@@ -1,5 +1,5 @@
 # Pull a fixed handle with the right sole on a 15 cm step (see stairs-push.yaml for the ground).
-name: stairs-pull-g1
+name: stairs-pull
 robot: g1
 ground: [{height: 0.0}, {height: 0.15}]   # left sole on the floor, right sole on the step
 task:

@@ -2,7 +2,7 @@
 # told (StanceParams.ground: 0.15 m under the right sole, 0 under the left) and what MuJoCo
 # gets (a step box under the raised sole); the standing pose raises those feet by leg IK, the
 # base and the other feet fixed (steadyarm.sim.leg_ik).
-name: stairs-push-g1
+name: stairs-push
 robot: g1
 ground: [{height: 0.0}, {height: 0.15}]   # left sole on the floor, right sole on the step
 task:
