@@ -1,6 +1,6 @@
 # Push a wall while standing on a 15 deg incline, facing up the slope. The one `ground` key is
-# both what the model is told (StanceParams.ground) and the MuJoCo floor (tilted, the robot
-# placed on it with its base tilted with the ground).
+# both what the model is told (StanceParams.ground) and the MuJoCo floor (tilted). The humanoid
+# stands upright, its soles turned flat onto the slope by its legs (steadyarm.sim.terrain).
 name: slope
 robot: g1
 ground: {slope_deg: 15, azimuth_deg: 180}   # the floor rises towards +x (the robot faces +x)
