@@ -137,6 +137,26 @@ def _serve_parser(m: argparse.ArgumentParser) -> None:
         "--listen", default="tcp/0.0.0.0:7447", help="Zenoh endpoint (default tcp/0.0.0.0:7447)"
     )
     m.add_argument("--duration", type=float, help="[s] (default: until stopped)")
+    m.add_argument(
+        "--priority",
+        type=int,
+        help="SCHED_FIFO priority 1-99 of the server (its Zenoh threads one below); "
+        "default: the normal scheduler",
+    )
+    m.add_argument(
+        "--cpus",
+        type=_cpus,
+        metavar="LIST",
+        help="CPUs the server runs on, e.g. 0 or 0,2 (default: unchanged)",
+    )
+
+
+def _cpus(text: str) -> tuple[int, ...]:
+    """``--cpus``: comma-separated CPU indices."""
+    try:
+        return tuple(int(c) for c in text.split(","))
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"CPU indices separated by commas, got {text!r}") from e
 
 
 def _model_parser(m: argparse.ArgumentParser) -> None:
@@ -288,6 +308,8 @@ def _serve(args: argparse.Namespace) -> int:
         config=args.config,
         kind=args.kind,
         duration=args.duration,
+        priority=args.priority,
+        cpus=args.cpus,
     )
 
 

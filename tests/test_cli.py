@@ -265,3 +265,26 @@ def test_sim_command_runs_a_short_scenario(tmp_path: Path) -> None:
     assert main(["sim", str(path), "--limiter", "on", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
     assert data["schema"] == "steadyarm.sim/1" and data["limiter"] == "on"
+
+
+def test_serve_base_takes_a_priority_and_cpus(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--priority and --cpus reach run_serve_base; a bad one is refused before serving."""
+    seen: list[dict[str, Any]] = []
+
+    def record(*args: Any, **kwargs: Any) -> int:
+        seen.append(kwargs)
+        return 0
+
+    monkeypatch.setattr("steadyarm.commands.serve_base.run_serve_base", record)
+    assert main(["serve-base", "--priority", "40", "--cpus", "0,1"]) == 0
+    assert seen[-1]["priority"] == 40 and seen[-1]["cpus"] == (0, 1)
+    monkeypatch.undo()
+    with pytest.raises(SystemExit):
+        main(["serve-base", "--cpus", "a"])
+    from steadyarm.commands.serve_base import run_serve_base
+
+    stance = StanceParams(friction=0.6, min_normal_force=15.0)
+    assert run_serve_base("spot-arm", listen="tcp/127.0.0.1:7447", stance=stance, priority=0) == 1
+    assert "priority: got 0" in capsys.readouterr().err
