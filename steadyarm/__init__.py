@@ -15,7 +15,7 @@ from steadyarm.errors import (
     SolverNotFound,
     SteadyArmError,
 )
-from steadyarm.params import LimiterParams, StanceParams
+from steadyarm.params import FootGround, LimiterParams, StanceParams
 from steadyarm.robot import Robot, RobotConfig, load_robot
 from steadyarm.stabilizer import TorqueLimitModel, torque_limit_model
 
@@ -25,6 +25,7 @@ __all__ = [
     "BaseUpdate",
     "ConfigError",
     "Diagnostics",
+    "FootGround",
     "InfeasibleBaseError",
     "InvalidFrame",
     "InvalidJoint",
