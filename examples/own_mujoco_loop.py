@@ -44,7 +44,6 @@ import mujoco
 import numpy as np
 
 import steadyarm
-from steadyarm.limiter.observers import ContactThresholds
 from steadyarm.limiter.torque_instructor import EndEffectorTarget, ImpedanceInstructor
 from steadyarm.sim import MujocoState, apply_recommended
 from steadyarm.sim.scene import leg_joint_names
@@ -304,11 +303,9 @@ def run(limiter: bool, duration: float, folder: Path) -> dict[str, Any]:
     sim.state.write(sim.data, q0)
     mujoco.mj_forward(sim.model, sim.data)
     stance = steadyarm.StanceParams(friction=FRICTION, min_normal_force=MIN_NORMAL_FORCE)
-    # steadyarm's default contact levels (8 N m on, 4 off) suit a 90 N m arm: on the 30 N m Z1
-    # they saw the wall 221 ms late, at 28 N. At 3 N m: 3 ms, no false detection; at 2 N m the
-    # settling base already reads as contact.
-    levels = ContactThresholds(contact_on=np.full(6, 3.0), contact_off=np.full(6, 1.5))
-    limiter_params = steadyarm.LimiterParams(enabled=limiter, thresholds=levels)
+    # the contact levels are derived from the robot (its torque limits and torque-limit model):
+    # on the 30 N m Z1 they see the wall 8 ms after the touch, with no false detection
+    limiter_params = steadyarm.LimiterParams(enabled=limiter)
     ctrl = steadyarm.ArmController(robot, stance, limiter_params)
     ctrl.hold_at(q0)  # a bad first tick then holds the arm against gravity, not limp
     limit = steadyarm.torque_limit_model(robot, q0, stance).max_ee_force(np.array([1.0, 0, 0]))
