@@ -16,7 +16,6 @@
 #include <string.h>
 
 #include "ray.h"
-#include "spatial.h"
 
 #define ROW(R, i) ((R)->A + (i) * (R)->n)
 
@@ -507,13 +506,7 @@ int sa_euclidean_rows(const sa_pose *pose, const sa_base_rows *rows, const doubl
             worst = i;
         }
     }
-    double e[3]; /* N itself: undo S on the moment rows */
-    for (int q = 0; q < 3; q++) {
-        e[q] = SA_AT(pose->ee, q) - SA_AT(pose->ref, q);
-    }
-    for (int j = 0; j < 6; j++) {
-        sa_unshift_wrench(e, map.SN + j, 6, N.p + j * N.s1, N.s0);
-    }
+    sa_pose_map_N(pose, &map, N);
     *out = (sa_euclidean_rows_result){.g_margin = gm, .r_margin = rm, .worst = worst};
     return 1;
 }

@@ -192,13 +192,18 @@ int sa_torque_rows(const sa_pose *pose, const sa_base_rows *rows, sa_mat A, sa_v
         }
         gm = fmax(gm, v);
     }
-    double r[3]; /* N itself: undo S on the moment rows */
+    sa_pose_map_N(pose, &map, N);
+    *g_margin = gm;
+    return 1;
+}
+
+void sa_pose_map_N(const sa_pose *pose, const sa_pose_map *map, sa_mat N)
+{
+    double r[3];
     for (int k = 0; k < 3; k++) {
         r[k] = SA_AT(pose->ee, k) - SA_AT(pose->ref, k);
     }
     for (int j = 0; j < 6; j++) {
-        sa_unshift_wrench(r, map.SN + j, 6, N.p + j * N.s1, N.s0);
+        sa_unshift_wrench(r, map->SN + j, 6, N.p + j * N.s1, N.s0);
     }
-    *g_margin = gm;
-    return 1;
 }

@@ -29,6 +29,9 @@ typedef struct {
  * pseudo-inverse takes over there). */
 int sa_pose_map_at(const sa_pose *pose, sa_pose_map *map);
 
+/* N = (J^T)^-1 itself into N (6, 6): map->SN with S(p_e - o) undone on its moment rows. */
+void sa_pose_map_N(const sa_pose *pose, const sa_pose_map *map, sa_mat N);
+
 /* The base set's rows: H w <= h + sign * (H w_g), scaled by fraction about g. torque_rows reads
  * H (m, 6), h and sign (m,) with any strides; task_limit reads H^T instead, (6, m), and all
  * three C-contiguous (its pass over the rows vectorises). */
