@@ -68,3 +68,33 @@ def ray_limit(
         return float("inf")
     assert res.status == 0, res.message
     return float(res.x[-1])
+
+
+def set_ray_limit(H: np.ndarray, h: np.ndarray, w0: np.ndarray, d: np.ndarray) -> float:
+    """Largest t with ``H (w0 + t d) <= h`` (inf if unbounded) [-]."""
+    rate = H @ d
+    slack = h - H @ w0
+    pos = rate > 1e-12
+    return float(np.min(slack[pos] / rate[pos])) if np.any(pos) else float("inf")
+
+
+def check_ray_limit(
+    H: np.ndarray,
+    h: np.ndarray,
+    contacts: list[ContactSurface],
+    sides: int,
+    w0: np.ndarray,
+    d: np.ndarray,
+    rel: float = 5e-3,
+) -> float:
+    """The LP's limit along ``d`` from ``w0``, after asserting the set ``H w <= h`` has it.
+
+    Within ``rel``; an unbounded ray must be unbounded (or beyond 1e6) in the set too.
+    """
+    lp = ray_limit(contacts, sides, w0, d)
+    got = set_ray_limit(H, h, w0, d)
+    if np.isinf(lp):
+        assert np.isinf(got) or got > 1e6, (d, got)
+    else:
+        assert abs(got - lp) <= rel * abs(lp) + 1e-6, (d, got, lp)
+    return lp

@@ -21,7 +21,7 @@ from steadyarm.stabilizer.contact_wrench_set import (
     foot_wrenches,
     friction_pyramid_edges,
 )
-from tests.stabilizer.contact_lp import feasible, ray_limit
+from tests.stabilizer.contact_lp import check_ray_limit, feasible, ray_limit, set_ray_limit
 
 SPOT = np.array(
     [[0.266, 0.1658, -0.2], [0.266, -0.1658, -0.2], [-0.329, 0.1658, -0.2], [-0.329, -0.1658, -0.2]]
@@ -40,10 +40,7 @@ def rot_y(angle: float) -> np.ndarray:
 
 
 def model_ray_limit(cws: ContactWrenchSet, w0: np.ndarray, d: np.ndarray) -> float:
-    rate = cws.H @ d
-    slack = cws.h - cws.H @ w0
-    pos = rate > 1e-12
-    return float(np.min(slack[pos] / rate[pos])) if np.any(pos) else float("inf")
+    return set_ray_limit(cws.H, cws.h, w0, d)
 
 
 def points_on_slope(angle: float, fmin: float = 15.0) -> list[ContactSurface]:
@@ -124,13 +121,8 @@ def test_ray_limits_match_the_contact_force_lp(case: str) -> None:
     cws = ContactWrenchSet.from_contacts(contacts, sides=sides)
     assert cws.exact
     for d in directions(40, seed=1):
-        lp = ray_limit(contacts, sides, WEIGHT, d)
-        got = model_ray_limit(cws, WEIGHT, d)
-        if np.isinf(lp):
-            assert np.isinf(got) or got > 1e6
-            continue
+        lp = check_ray_limit(cws.H, cws.h, list(contacts), sides, WEIGHT, d)
         assert lp > 0.0
-        assert got == pytest.approx(lp, rel=5e-3, abs=1e-6), d
 
 
 @pytest.mark.parametrize("case", sorted(CASES))

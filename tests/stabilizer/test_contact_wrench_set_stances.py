@@ -17,12 +17,11 @@ from steadyarm.stabilizer import coplanar_points, shared_normal_pair
 from steadyarm.stabilizer.contact_surfaces import ContactSurface, PointContact
 from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet
 from steadyarm.stabilizer.wrench_polyhedron import dual_facets
-from tests.stabilizer.contact_lp import ray_limit
+from tests.stabilizer.contact_lp import check_ray_limit
 from tests.stabilizer.test_contact_wrench_set import (
     SPOT,
     assert_same_set,
     directions,
-    model_ray_limit,
     pair_higher,
     points_on_slope,
     soles,
@@ -70,12 +69,9 @@ def test_stance_is_exact_against_the_contact_force_lp(name: str) -> None:
     scales = np.array([0.5, 0.9, 0.98, 0.995, 1.005, 1.02, 1.1, 1.5])
     disagreements = n_inside = n_total = 0
     for d in directions(250, seed=11):
-        lp = ray_limit(contacts, SIDES, load, d)
-        got = model_ray_limit(cws, load, d)
+        lp = check_ray_limit(cws.H, cws.h, contacts, SIDES, load, d)
         if np.isinf(lp):
-            assert np.isinf(got) or got > 1e6
             continue
-        assert got == pytest.approx(lp, rel=5e-3, abs=1e-6), d
         inside = cws.contains(load + (scales * lp)[:, None] * d, tol=1e-7)
         disagreements += int(np.sum(inside != (scales <= 1.0)))
         n_inside += int(inside.sum())

@@ -16,8 +16,8 @@ from steadyarm.stabilizer.contact_surfaces import (
 )
 from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet
 from steadyarm.stabilizer.wrench_polyhedron import dual_facets, polyhedron_facets, support
-from tests.stabilizer.contact_lp import ray_limit
-from tests.stabilizer.test_contact_wrench_set import assert_same_set, directions, model_ray_limit
+from tests.stabilizer.contact_lp import check_ray_limit
+from tests.stabilizer.test_contact_wrench_set import assert_same_set, directions
 
 
 def frame(normal: np.ndarray, yaw: float) -> np.ndarray:
@@ -93,12 +93,7 @@ def test_nearly_parallel_soles_still_build_exactly(turn: float) -> None:
         cws = ContactWrenchSet.from_contacts(contacts, sides=sides)
         assert cws.exact
         for d in directions(15, seed=21):
-            lp = ray_limit(contacts, sides, load, d)
-            got = model_ray_limit(cws, load, d)
-            if np.isinf(lp):
-                assert np.isinf(got) or got > 1e6
-                continue
-            assert got == pytest.approx(lp, rel=5e-3, abs=1e-6), d
+            check_ray_limit(cws.H, cws.h, contacts, sides, load, d)
 
 
 def test_a_sole_and_a_point_foot_on_one_plane() -> None:
