@@ -18,6 +18,10 @@ class ConfigError(SteadyArmError):
         self.expected = expected
         super().__init__(f"{field}: got {value!r}; expected {expected}")
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # rebuilt from its fields, so it crosses a process pool (a sweep's workers) intact
+        return (type(self), (self.field, self.value, self.expected))
+
 
 class InvalidFrame(ConfigError):
     """A frame or body name does not exist in the robot description."""
@@ -44,6 +48,9 @@ class InfeasibleBaseError(SteadyArmError):
         self.details = details or {}
         super().__init__(message)
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (str(self), self.reason, self.details))
+
 
 class NoSolutionFound(SteadyArmError):
     """A solver failed or returned a point that does not satisfy the problem.
@@ -56,7 +63,11 @@ class NoSolutionFound(SteadyArmError):
     def __init__(self, problem: str, message: str, result: Any = None) -> None:
         self.problem = problem
         self.result = result
+        self.message = message
         super().__init__(f"{problem}: {message}")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.problem, self.message, self.result))
 
 
 class SolverNotFound(SteadyArmError):
