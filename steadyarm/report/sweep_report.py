@@ -19,8 +19,9 @@ def plot_sweep(records: Sequence[dict[str, Any]], summary: SweepSummary, path: P
     rates = (summary.rate_on, summary.rate_off)
     for x, (r, colour) in enumerate(zip(rates, ("tab:green", "tab:red"), strict=True)):
         axes[0].bar(x, 100 * r[0], color=colour, width=0.6)
-        axes[0].errorbar(x, 100 * r[0], yerr=[[100 * (r[0] - r[1])], [100 * (r[2] - r[0])]],
-                         color="k", capsize=6)  # fmt: skip
+        # a Wilson bound can land a rounding error past the rate itself (0 of 200: -1e-17)
+        low, high = max(r[0] - r[1], 0.0), max(r[2] - r[0], 0.0)
+        axes[0].errorbar(x, 100 * r[0], yerr=[[100 * low], [100 * high]], color="k", capsize=6)
     axes[0].set_xticks([0, 1], ["limiter on", "limiter off"])
     axes[0].set_ylabel("runs that failed [%]")
     axes[0].set_title(f"failure rate, {summary.runs} runs (95 % intervals)", fontsize=9)
