@@ -49,3 +49,21 @@ def gravity_wrench(mass: float, com: np.ndarray, reference: np.ndarray) -> np.nd
             a[0] * mg[1] - a[1] * mg[0],
         ]
     )
+
+
+_CORNER_SIGNS = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])
+
+
+def sole_corners(
+    centre: np.ndarray, rotation: np.ndarray, length: float, width: float
+) -> np.ndarray:
+    """The four corners of a rectangular sole, world [m], shape (4, 3).
+
+    Args:
+        centre: The sole's centre, world [m], (3,).
+        rotation: Sole frame to world, (3, 3): its x along the length, y along the width.
+        length: Extent along the sole's x [m].
+        width: Extent along the sole's y [m].
+    """
+    half = _CORNER_SIGNS * [length / 2, width / 2]
+    return np.asarray(centre + half @ np.asarray(rotation)[:, :2].T)

@@ -16,7 +16,7 @@ import pinocchio as pin
 
 from steadyarm.errors import ConfigError, InvalidFrame, InvalidJoint, RobotDescriptionError
 from steadyarm.robot.config import RobotConfig
-from steadyarm.spatial import GRAVITY
+from steadyarm.spatial import GRAVITY, sole_corners
 from steadyarm.validation import finite_float
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -185,8 +185,7 @@ class Robot:
                 out.append(p[None, :])
                 continue
             R = data.oMf[foot.frame_id].rotation
-            half = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) * np.divide(foot.sole, 2)
-            out.append(p + half @ R[:, :2].T)
+            out.append(sole_corners(p, R, *foot.sole))
         return np.vstack(out)
 
     def put_on_ground(self, q: np.ndarray, height: float = 0.0) -> np.ndarray:

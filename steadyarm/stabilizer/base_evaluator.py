@@ -28,7 +28,7 @@ from scipy.spatial import ConvexHull, QhullError
 from steadyarm.errors import ConfigError, InfeasibleBaseError
 from steadyarm.params import FootGround, StanceParams, ground_params, stance_params
 from steadyarm.robot.robot import Robot, RobotState
-from steadyarm.spatial import GRAVITY, gravity_wrench, shift_matrix
+from steadyarm.spatial import GRAVITY, gravity_wrench, shift_matrix, sole_corners
 from steadyarm.stabilizer.contact_surfaces import (
     ContactSurface,
     PointContact,
@@ -426,8 +426,7 @@ class BaseEvaluator:
         sole = self.robot.feet[i].sole
         if sole is None:
             return centre[None, :]
-        half = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) * [sole[0] / 2, sole[1] / 2]
-        return np.asarray(centre + half @ R[:, :2].T)
+        return sole_corners(centre, R, *sole)
 
     def _contact(
         self, i: int, position: np.ndarray, R: np.ndarray, g: FootGround

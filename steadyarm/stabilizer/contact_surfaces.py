@@ -25,6 +25,7 @@ from functools import lru_cache
 import numpy as np
 
 from steadyarm.errors import ConfigError
+from steadyarm.spatial import sole_corners
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -296,8 +297,7 @@ class SoleContact(ContactSurface):
 
     def contact_points(self) -> np.ndarray:
         """The 4 corners, shape (4, 3) [m]."""
-        half = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) * [self.length / 2, self.width / 2]
-        return np.asarray(self.centre_position + half @ self.rotation[:, :2].T)
+        return sole_corners(self.centre_position, self.rotation, self.length, self.width)
 
     def tangent(self) -> np.ndarray:
         """The sole's x axis turned by ``pyramid_angle`` about its normal [-]."""
