@@ -244,8 +244,10 @@ class Robot:
         model, data = self.model, self.data
         J = pin.computeFrameJacobian(model, data, q, self.ee_point_frame_id, LWA)[:, self.arm_v]
         ee_point = data.oMf[self.ee_point_frame_id].translation
-        com = pin.centerOfMass(model, data, POSITION, False)  # on the kinematics just computed
+        # gravity's forward pass places every joint (the Jacobian only the end effector's
+        # chain): the centre of gravity after it, else the legs would be a tick behind
         g = pin.computeGeneralizedGravity(model, data, q)[self.arm_v]
+        com = pin.centerOfMass(model, data, POSITION, False)
         return ArmTerms(ee_point, com, J, g)
 
     def leg_joints(self) -> tuple[str, ...]:

@@ -55,6 +55,24 @@ def test_gravity_torques_are_the_potential_gradient(robot: Robot) -> None:
         assert g[k] == pytest.approx(dV, abs=1e-5)
 
 
+def test_arm_terms_match_a_fresh_evaluation_after_the_legs_moved(robot: Robot) -> None:
+    """The 1 kHz pass places every joint: legs moved since the last pass count at once."""
+    q = robot.pose()
+    robot.evaluate(q)
+    moved = q.copy()
+    legs = [i for i in range(7, robot.model.nq) if i not in set(robot.arm_q_idx)]
+    moved[legs] += 0.2
+    moved[robot.arm_q_idx] -= 0.1
+    terms = robot.arm_terms(moved)
+    fresh = robot.model.createData()
+    np.testing.assert_allclose(terms.com, pin.centerOfMass(robot.model, fresh, moved), atol=1e-12)
+    g = pin.computeGeneralizedGravity(robot.model, fresh, moved)[robot.arm_v]
+    np.testing.assert_allclose(terms.gravity_torques, g, atol=1e-12)
+    pin.framesForwardKinematics(robot.model, fresh, moved)
+    ee = fresh.oMf[robot.ee_point_frame_id].translation
+    np.testing.assert_allclose(terms.ee_point, ee, atol=1e-12)
+
+
 def test_sphere_feet_touch_at_their_lowest_point() -> None:
     """A tilted base moves the contact point with the sphere centre, not with the leg."""
     robot = load_robot("spot-arm")
