@@ -267,6 +267,60 @@ static PyObject *latch_update(PyObject *self, PyObject *const *args, Py_ssize_t 
 
 /* ---------------------------------------------------------------------------------------- */
 
+PyDoc_STRVAR(joint_stop_filter_doc,
+"joint_stop_filter(q_arm, near_lower, near_upper, residual, out) -> int\n\n"
+"The residual without the joint stops' reaction: out = residual with 0 where q_arm < near_lower\n"
+"and residual > 0 or q_arm > near_upper and residual < 0. Returns how many entries were zeroed;\n"
+"out is written only when that is not 0. Reference: ArmLimiter._without_joint_stops.");
+
+static PyObject *joint_stop_filter(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("joint_stop_filter", 5);
+    Arr a[5] = {0};
+    if (bind(args[0], &a[0], "q_arm", 1, -1, -1, 0, 'd') < 0) {
+        return NULL;
+    }
+    Py_ssize_t n = a[0].n0;
+    if (bind(args[1], &a[1], "near_lower", 1, n, -1, 0, 'd') < 0 ||
+        bind(args[2], &a[2], "near_upper", 1, n, -1, 0, 'd') < 0 ||
+        bind(args[3], &a[3], "residual", 1, n, -1, 0, 'd') < 0 ||
+        bind(args[4], &a[4], "out", 1, n, -1, 1, 'd') < 0) {
+        return NULL;
+    }
+    return PyLong_FromLong(
+        sa_joint_stop_filter(cvec(&a[0]), cvec(&a[1]), cvec(&a[2]), cvec(&a[3]), vec(&a[4])));
+}
+
+/* ---------------------------------------------------------------------------------------- */
+
+PyDoc_STRVAR(rate_filter_doc,
+"rate_filter(acc, dq, dq_prev, keep, gain) -> None\n\n"
+"The filtered rate of change, in place: acc = acc keep + (dq - dq_prev) gain, then dq_prev = dq.\n"
+"Reference: FreeMotionLimiter.observe.");
+
+static PyObject *rate_filter(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("rate_filter", 5);
+    Arr a[4] = {0}; /* acc, dq, dq_prev, gain */
+    double keep;
+    if (bind(args[0], &a[0], "acc", 1, -1, -1, 1, 'd') < 0) {
+        return NULL;
+    }
+    Py_ssize_t n = a[0].n0;
+    if (bind(args[1], &a[1], "dq", 1, n, -1, 0, 'd') < 0 ||
+        bind(args[2], &a[2], "dq_prev", 1, n, -1, 1, 'd') < 0 ||
+        get_double(args[3], &keep, "keep") < 0 ||
+        bind(args[4], &a[3], "gain", 1, n, -1, 0, 'd') < 0) {
+        return NULL;
+    }
+    sa_rate_filter(vec(&a[0]), cvec(&a[1]), vec(&a[2]), keep, cvec(&a[3]));
+    Py_RETURN_NONE;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+
 /* The stance and pose arguments of task_limit and torque_rows. */
 typedef struct {
     Arr H, h, sign, J, ee, com, ref, mg, g;
@@ -397,16 +451,17 @@ static PyObject *torque_rows(PyObject *self, PyObject *const *args, Py_ssize_t n
 /* ---------------------------------------------------------------------------------------- */
 
 PyDoc_STRVAR(free_motion_limit_doc,
-"free_motion_limit(M, n, Ag, dAg, dq, lo, com, reference, bias, Hc, hc, request, fraction, tau)\n"
-"    -> (scale, feasible) or None\n\n"
-"The free-motion limit [0054] on the arm rows lo..lo+n_arm: with base and legs held still the\n"
-"arm accelerates by M_aa^-1 (request - b_a), b_a = n[arm] (n = C dq + g), and the contact wrench\n"
+"free_motion_limit(M_aa, b_a, Ag, dAg, dq, lo, com, reference, bias, Hc, hc, request, fraction,\n"
+"                  tau) -> (scale, feasible) or None\n\n"
+"The free-motion limit [0054] for the arm joints, Ag's columns lo..lo+n_arm: with base and legs\n"
+"held still the arm accelerates by M_aa^-1 (request - b_a), M_aa the arm block of M and b_a the\n"
+"arm rows of n = C dq + g, and the contact wrench\n"
 "about the centre of gravity is dAg dq - bias plus Ag_a M_aa^-1 (request - b_a), bias (6,) =\n"
 "[mg; 0] less the measured motion of base and legs. Moved to the reference point, it must\n"
 "satisfy the contact rows Hc w <= hc; the request is scaled about b_a until it does, using\n"
 "`fraction` of the slack. Writes tau; feasible is False when even b_a leaves the set (then the\n"
-"scale in [0, 1], on a grid of 21, that leaves it least). None when M_aa is singular. M is read\n"
-"from its upper triangle.\n"
+"scale in [0, 1], on a grid of 21, that leaves it least). None when M_aa is singular. M_aa is\n"
+"read from its upper triangle.\n"
 "Reference: FreeMotionLimiter.limit.");
 
 static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -416,7 +471,7 @@ static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssi
     Arr a[13] = {0};
     Py_ssize_t lo;
     double fraction;
-    /* M, n, Ag, dAg, dq, com, reference, bias, Hc, hc, request, tau */
+    /* M_aa, b_a, Ag, dAg, dq, com, reference, bias, Hc, hc, request, tau */
     if (bind(args[4], &a[4], "dq", 1, -1, -1, 0, 'd') < 0 ||
         bind(args[11], &a[10], "request", 1, -1, -1, 0, 'd') < 0) {
         return NULL;
@@ -426,8 +481,8 @@ static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssi
         PyErr_SetString(PyExc_ValueError, "request: 1 to 6 arm joints");
         return NULL;
     }
-    if (bind(args[0], &a[0], "M", 2, nv, nv, 0, 'd') < 0 ||
-        bind(args[1], &a[1], "n", 1, nv, -1, 0, 'd') < 0 ||
+    if (bind(args[0], &a[0], "M_aa", 2, n, n, 0, 'd') < 0 ||
+        bind(args[1], &a[1], "b_a", 1, n, -1, 0, 'd') < 0 ||
         bind(args[2], &a[2], "Ag", 2, 6, nv, 0, 'd') < 0 ||
         bind(args[3], &a[3], "dAg", 2, 6, nv, 0, 'd') < 0 || get_index(args[5], &lo, "lo") < 0 ||
         bind(args[6], &a[5], "com", 1, 3, -1, 0, 'd') < 0 ||
@@ -440,10 +495,10 @@ static PyObject *free_motion_limit(PyObject *self, PyObject *const *args, Py_ssi
         return NULL;
     }
     if (lo < 0 || lo + n > nv) {
-        PyErr_SetString(PyExc_ValueError, "lo: the arm rows lo..lo+n must lie inside nv");
+        PyErr_SetString(PyExc_ValueError, "lo: the arm columns lo..lo+n must lie inside nv");
         return NULL;
     }
-    const sa_free_motion in = {.M = cmat(&a[0]), .n = cvec(&a[1]), .Ag = cmat(&a[2]),
+    const sa_free_motion in = {.M_aa = cmat(&a[0]), .b_a = cvec(&a[1]), .Ag = cmat(&a[2]),
                                .dAg = cmat(&a[3]), .dq = cvec(&a[4]), .lo = lo,
                                .com = cvec(&a[5]), .ref = cvec(&a[6]), .bias = cvec(&a[7]),
                                .Hc = cmat(&a[8]), .hc = cvec(&a[9]), .request = cvec(&a[10])};
@@ -598,14 +653,15 @@ static PyObject *nearest_optimum(PyObject *optima, const double *r, int n)
 PyDoc_STRVAR(euclidean_limit_doc,
 "euclidean_limit(Ht, h, sign, J, ee_point, com, reference, mg, g, fraction, request, optima,\n"
 "                max_iterations, A, b, N, tau, coarse)\n"
-"    -> (g_margin, adjusted, exact, iterations, margin) or None\n\n"
+"    -> (g_margin, adjusted, exact, iterations, margin, scale) or None\n\n"
 "The Euclidean tick on six joints in one call: the model's rows at this pose (as torque_rows,\n"
 "from Ht = H^T, C-contiguous (6, m); the base rows into the first m rows of A and b, both\n"
 "C-contiguous, the rows past m the actuator rows as given; N the wrench map); then, when g is\n"
 "inside (g_margin = max(A g - b) <= 0) and the request is not, the stored optimum nearest to\n"
 "the request among optima (objects with request and active, one stance's, as\n"
 "TorqueStorage.nearest_optimum picks it) and euclidean_adjust on those rows from its active\n"
-"rows. tau and coarse get the request itself when it is inside; margin is max(A tau - b).\n"
+"rows. tau and coarse get the request itself when it is inside; margin is max(A tau - b);\n"
+"scale the share of tau - g kept along request - g, in [0, 1] (1 when nothing is adjusted).\n"
 "None (nothing written) when J^T is singular or ill-conditioned.\n"
 "Reference: TorqueStorage.nearest_optimum, TorqueRows.update, then EuclideanAdjuster.project.");
 
@@ -652,8 +708,8 @@ static PyObject *euclidean_limit(PyObject *self, PyObject *const *args, Py_ssize
     if (at.g_margin > 0.0 || at.r_margin <= 0.0) { /* nothing to adjust: the request stands */
         store(&x[4], r, 6);
         store(&x[5], r, 6);
-        return Py_BuildValue("(dOOnd)", at.g_margin, Py_False, Py_True, (Py_ssize_t)0,
-                             at.r_margin);
+        return Py_BuildValue("(dOOndd)", at.g_margin, Py_False, Py_True, (Py_ssize_t)0,
+                             at.r_margin, 1.0);
     }
     PyObject *stored = nearest_optimum(args[11], r, 6);
     if (stored == NULL) {
@@ -677,8 +733,9 @@ static PyObject *euclidean_limit(PyObject *self, PyObject *const *args, Py_ssize
     sa_euclidean_adjust(&R, g, r, S, k, at.worst, max_it, tau, coarse, &res);
     store(&x[4], tau, 6);
     store(&x[5], coarse, 6);
-    return Py_BuildValue("(dOOnd)", at.g_margin, Py_True, res.exact ? Py_True : Py_False,
-                         (Py_ssize_t)res.iterations, res.margin);
+    return Py_BuildValue("(dOOndd)", at.g_margin, Py_True, res.exact ? Py_True : Py_False,
+                         (Py_ssize_t)res.iterations, res.margin,
+                         sa_interaction_scale(g, r, tau, 6));
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -716,6 +773,9 @@ static PyMethodDef methods[] = {
     {"momentum_step", (PyCFunction)(void (*)(void))momentum_step, METH_FASTCALL,
      momentum_step_doc},
     {"latch_update", (PyCFunction)(void (*)(void))latch_update, METH_FASTCALL, latch_update_doc},
+    {"joint_stop_filter", (PyCFunction)(void (*)(void))joint_stop_filter, METH_FASTCALL,
+     joint_stop_filter_doc},
+    {"rate_filter", (PyCFunction)(void (*)(void))rate_filter, METH_FASTCALL, rate_filter_doc},
     {"task_limit", (PyCFunction)(void (*)(void))task_limit, METH_FASTCALL, task_limit_doc},
     {"torque_rows", (PyCFunction)(void (*)(void))torque_rows, METH_FASTCALL, torque_rows_doc},
     {"segment_point", (PyCFunction)(void (*)(void))segment_point, METH_FASTCALL,

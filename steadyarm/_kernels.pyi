@@ -41,6 +41,20 @@ def latch_update(
     collision: np.ndarray | None,
     latched: np.ndarray,
 ) -> int: ...
+def joint_stop_filter(
+    q_arm: np.ndarray,
+    near_lower: np.ndarray,
+    near_upper: np.ndarray,
+    residual: np.ndarray,
+    out: np.ndarray,
+) -> int: ...
+def rate_filter(
+    acc: np.ndarray,
+    dq: np.ndarray,
+    dq_prev: np.ndarray,
+    keep: float,
+    gain: np.ndarray,
+) -> None: ...
 def task_limit(
     H: np.ndarray,
     h: np.ndarray,
@@ -75,8 +89,8 @@ def segment_point(
     normal: np.ndarray, offset: float, start: np.ndarray, end: np.ndarray, out: np.ndarray
 ) -> bool: ...
 def free_motion_limit(
-    M: np.ndarray,
-    n: np.ndarray,
+    M_aa: np.ndarray,
+    b_a: np.ndarray,
     Ag: np.ndarray,
     dAg: np.ndarray,
     dq: np.ndarray,
@@ -119,4 +133,4 @@ def euclidean_limit(
     N: np.ndarray,
     tau: np.ndarray,
     coarse: np.ndarray,
-) -> tuple[float, bool, bool, int, float] | None: ...
+) -> tuple[float, bool, bool, int, float, float] | None: ...

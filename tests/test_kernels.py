@@ -329,6 +329,8 @@ def test_euclidean_tick_matches_numpy(robot: Robot, base_set: AllowableBaseWrenc
         assert np.abs(a.coarse - alone.coarse).max() <= 1e-9 * scale
         assert (a.exact, a.iterations) == (alone.exact, alone.iterations)
         assert np.max(A @ a.tau - b) <= 1e-9
+        d = request - g  # the kernel's scale: the limiter's formula for it
+        assert a.scale == pytest.approx(min(max(float((a.tau - g) @ d / (d @ d)), 0.0), 1.0))
         if a.exact:
             assert np.abs(a.tau - r.tau).max() <= 1e-8 * scale
         else:  # cut short: no nearer than the exact answer
@@ -400,3 +402,41 @@ def test_coarse_step_matches_numpy() -> None:
             hits += 1
             assert np.abs(a - r).max() <= 1e-12 * (1.0 + np.abs(r).max())
     assert 500 <= hits <= 1500
+
+
+@needs_kernels
+def test_joint_stop_filter_matches_numpy(robot: Robot) -> None:
+    fast = ArmController(robot, friction=0.6, min_normal_force=15.0, backend="compiled").limiter
+    ref = ArmController(robot, friction=0.6, min_normal_force=15.0, backend="numpy").limiter
+    lo = robot.model.lowerPositionLimit[robot.arm_q_idx]
+    hi = robot.model.upperPositionLimit[robot.arm_q_idx]
+    rng = np.random.default_rng(8)
+    dropped = 0
+    for _ in range(1000):
+        q = robot.pose()
+        # each joint at random: inside its range, near a stop, or past it
+        where = rng.integers(3, size=robot.n_arm)
+        near = np.where(rng.uniform(size=robot.n_arm) < 0.5, lo, hi)
+        q_arm = np.where(where == 0, (lo + hi) / 2, near + rng.normal(size=robot.n_arm) * 0.01)
+        q[robot.arm_q_idx] = q_arm
+        residual = rng.normal(size=robot.n_arm)
+        if rng.uniform() < 0.1:
+            residual[rng.integers(robot.n_arm)] = np.nan
+        a = fast._without_joint_stops(q, residual)
+        r = ref._without_joint_stops(q, residual)
+        np.testing.assert_array_equal(a, r)
+        dropped += int(np.sum((a == 0.0) & (residual != 0.0)))
+    assert dropped >= 500  # the stops were exercised
+
+
+@needs_kernels
+def test_rate_filter_matches_numpy(robot: Robot) -> None:
+    fast, ref = FreeMotionLimiter(robot, "compiled"), FreeMotionLimiter(robot, "numpy")
+    rng = np.random.default_rng(9)
+    for k in range(500):
+        dq = rng.normal(size=robot.model.nv)
+        dt = 1e-3 if k % 50 else float(rng.uniform(5e-4, 2e-3))  # a new dt refreshes the gains
+        fast.observe(dq, dt)
+        ref.observe(dq, dt)
+        np.testing.assert_array_equal(fast.base_acceleration, ref.base_acceleration)
+    assert np.abs(ref.base_acceleration).max() > 1.0

@@ -510,3 +510,18 @@ int sa_euclidean_rows(const sa_pose *pose, const sa_base_rows *rows, const doubl
     *out = (sa_euclidean_rows_result){.g_margin = gm, .r_margin = rm, .worst = worst};
     return 1;
 }
+
+double sa_interaction_scale(const double *g, const double *r, const double *tau, ptrdiff_t n)
+{
+    double along = 0.0, dd = 0.0;
+    for (ptrdiff_t i = 0; i < n; i++) {
+        const double d = r[i] - g[i];
+        along += (tau[i] - g[i]) * d;
+        dd += d * d;
+    }
+    if (!(dd > 0.0)) {
+        return 0.0;
+    }
+    const double x = along / dd;
+    return x > 0.0 ? (x < 1.0 ? x : 1.0) : 0.0; /* NaN -> 0 */
+}

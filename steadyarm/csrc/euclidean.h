@@ -62,6 +62,11 @@ typedef struct {
     ptrdiff_t worst;
 } sa_euclidean_rows_result;
 
+/* The share of the interaction torque tau - g kept along the request's r - g:
+ * (tau - g).(r - g) / |r - g|^2 clipped to [0, 1]; 0 when r = g. Reference: the scale of
+ * ArmLimiter._contact_command. */
+double sa_interaction_scale(const double *g, const double *r, const double *tau, ptrdiff_t n);
+
 /* rows->H is H^T, C-contiguous (6, m), h and sign contiguous (as sa_task_limit reads them).
  * A (mt, 6) and b (mt,) are C-contiguous, mt >= m: the base rows go to the first m, the rows
  * past m are the actuator rows, as given; N gets the wrench map. scratch: 9 m doubles. Returns

@@ -16,9 +16,9 @@ static int arm_accelerations(const sa_free_motion *in, int n, double *b, double 
     double T[SA_MAXN * SA_MAXN], Tinv[SA_MAXN * SA_MAXN];
     for (int i = 0; i < n; i++) {
         for (int j = 0; j < n; j++) {
-            T[i * n + j] = sa_sym_at(&in->M, in->lo + i, in->lo + j);
+            T[i * n + j] = sa_sym_at(&in->M_aa, i, j);
         }
-        b[i] = SA_AT(in->n, in->lo + i);
+        b[i] = SA_AT(in->b_a, i);
         d[i] = SA_AT(in->request, i) - b[i];
     }
     if (sa_invert(T, n, Tinv) < 0) {
@@ -111,4 +111,14 @@ int sa_free_motion_limit(const sa_free_motion *in, double fraction, sa_vec tau,
     }
     res->scale = s;
     return 0;
+}
+
+void sa_rate_filter(sa_vec acc, sa_cvec dq, sa_vec dq_prev, double keep, sa_cvec gain)
+{
+    for (ptrdiff_t i = 0; i < acc.n; i++) {
+        const double x = SA_AT(dq, i);
+        const double change = (x - SA_AT(dq_prev, i)) * SA_AT(gain, i);
+        SA_AT(acc, i) = SA_AT(acc, i) * keep + change;
+        SA_AT(dq_prev, i) = x;
+    }
 }

@@ -16,11 +16,11 @@
 #define SA_FREE_MOTION_STEPS 20
 
 typedef struct {
-    sa_cmat M;       /* (nv, nv), upper triangle */
-    sa_cvec n;       /* (nv,) C dq + g */
+    sa_cmat M_aa;    /* (n_arm, n_arm) the arm block of M, upper triangle */
+    sa_cvec b_a;     /* (n_arm,) the arm rows of C dq + g */
     sa_cmat Ag, dAg; /* (6, nv) centroidal momentum matrix and its rate */
     sa_cvec dq;      /* (nv,) */
-    ptrdiff_t lo;    /* the arm rows lo..lo+n_arm, n_arm = request.n <= SA_MAXN */
+    ptrdiff_t lo;    /* the arm's columns lo..lo+n_arm of Ag, n_arm = request.n <= SA_MAXN */
     sa_cvec com, ref;
     sa_cvec bias; /* (6,) [mg; 0] - A_G,o ddq_o: the contact wrench's terms besides dAg dq, arm */
     sa_cmat Hc; /* (mc, 6) contact rows about the reference point */
@@ -36,5 +36,9 @@ typedef struct {
 /* Writes tau. Returns 0, or -1 when M_aa is singular (tau untouched). */
 int sa_free_motion_limit(const sa_free_motion *in, double fraction, sa_vec tau,
                          sa_free_motion_result *res);
+
+/* The filtered rate of change, in place: acc = acc keep + (dq - dq_prev) gain, then
+ * dq_prev = dq. Reference: FreeMotionLimiter.observe. */
+void sa_rate_filter(sa_vec acc, sa_cvec dq, sa_vec dq_prev, double keep, sa_cvec gain);
 
 #endif

@@ -102,3 +102,22 @@ long sa_latch_update(sa_cvec tau_fil, sa_cvec contact_on, sa_cvec contact_off,
     }
     return flags;
 }
+
+long sa_joint_stop_filter(sa_cvec q, sa_cvec near_lower, sa_cvec near_upper, sa_cvec r,
+                          sa_vec out)
+{
+    long dropped = 0;
+    for (ptrdiff_t i = 0; i < q.n; i++) {
+        const double x = SA_AT(q, i), ri = SA_AT(r, i);
+        dropped += (x < SA_AT(near_lower, i) && ri > 0.0) || (x > SA_AT(near_upper, i) && ri < 0.0);
+    }
+    if (dropped == 0) {
+        return 0; /* the common tick: no joint near a stop, nothing to write */
+    }
+    for (ptrdiff_t i = 0; i < q.n; i++) {
+        const double x = SA_AT(q, i), ri = SA_AT(r, i);
+        const int stop = (x < SA_AT(near_lower, i) && ri > 0.0) || (x > SA_AT(near_upper, i) && ri < 0.0);
+        SA_AT(out, i) = stop ? 0.0 : ri;
+    }
+    return dropped;
+}

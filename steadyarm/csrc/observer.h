@@ -40,4 +40,10 @@ void sa_momentum_step(const sa_momentum *s, sa_cvec tau, double dt, sa_cvec gain
 long sa_latch_update(sa_cvec tau_fil, sa_cvec contact_on, sa_cvec contact_off,
                      const sa_cvec *collision, sa_bvec latched);
 
+/* The residual without the joint stops' reaction: out_i = 0 where q_i < near_lower_i and
+ * r_i > 0 or q_i > near_upper_i and r_i < 0, else r_i (NaN compares false). Returns how many
+ * entries were zeroed; out is written only when that is not 0. */
+long sa_joint_stop_filter(sa_cvec q, sa_cvec near_lower, sa_cvec near_upper, sa_cvec r,
+                          sa_vec out);
+
 #endif

@@ -196,6 +196,7 @@ class ArmLimiter:
         # within the margin of a stop: q below lower + margin or above upper - margin
         self._near_lower = np.asarray(model.lowerPositionLimit[q_arm], float) + JOINT_STOP_MARGIN
         self._near_upper = np.asarray(model.upperPositionLimit[q_arm], float) - JOINT_STOP_MARGIN
+        self._stop_out = np.empty(self._n)
         # the description's joint damping and friction act inside the arm, not from outside
         arm_v = robot.arm_v_idx
         self._damping = np.asarray(model.damping[arm_v], dtype=float)
@@ -284,6 +285,12 @@ class ArmLimiter:
         down: that component is dropped for the joints within :data:`JOINT_STOP_MARGIN`.
         """
         q_arm = q[self._q_arm]
+        if self._kernel is not None:
+            out = self._stop_out
+            dropped = self._kernel.joint_stop_filter(
+                q_arm, self._near_lower, self._near_upper, residual, out
+            )
+            return out.copy() if dropped else residual
         lower, upper = q_arm < self._near_lower, q_arm > self._near_upper
         if not (lower.any() or upper.any()):  # the common tick: no joint near a stop
             return residual
@@ -371,7 +378,7 @@ class ArmLimiter:
                 scale *= limit.scale
                 bound = "base" if limit.feasible else "base_exceeded"
         self._safe_tau = tau
-        adjusted = bool(np.any(tau != request))
+        adjusted = bool((tau != request).any())
         return ArmCommand(
             tau, False, adjusted, None, request, tau, residual, math.nan, True, "free",
             scale, bound,
@@ -379,11 +386,11 @@ class ArmLimiter:
 
     def _clip_scale(self, tau: np.ndarray, request: np.ndarray) -> tuple[float, str | None]:
         """The share of the request an actuator clip kept, and ``"actuators"`` if it bound."""
-        if not np.any(tau != request):
+        if not (tau != request).any():
             return 1.0, None
         with np.errstate(divide="ignore", invalid="ignore"):
             kept = np.where(tau != request, np.abs(tau) / np.abs(request), 1.0)
-        return float(np.clip(np.min(kept), 0.0, 1.0)), "actuators"
+        return _unit(float(kept.min())), "actuators"
 
     def _limit(
         self,
@@ -428,10 +435,12 @@ class ArmLimiter:
             fault = "stale_model"
             self.faults.arm(fault, "no base tick for too long")
         scale = 1.0
-        if adj.adjusted:  # the interaction torque kept, along the request
+        if adj.adjusted and adj.scale == adj.scale:  # the adjuster's own scale (not NaN)
+            scale = _unit(adj.scale)
+        elif adj.adjusted:  # the interaction torque kept, along the request
             d = request - g
             dd = float(d @ d)
-            scale = float(np.clip((adj.tau - g) @ d / dd, 0.0, 1.0)) if dd > 0.0 else 0.0
+            scale = _unit(float((adj.tau - g) @ d) / dd) if dd > 0.0 else 0.0
         return ArmCommand(
             adj.tau,
             contact,
@@ -491,6 +500,11 @@ class ArmLimiter:
             tau.copy(), contact, True, reason, req, tau.copy(), res, math.nan, False, "safe",
             0.0, "safe",
         )  # fmt: skip
+
+
+def _unit(x: float) -> float:
+    """``x`` clipped to [0, 1] (NaN -> 0): ``np.clip`` costs 4 us on a scalar, a tenth of a tick."""
+    return min(x, 1.0) if x > 0.0 else 0.0
 
 
 def contact_offsets(robot: Robot) -> np.ndarray:

@@ -135,6 +135,9 @@ class FreeMotionLimiter:
             gain[self._other] = a / dt
             self._step = (dt, 1.0 - a, gain)
         _, keep, gain = self._step
+        if self._kernel is not None:
+            self._kernel.rate_filter(self._acceleration, dq, self._dq_prev, keep, gain)
+            return
         acc = self._acceleration
         acc *= keep
         change = dq - self._dq_prev
@@ -169,14 +172,15 @@ class FreeMotionLimiter:
             request: Requested arm torques (n_arm,) [N m].
             base: The stance's allowable base wrench set (its contact rows are used).
             fraction: Share of the set's slack the reaction may use, in (0, 1].
-            dynamics: The whole model's ``(M, C dq + g)`` at ``(q, dq)`` when the caller has
-                them already (the momentum observer computes both every tick); M may hold only
-                its upper triangle.
+            dynamics: ``(M_aa, b_a)`` at ``(q, dq)`` when the caller has them already (the
+                momentum observer computes both every tick): the arm block of M (its upper
+                triangle at least) [kg m^2] and the arm rows of ``C dq + g`` [N m].
         """
         model, data, v = self.robot.model, self.data, self._v
         if dynamics is None:
-            dynamics = pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)
-        M, n = dynamics
+            M, n = pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)
+            dynamics = M[v, v] if isinstance(v, slice) else M[np.ix_(v, v)], n[v]
+        M_aa, b_a = dynamics
         dAg = pin.computeCentroidalMapTimeVariation(model, data, q, dq)  # also fills data.Ag
         Ag = data.Ag
         com = pin.centerOfMass(model, data, POSITION, False)  # on the kinematics just computed
@@ -189,15 +193,13 @@ class FreeMotionLimiter:
         if self._kernel is not None:
             tau = np.empty(self.robot.n_arm)
             out = self._kernel.free_motion_limit(
-                M, n, Ag, dAg, dq, self._lo, com, base.reference, bias, rows, offsets,
+                M_aa, b_a, Ag, dAg, dq, self._lo, com, base.reference, bias, rows, offsets,
                 request, fraction, tau,
             )  # fmt: skip
             if out is not None:
                 scale, feasible = out
                 return FreeMotionLimit(tau, scale < 1.0 or not feasible, scale, feasible)
-        M_aa = np.triu(M)[np.ix_(self.robot.arm_v_idx, self.robot.arm_v_idx)]
-        M_aa = M_aa + np.triu(M_aa, 1).T
-        b_a = n[v]
+        M_aa = np.triu(M_aa) + np.triu(M_aa, 1).T
         W = np.linalg.solve(M_aa.T, Ag[:, v].T).T  # A_G,a M_aa^-1, (6, n_arm)
         # contact wrench about the CoM at tau = b_a, then about the stance reference
         w0 = dAg @ dq - bias

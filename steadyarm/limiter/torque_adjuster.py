@@ -27,6 +27,7 @@ against the model the arm is actually in.
 from __future__ import annotations
 
 import abc
+import math
 from typing import NamedTuple
 
 import daqp
@@ -56,6 +57,9 @@ class Adjustment(NamedTuple):
         exact: True when ``tau`` is the exact answer of the chosen projection.
         iterations: Active-set iterations of the fine step (0 for the task projection).
         margin: Model margin at ``tau`` (<= 1e-9).
+        scale: The share of the interaction torque kept, ``tau = g + scale (request - g)``, in
+            [0, 1], where the adjuster knows it (the task projection); NaN: not known, the
+            limiter computes it from ``tau``.
     """
 
     tau: np.ndarray
@@ -64,6 +68,7 @@ class Adjustment(NamedTuple):
     exact: bool
     iterations: int
     margin: float
+    scale: float = math.nan
 
 
 class TorqueAdjuster(abc.ABC):
@@ -181,7 +186,7 @@ class TaskAdjuster(TorqueAdjuster):
             return Adjustment(request, request, False, True, 0, margin)
         opt = entry.optimized
         coarse = self._coarse_step(opt.tangent if opt is not None else None, g, request)
-        return Adjustment(tau, tau if coarse is None else coarse, True, True, 0, margin)
+        return Adjustment(tau, tau if coarse is None else coarse, True, True, 0, margin, s)
 
     def project(
         self,
@@ -254,12 +259,12 @@ class EuclideanAdjuster(TorqueAdjuster):
                 fraction, self._stance_optima(storage, entry), self.max_iterations, tau, coarse,
             )  # fmt: skip
             if out is not None:
-                g_margin, adjusted, exact, iterations, margin = out
+                g_margin, adjusted, exact, iterations, margin, scale = out
                 if g_margin > 0.0:
                     return None
                 if not adjusted:
                     return Adjustment(request, request, False, True, 0, margin)
-                return Adjustment(tau, coarse, True, exact, iterations, margin)
+                return Adjustment(tau, coarse, True, exact, iterations, margin, scale)
         return super().adjust(rows, terms, request, fraction, entry, storage)
 
     def _stance_optima(

@@ -152,7 +152,7 @@ class TorqueRows:
         max_iterations: int,
         tau: np.ndarray,
         coarse: np.ndarray,
-    ) -> tuple[float, bool, bool, int, float] | None:
+    ) -> tuple[float, bool, bool, int, float, float] | None:
         """:meth:`update`, then the Euclidean adjustment on its rows, in one compiled call.
 
         The Euclidean tick's arithmetic where the kernels are built (six joints): the rows
@@ -166,8 +166,9 @@ class TorqueRows:
         itself when it is inside).
 
         Returns:
-            ``(g_margin, adjusted, exact, iterations, margin)`` (``margin``: max(A tau - b)
-            [N m]; nothing adjusted when ``g_margin`` > 0), or None where there is no kernel or
+            ``(g_margin, adjusted, exact, iterations, margin, scale)`` (``margin``: max(A tau -
+            b) [N m]; nothing adjusted when ``g_margin`` > 0; ``scale``: the share of
+            ``tau - g`` kept along ``request - g``, in [0, 1]), or None where there is no kernel or
             J^T is singular or ill-conditioned (then nothing is written: use :meth:`update`).
         """
         if self._kernel is None:

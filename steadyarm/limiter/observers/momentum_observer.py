@@ -34,6 +34,7 @@ from steadyarm.limiter.observers.torque_observer import (
     register_observer,
 )
 from steadyarm.robot import Robot
+from steadyarm.robot.arm_branch import arm_branch
 
 
 @register_observer("momentum")
@@ -84,10 +85,17 @@ class MomentumObserver(TorqueObserver):
         """
         super().__init__(robot, backend=backend)
         self.gain = per_joint_values("gain", gain, self.n_arm)
-        self._model = robot.model
-        self._data = robot.model.createData()  # own workspace: robot.data is shared
-        nv = robot.model.nv
-        # the previous sample: arm rows of M, of n = C dq + g, and dq
+        # the arm rows on the arm's branch alone (legs dropped): the same rows in half the time
+        branch = None
+        if isinstance(self._arm_v, slice):
+            branch = arm_branch(robot.model, robot.arm_joints)
+        self._model = robot.model if branch is None else branch.model
+        self._data = self._model.createData()  # own workspace: robot.data is shared
+        self._branch = branch
+        if branch is not None:
+            self._arm_v = branch.arm_v
+        nv = self._model.nv
+        # the previous sample: arm rows of M, of n = C dq + g, and dq (the branch's)
         self._M = np.zeros((self.n_arm, nv))
         self._n = np.zeros(self.n_arm)
         self._dq = np.zeros(nv)
@@ -100,25 +108,32 @@ class MomentumObserver(TorqueObserver):
         self._kernel = kernel if isinstance(self._arm_v, slice) else None
         self._lo = self._arm_v.start if isinstance(self._arm_v, slice) else 0
 
-    def _dynamics(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Whole-model ``M`` (upper triangle at least) and ``n = C dq + g`` at ``(q, dq)``."""
-        model, data = self._model, self._data
-        self.last_dynamics = pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)
-        return self.last_dynamics
+    def _dynamics(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``M`` (upper triangle at least), ``n = C dq + g`` and dq, on the branch's coordinates.
 
-    def _arm_rows(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Arm rows of ``M`` (n_arm, nv) [kg m^2, ...] and of ``n`` (n_arm,) [N m]."""
-        M, n = self._dynamics(q, dq)
+        Also keeps the arm block of M and the arm rows of n as :attr:`last_dynamics`.
+        """
+        model, data, arm = self._model, self._data, self._arm_v
+        if self._branch is not None:  # indexing: a fifth of np.take(..., out=) here
+            q, dq = q[self._branch.q_index], dq[self._branch.v_index]
+        M, n = pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)
+        block = M[arm, arm] if isinstance(arm, slice) else M[np.ix_(arm, arm)]
+        self.last_dynamics = block, n[arm]
+        return M, n, dq
+
+    def _arm_rows(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arm rows of ``M`` (n_arm, nv_b) [kg m^2, ...] and of ``n`` (n_arm,) [N m], and dq."""
+        M, n, dq = self._dynamics(q, dq)
         if not self._symmetric_crba:
             M = np.triu(M) + np.triu(M, 1).T
-        return M[self._arm_v], n[self._arm_v]
+        return M[self._arm_v], n[self._arm_v], dq
 
     def _reset(self, q: np.ndarray, dq: np.ndarray) -> None:
         if self._kernel is not None:
-            M, n = self._dynamics(q, dq)
+            M, n, dq = self._dynamics(q, dq)
             self._kernel.momentum_reset(M, n, dq, self._lo, self._M, self._n, self._dq)
             return
-        self._M, self._n = self._arm_rows(q, dq)
+        self._M, self._n, dq = self._arm_rows(q, dq)
         self._dq = dq.copy()
 
     def _update(
@@ -126,12 +141,12 @@ class MomentumObserver(TorqueObserver):
     ) -> np.ndarray:
         if self._kernel is not None:
             r = self._residual  # advanced in place: the base class hands out copies only
-            M, n = self._dynamics(q, dq)
+            M, n, dq = self._dynamics(q, dq)
             self._kernel.momentum_step(
                 M, n, dq, self._lo, tau_commanded, dt, self.gain, self._M, self._n, self._dq, r
             )
             return r
-        M, n = self._arm_rows(q, dq)
+        M, n, dq = self._arm_rows(q, dq)
         tau_ext = 0.5 * (M + self._M) @ (dq - self._dq) / dt + 0.5 * (n + self._n) - tau_commanded
         alpha = 1.0 - np.exp(-self.gain * dt)
         self._M, self._n, self._dq = M, n, dq.copy()

@@ -126,8 +126,9 @@ class TorqueObserver(abc.ABC):
         self._is_reset = False
         self.last_input_ok = True
         self.last_dynamics: tuple[np.ndarray, np.ndarray] | None = None
-        """The whole model's ``(M, C dq + g)`` at the last sample, where the observer computed
-        them (for reuse on the same tick: the free-motion limiter needs both); else None."""
+        """``(M_aa, b_a)`` at the last sample: the arm block of M (upper triangle at least)
+        [kg m^2] and the arm rows of ``C dq + g`` [N m], where the observer computed them (for
+        reuse on the same tick: the free-motion limiter needs both); else None."""
 
     @property
     def residual(self) -> np.ndarray:
