@@ -242,8 +242,9 @@ class Robot:
             q: Configuration, shape (nq,), assumed valid.
         """
         model, data = self.model, self.data
-        J = pin.computeFrameJacobian(model, data, q, self.ee_point_frame_id, LWA)[:, self.arm_v]
-        ee_point = data.oMf[self.ee_point_frame_id].translation
+        frame = self.ee_point_frame_id
+        J = pin.computeFrameJacobian(model, data, q, frame, LWA)[:, self.arm_v]
+        ee_point = pin.updateFramePlacement(model, data, frame).translation  # half data.oMf[i]
         # gravity's forward pass places every joint (the Jacobian only the end effector's
         # chain): the centre of gravity after it, else the legs would be a tick behind
         g = pin.computeGeneralizedGravity(model, data, q)[self.arm_v]
