@@ -11,7 +11,6 @@ and print one summary line per run.
 
 from __future__ import annotations
 
-import dataclasses
 import html
 import json
 import sys
@@ -30,7 +29,6 @@ from steadyarm.report.sweep_report import write_sweep_report
 from steadyarm.sim.free_motion_sweep import free_motion_cases, run_cases
 from steadyarm.sim.runner import RunResult, run_scenario
 from steadyarm.sim.scenario import (
-    RobotSpec,
     Scenario,
     load_scenario,
     scenario_dir,
@@ -113,7 +111,7 @@ def _failed_with_limiter(results: Sequence[RunResult]) -> bool:
 
 
 def _on_robot(scenario: Scenario, robot: str) -> Scenario:
-    return dataclasses.replace(scenario, robot=RobotSpec(name=robot))
+    return scenario.on_robot(robot)  # with the file's ``robots`` entry for it, if any
 
 
 def demo_scenarios(robots: Sequence[str] = (DEMO_ROBOT,)) -> list[Scenario]:

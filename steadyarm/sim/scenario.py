@@ -14,6 +14,9 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
     start_pose: reach                # a pose name of the robot config, or
                                      # {pose: NAME, joints: {joint: rad}} (on top of the pose)
     task: {kind: push-wall, ...}     # one of TASK_KINDS with its parameters (TASK_PARAMETERS)
+    robots:                          # per built-in robot: what changes when the scenario runs
+      g1: {start_pose: push, task: {ramp_time: 3.0}}   # on it (start pose; task parameters
+                                     # on top of ``task``, its kind unchanged)
     friction: 0.6                    # floor and feet Coulomb coefficient [-]
     min_normal_force: 15.0           # every foot keeps this in the model [N]
     min_force_model: exact           # or reserved (StanceParams.min_force_model)
@@ -55,6 +58,13 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
          drop_windows: [[0.5, 1.0]]}                             # [s], [-], task time [s]
       - {kind: friction, true_friction: 0.4}                     # MuJoCo's floor [-]
       - {kind: payload, mass: 2.0}                               # unknown mass at the hand [kg]
+
+``robots`` lets one scenario file suit robots that need another pose or pace for the same task
+(the G1's right arm is almost straight in its default pose: pushing a wall from it, its hand
+rides up until the arm is a strut). The entry of the scenario's robot is applied when the file
+is read; :meth:`Scenario.on_robot` puts the scenario on another robot with that robot's entry
+(or none). Each entry is checked as the top-level keys are, its field named
+``robots.g1.task.ramp_time``.
 
 ``friction``, ``min_normal_force``, the :data:`STANCE_KEYS` and ``limiter.friction_sides`` are
 read into
@@ -128,7 +138,10 @@ TOP_LEVEL_KEYS = (
     "stance_controller",
     "gait",
     "slope_pose",
+    "robots",
 )
+ROBOT_OVERRIDE_KEYS = ("start_pose", "task")
+"""Keys of one robot's entry under ``robots`` (:class:`RobotVariant`)."""
 LIMITER_KEYS = (
     "enabled",
     "limit_fraction",
@@ -279,6 +292,19 @@ class ImpedanceSpec:
     joint_damping: float = 0.5
 
 
+@dataclass(frozen=True)
+class RobotVariant:
+    """The start pose and task a scenario runs with on one robot.
+
+    Attributes:
+        start_pose: The start configuration.
+        task: The task with its parameters.
+    """
+
+    start_pose: StartPose
+    task: TaskSpec
+
+
 def _default_stance() -> StanceParams:
     return StanceParams(friction=DEFAULT_FRICTION, min_normal_force=DEFAULT_MIN_NORMAL_FORCE)
 
@@ -314,6 +340,10 @@ class Scenario:
             :mod:`steadyarm.sim.gait`); empty: the feet stay.
         slope_pose: How the robot stands on a sloped ``ground``: ``tilted`` or ``upright``
             (:mod:`steadyarm.sim.terrain`); None: upright on soles, else tilted.
+        robot_variants: Start pose and task by built-in robot name (YAML ``robots``), each
+            complete (the file's task with that robot's parameters on top), read-only.
+        general: The file's own start pose and task (for a robot not in
+            ``robot_variants``); None when the file has no ``robots``.
     """
 
     name: str
@@ -333,6 +363,8 @@ class Scenario:
     balance: BalanceGains | None = None
     gait: tuple[GaitStep, ...] = ()
     slope_pose: str | None = None
+    robot_variants: Mapping[str, RobotVariant] = field(default_factory=lambda: MappingProxyType({}))
+    general: RobotVariant | None = None
 
     @property
     def friction(self) -> float:
@@ -343,6 +375,20 @@ class Scenario:
     def min_normal_force(self) -> float:
         """Normal force every foot keeps in the model [N]."""
         return self.stance.min_normal_force
+
+    def on_robot(self, robot: RobotSpec | str) -> Scenario:
+        """The same scenario on ``robot`` (a built-in name or a spec), with its ``robots`` entry.
+
+        The start pose and task become that robot's variant, or the file's own ones when the
+        file has none for it.
+        """
+        spec = RobotSpec(name=robot) if isinstance(robot, str) else robot
+        variant = self.robot_variants.get(spec.label, self.general)
+        if variant is None:
+            return dataclasses.replace(self, robot=spec)
+        return dataclasses.replace(
+            self, robot=spec, start_pose=variant.start_pose, task=variant.task
+        )
 
     def with_limiter(self, enabled: bool) -> Scenario:
         """The same scenario with the limiter switched on or off."""
@@ -417,11 +463,15 @@ def scenario_from_dict(
     if settle_time >= duration:
         raise ConfigError("settle_time", settle_time, f"less than duration ({duration} s)")
     limiter_raw = raw.get("limiter", True)
+    robot = _robot(raw["robot"], base_dir or Path.cwd())
+    general = RobotVariant(_start_pose(raw.get("start_pose")), _task(raw["task"]))
+    variants = _robot_variants(raw.get("robots"), raw)
+    variant = variants.get(robot.label, general)
     return Scenario(
         name=name,
-        robot=_robot(raw["robot"], base_dir or Path.cwd()),
-        start_pose=_start_pose(raw.get("start_pose")),
-        task=_task(raw["task"]),
+        robot=robot,
+        start_pose=variant.start_pose,
+        task=variant.task,
         stance=_stance(raw, limiter_raw),
         duration=duration,
         settle_time=settle_time,
@@ -435,7 +485,36 @@ def scenario_from_dict(
         balance=stance_controller(raw.get("stance_controller", "pd")),
         gait=parse_gait(raw.get("gait")),
         slope_pose=_slope_pose(raw.get("slope_pose")),
+        robot_variants=MappingProxyType(variants),
+        general=general if variants else None,
     )
+
+
+def _robot_variants(raw: Any, scenario: Mapping[str, Any]) -> dict[str, RobotVariant]:
+    """The ``robots`` block: per built-in robot, the start pose and task it runs with."""
+    from steadyarm.robot import BUILTIN_ROBOTS
+
+    if raw is None:
+        return {}
+    out = {}
+    for name, entry in mapping("robots", raw).items():
+        where = f"robots.{name}"
+        if name not in BUILTIN_ROBOTS:
+            raise ConfigError(
+                "robots", name, f"built-in robot names ({', '.join(sorted(BUILTIN_ROBOTS))})"
+            )
+        entry = mapping(where, entry)
+        check_keys(where, entry, ROBOT_OVERRIDE_KEYS)
+        task = mapping(f"{where}.task", entry.get("task", {}))
+        if "kind" in task:
+            raise ConfigError(f"{where}.task.kind", task["kind"], "no kind (the file's task's)")
+        try:
+            start = _start_pose(entry.get("start_pose", scenario.get("start_pose")))
+            spec = _task({**mapping("task", scenario["task"]), **task})
+        except ConfigError as e:
+            raise renamed(where, e) from e
+        out[name] = RobotVariant(start_pose=start, task=spec)
+    return out
 
 
 def _slope_pose(raw: Any) -> str | None:

@@ -169,3 +169,21 @@ def test_the_shipped_fast_swing_holds_with_the_limiter_and_fails_without() -> No
     assert not on.failed and on.max_tilt_deg < 5.0
     assert on.false_contact_detections == 0 and on.contact_detection_delay_ms is None
     assert on.ticks_adjusted > 0  # it held because it limited, not by luck
+
+
+def test_g1_push_wall_tips_without_the_limiter_and_holds_with_it() -> None:
+    """Issue 11: the shipped push-wall on g1 (its `robots` entry: elbow-bent pose, slower ramp).
+
+    From the default pose the G1's nearly straight arm rode up the wall and held without the
+    limiter; from `push` the unlimited push tips it, and the limiter holds it near 0.85 of the
+    limit with no torque outside the model in an undetected contact. Shortened to 2.5 s.
+    """
+    s = load_scenario(scenario_dir() / "push-wall.yaml").on_robot("g1")
+    s = dataclasses.replace(s, duration=2.5, settle_time=0.3)
+    off = run_scenario(s.with_limiter(False)).metrics
+    assert off.failed and "tip" in off.failure
+    on = run_scenario(s.with_limiter(True)).metrics
+    assert on.verdict == "held" and on.max_tilt_deg < 5.0
+    assert on.max_foot_slip_m < 0.02 and on.max_foot_lift_m < 0.01
+    assert 0.8 <= on.limit_fraction_used <= 1.0
+    assert on.undetected_contact_violations == 0

@@ -204,3 +204,51 @@ def test_every_stance_field_is_a_key(field: str) -> None:
     assert scenario_from_dict(_with(**keys)).stance == dataclasses.replace(
         default, **{field: value}
     )
+
+
+def test_robots_entry_applies_on_its_robot_only() -> None:
+    """A `robots` entry sets that robot's start pose and task parameters; others keep the file's."""
+    raw = _with(
+        start_pose="reach",
+        task={"kind": "push-wall", "ramp_time": 1.5, "push_force": 100.0},
+        robots={"g1": {"start_pose": "push", "task": {"ramp_time": 3.0}}},
+    )
+    spot = scenario_from_dict(raw)
+    assert spot.start_pose.pose == "reach" and spot.task.params["ramp_time"] == 1.5
+    g1 = spot.on_robot("g1")
+    assert g1.robot.name == "g1" and g1.start_pose.pose == "push"
+    assert g1.task.kind == "push-wall"
+    assert (g1.task.params["ramp_time"], g1.task.params["push_force"]) == (3.0, 100.0)
+    back = g1.on_robot("spot-arm")  # the file's own pose and task again
+    assert (back.start_pose, back.task) == (spot.start_pose, spot.task)
+    named = scenario_from_dict({**raw, "robot": "g1"})  # the file's robot is g1: applied on read
+    assert (named.start_pose, named.task) == (g1.start_pose, g1.task)
+    plain = scenario_from_dict(BASE).on_robot("g1")  # no `robots`: only the robot changes
+    assert plain.robot.name == "g1" and plain.task == scenario_from_dict(BASE).task
+
+
+@pytest.mark.parametrize(
+    ("robots", "field"),
+    [
+        ({"no-such-robot": {}}, "robots"),
+        ({"g1": {"gait": []}}, "robots.g1.gait"),
+        ({"g1": {"task": {"kind": "pull-handle"}}}, "robots.g1.task.kind"),
+        ({"g1": {"task": {"ramp_time": -1.0}}}, "robots.g1.task.ramp_time"),
+        ({"g1": {"task": {"pull_force": 1.0}}}, "robots.g1.task.pull_force"),
+        ({"g1": {"start_pose": {"pose": 3}}}, "robots.g1.start_pose.pose"),
+        ({"g1": "push"}, "robots.g1"),
+    ],
+)
+def test_robots_errors_name_the_field(robots: dict[str, Any], field: str) -> None:
+    """A wrong `robots` entry names its field, under robots.NAME."""
+    with pytest.raises(ConfigError) as info:
+        scenario_from_dict(_with(robots=robots))
+    assert info.value.field == field
+
+
+def test_shipped_push_wall_has_the_g1_push_pose() -> None:
+    """push-wall runs on g1 from its elbow-bent `push` pose, a pose the robot config has."""
+    from steadyarm.robot import load_robot
+
+    s = load_scenario(Path(shipped_scenarios()[0]).with_name("push-wall.yaml")).on_robot("g1")
+    assert s.start_pose.pose == "push" and s.start_pose.pose in load_robot("g1").pose_names

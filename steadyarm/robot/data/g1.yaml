@@ -17,6 +17,15 @@ poses:
              right_hip_pitch_joint: -0.3, right_knee_joint: 0.6, right_ankle_pitch_joint: -0.3,
              right_shoulder_pitch_joint: -0.6, right_elbow_joint: 1.2,
              left_shoulder_roll_joint: 0.3, left_elbow_joint: 1.0}
+  push:    # the same stance, the right arm bent at the elbow (81 deg between upper arm and
+           # forearm; 161 deg in `reach`), hand at 0.93 m: a wall 8 cm ahead is in reach with the
+           # elbow still bent. From `reach` (shoulder to hand 0.413 of 0.419 m) the hand rides up
+           # the wall until the arm is straight, a strut the impedance cannot push through.
+    base: [0, 0, 0.7634, 0, 0, 0, 1]
+    joints: {left_hip_pitch_joint: -0.3, left_knee_joint: 0.6, left_ankle_pitch_joint: -0.3,
+             right_hip_pitch_joint: -0.3, right_knee_joint: 0.6, right_ankle_pitch_joint: -0.3,
+             right_shoulder_pitch_joint: 0.0, right_elbow_joint: -0.3,
+             left_shoulder_roll_joint: 0.3, left_elbow_joint: 1.0}
 default_pose: reach
 # Largest |external torque estimate| of the momentum observer in free motion (fast-swing,
 # 1.25-2 Hz, 0.12-0.22 m, limiter on, on its soles, measured 2026-12-16) [N m]; no derived

@@ -9,6 +9,11 @@ task:
   target_depth: 0.25      # [m] impedance target behind the wall surface
   push_force: 150.0       # [N] feed-forward on top of the impedance
   ramp_time: 1.5          # [s]
+robots:
+  # The G1's arm (25 N m, wrists 5 N m) is almost straight in its default pose: its hand would
+  # ride up the wall until the arm is a strut. From `push` (elbow bent) and with a slower ramp
+  # (the hand meets the wall at about half the speed, a smaller impact) it loads its base.
+  g1: {start_pose: push, task: {ramp_time: 3.0}}
 friction: 0.6
 min_normal_force: 15.0
 duration: 4.0
