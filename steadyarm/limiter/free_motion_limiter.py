@@ -148,11 +148,13 @@ class FreeMotionLimiter:
     def _contact_rows(self, base: AllowableBaseWrenchSet) -> tuple[np.ndarray, np.ndarray]:
         """The contact rows and their stance offsets, kept while the stance's arrays are."""
         cached = self._contact_of
+        if cached is not None and cached[0] is base:  # every tick between two base ticks
+            return cached[1], cached[2]
         if cached is None or not cached[0].same_stance_rows(base):
             contact = base.gravity_weight > 0  # contact rows only: displacement is static
             rows = np.ascontiguousarray(base.rows[contact])
             cached = (base, rows, np.ascontiguousarray(base.row_offsets[contact]))
-            self._contact_of = cached
+        self._contact_of = (base, cached[1], cached[2])
         return cached[1], cached[2]
 
     def limit(
