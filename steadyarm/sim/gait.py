@@ -5,6 +5,8 @@ A scenario's ``gait`` is a list of steps (YAML)::
     gait:
       - {foot: 2, start: 0.8, duration: 0.8, lift: 0.05, move: [0.1, 0, 0]}
       - {foot: 3, start: 1.8, duration: 0.8, lift: 0.05, move: [0.1, 0, 0]}
+      - {foot: 1, start: 0.8, duration: 4.0, move: [0.1, 0, 0], shift: [0, 0.14, 0],
+         shift_time: 1.2}                                              # a biped's step
 
 ``foot`` is an index into the robot's configured feet, ``start`` the task time the step begins
 [s], ``duration`` its length [s], ``lift`` the apex height of the swing above the straight path
@@ -15,8 +17,19 @@ Each step has three phases: the foot unloads (the first :data:`UNLOAD_SHARE` of 
 legs' feed-forward moves the weight onto the other feet, the foot stays), swings (its leg's
 joint targets follow a leg IK trajectory, :func:`~steadyarm.sim.leg_ik.move_feet`: the path
 plus ``lift * 4 s (1 - s)`` up) and loads (the last :data:`UNLOAD_SHARE`: the feed-forward moves
-back). For the whole step the foot is not a support: :meth:`GaitPlayer.in_contact` is what a
-contact estimate would report, and the runner gives it to the controller's base tick.
+back). For the whole step (without a ``shift``) the foot is not a support:
+:meth:`GaitPlayer.in_contact` is what a contact estimate would report, and the runner gives it
+to the controller's base tick.
+
+A biped must first bring its centre of gravity over the sole it will stand on: a step's
+``shift`` [m, world] moves the base by that much, every foot in place
+(:func:`~steadyarm.sim.leg_ik.shift_base`), over the first ``shift_time`` [s] of the step, and
+back over the last ``shift_time``, by ``move / n_feet`` less ``shift`` (as far as the feet's
+centroid moved: a biped's base ends between its soles again); both feet are supports meanwhile.
+The unload, swing and load phases above take the middle of the step, and only there is the
+foot not a support. The shift must be slow: moving the centre of gravity with acceleration
+``a`` at height ``h`` moves the centre of pressure by ``a h / g`` (0.14 m in 0.4 s is 5 m/s^2:
+0.35 m on the G1, beyond its soles), so ``shift_time`` is about a second.
 """
 
 from __future__ import annotations
@@ -30,14 +43,16 @@ import pinocchio as pin
 
 from steadyarm.errors import ConfigError
 from steadyarm.robot import Robot
-from steadyarm.sim.leg_ik import move_feet
+from steadyarm.sim.leg_ik import move_feet, shift_base
 from steadyarm.validation import check_keys, finite_float, integer, mapping, vector3
 
 UNLOAD_SHARE = 0.2
 """Share of a step spent unloading the foot before it lifts, and loading it after [-]."""
 SWING_SAMPLES = 40
 """Leg IK samples along a swing; the joint targets are interpolated between them [-]."""
-STEP_KEYS = ("foot", "start", "duration", "lift", "move")
+DEFAULT_SHIFT_TIME = 1.2
+"""Time a step's ``shift`` takes, each way, when the step gives none [s]."""
+STEP_KEYS = ("foot", "start", "duration", "lift", "move", "shift", "shift_time")
 
 
 @dataclass(frozen=True)
@@ -50,6 +65,11 @@ class GaitStep:
         duration: Length of the step [s], > 0.
         lift: Apex of the swing above the straight path [m], >= 0.
         move: Displacement of the foot, world axes [m], (3,).
+        shift: Displacement of the base over the stance before the foot unloads, world axes
+            [m], (3,); after the foot lands the base moves by ``move / n_feet - shift``. Zero:
+            none (the whole step is unload, swing, load).
+        shift_time: Time the shift takes, and the shift back [s], > 0; less than half the
+            step's duration.
     """
 
     foot: int
@@ -57,6 +77,25 @@ class GaitStep:
     duration: float
     lift: float = 0.05
     move: tuple[float, float, float] = (0.1, 0.0, 0.0)
+    shift: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    shift_time: float = DEFAULT_SHIFT_TIME
+
+    @property
+    def shifts(self) -> bool:
+        """The step moves the base over the stance first."""
+        return any(v != 0.0 for v in self.shift)
+
+    def foot_phase(self, t: float) -> float | None:
+        """Where task time ``t`` [s] is in the foot's unload-swing-load part, in [0, 1).
+
+        None outside it (before or after the step, or while the base shifts).
+        """
+        a = self.shift_time if self.shifts else 0.0
+        t0 = self.start + a
+        span = self.duration - 2.0 * a
+        if not t0 <= t < t0 + span:
+            return None
+        return (t - t0) / span
 
     @property
     def end(self) -> float:
@@ -86,8 +125,21 @@ def parse_gait(raw: Any) -> tuple[GaitStep, ...]:
                 duration=finite_float(f"{where}.duration", item["duration"], positive=True),
                 lift=finite_float(f"{where}.lift", item.get("lift", 0.05), nonneg=True),
                 move=vector3(f"{where}.move", item.get("move", (0.1, 0.0, 0.0))),
+                shift=vector3(f"{where}.shift", item.get("shift", (0.0, 0.0, 0.0))),
+                shift_time=finite_float(
+                    f"{where}.shift_time",
+                    item.get("shift_time", DEFAULT_SHIFT_TIME),
+                    positive=True,
+                ),
             )
         )
+        step = steps[-1]
+        if step.shifts and 2.0 * step.shift_time >= step.duration:
+            raise ConfigError(
+                f"{where}.shift_time",
+                step.shift_time,
+                f"less than half the step ({step.duration} s)",
+            )
     for i in range(1, len(steps)):
         if steps[i].start < steps[i - 1].end:
             raise ConfigError(f"gait[{i}].start", steps[i].start, "after the previous step ends")
@@ -139,11 +191,21 @@ def support_feedforward(robot: Robot, q: np.ndarray, support: np.ndarray) -> np.
 @dataclass(frozen=True)
 class _PlannedStep:
     step: GaitStep
-    q_lift: np.ndarray  # the stance at lift-off (Pinocchio q)
+    q_lift: np.ndarray  # the stance at lift-off (Pinocchio q), the base shifted if it shifts
     swing_q: np.ndarray  # (SWING_SAMPLES + 1, nq) along the swing
     ff_all: np.ndarray  # every foot a support, at lift-off [N m]
     ff_swing: np.ndarray  # the step's foot not a support [N m]
     ff_landed: np.ndarray  # every foot a support, after touchdown [N m]
+    q_before: np.ndarray  # the stance before the shift (q_lift when none)
+    ff_before: np.ndarray  # every foot a support, before the shift [N m]
+    q_after: np.ndarray  # the stance after the shift back (swing_q[-1] when none)
+    ff_after: np.ndarray  # every foot a support, after the shift back [N m]
+
+
+def _smooth(a: float) -> float:
+    """Smoothstep of ``a`` clipped to [0, 1] [-]."""
+    a = float(np.clip(a, 0.0, 1.0))
+    return a * a * (3.0 - 2.0 * a)
 
 
 class GaitPlayer:
@@ -167,12 +229,17 @@ class GaitPlayer:
                 raise ConfigError(f"gait[{i}].foot", step.foot, f"a foot index below {n}")
             swing = every.copy()
             swing[step.foot] = False
+            q_before = q
+            if step.shifts:
+                q = shift_base(robot, q, np.asarray(step.shift))
             samples = [q]
             for k in range(1, SWING_SAMPLES + 1):
                 d = swing_offset(step, k / SWING_SAMPLES)
                 samples.append(move_feet(robot, q, {step.foot: d}, q_guess=samples[-1]))
             traj = np.array(samples)
             landed = traj[-1]
+            back = np.asarray(step.move) / n - np.asarray(step.shift)
+            after = shift_base(robot, landed, back) if step.shifts else landed
             plans.append(
                 _PlannedStep(
                     step=step,
@@ -181,9 +248,13 @@ class GaitPlayer:
                     ff_all=support_feedforward(robot, q, every),
                     ff_swing=support_feedforward(robot, q, swing),
                     ff_landed=support_feedforward(robot, landed, every),
+                    q_before=q_before,
+                    ff_before=support_feedforward(robot, q_before, every),
+                    q_after=after,
+                    ff_after=support_feedforward(robot, after, every),
                 )
             )
-            q = landed
+            q = after
         self._plans = plans
         self.q_stand = robot.check_configuration(q_stand).copy()
 
@@ -197,7 +268,7 @@ class GaitPlayer:
         """Which feet are supports at task time ``t`` [s], (n_feet,) bool."""
         out = np.ones(len(self.robot.feet), dtype=bool)
         plan = self._active(t)
-        if plan is not None:
+        if plan is not None and plan.step.foot_phase(t) is not None:
             out[plan.step.foot] = False
         return out
 
@@ -212,9 +283,18 @@ class GaitPlayer:
         if plan is None:  # between steps or after the last: stand where the last one landed
             done = [p for p in self._plans if p.step.end <= t]
             last = done[-1]
-            return last.swing_q[-1], last.ff_landed
+            return last.q_after, last.ff_after
         step = plan.step
-        phase = (t - step.start) / step.duration
+        phase = step.foot_phase(t)
+        if phase is None:  # the base shifting over the stance (t early in the step) or back
+            a = (t - step.start) / step.shift_time
+            if a < 1.0:
+                w = _smooth(a)
+                q = (1 - w) * plan.q_before + w * plan.q_lift
+                return q, (1 - w) * plan.ff_before + w * plan.ff_all
+            w = _smooth((t - (step.end - step.shift_time)) / step.shift_time)
+            q = (1 - w) * plan.swing_q[-1] + w * plan.q_after
+            return q, (1 - w) * plan.ff_landed + w * plan.ff_after
         if phase < UNLOAD_SHARE:
             a = phase / UNLOAD_SHARE
             return plan.q_lift, (1 - a) * plan.ff_all + a * plan.ff_swing

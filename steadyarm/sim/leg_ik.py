@@ -4,8 +4,8 @@ A few damped Newton steps on the joints of each moved foot's leg (the chain from
 foot frame; the legs are independent chains, so the other feet do not move). A point or sphere
 foot gets a 3-D target (its contact point); a sole a 6-D one (its centre point and its
 orientation at the start: a level sole stays level). Used for a standing pose with some feet on
-a step (:mod:`steadyarm.sim.terrain`) and for a swing foot's trajectory
-(:mod:`steadyarm.sim.gait`).
+a step (:mod:`steadyarm.sim.terrain`), for a swing foot's trajectory and for a biped's weight
+shift (the base moved, every foot kept: :func:`shift_base`; :mod:`steadyarm.sim.gait`).
 
 Frames: world axes; displacements [m].
 """
@@ -152,3 +152,18 @@ def _solve_foot(
             f"a place its leg reaches (residual {err:.2e} after {IK_ITERATIONS} steps)",
         )
     return q
+
+
+def shift_base(robot: Robot, q: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """``q`` with the base moved by ``shift`` (world, [m]) and every foot where it was.
+
+    A biped's weight shift: the legs' joints change so that the feet (and soles' orientations)
+    stay; the base keeps its orientation.
+
+    Raises:
+        ConfigError: A foot cannot stay in place (out of reach, or a joint out of range).
+    """
+    d = np.asarray(shift, dtype=float)
+    moved = robot.check_configuration(q).copy()
+    moved[:3] += d
+    return move_feet(robot, moved, {i: -d for i in range(len(robot.feet))}, q_guess=moved)

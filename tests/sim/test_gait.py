@@ -78,3 +78,50 @@ def test_one_step_in_physics_rebuilds_the_model_and_never_goes_stale() -> None:
     assert np.allclose(landed[:2] - foot0[:2], [-0.1, 0.0], atol=0.02)
     gap = result.trace.foot_gap
     assert np.isnan(gap[:, 2]).any() and not np.isnan(gap[:, [0, 1, 3]]).any()
+
+
+def test_parse_gait_reads_a_shift_and_checks_its_time() -> None:
+    """`shift` and `shift_time` are read; a shift that leaves no time for the step is refused."""
+    (step,) = parse_gait(
+        [{"foot": 1, "start": 1.0, "duration": 4.0, "shift": [0, 0.14, 0], "shift_time": 1.2}]
+    )
+    assert step.shifts and step.shift == (0.0, 0.14, 0.0) and step.shift_time == 1.2
+    assert not parse_gait([{"foot": 1, "start": 0, "duration": 1}])[0].shifts
+    with pytest.raises(ConfigError, match=r"gait\[0\]\.shift_time"):
+        parse_gait([{"foot": 1, "start": 0, "duration": 2, "shift": [0, 0.1, 0], "shift_time": 1}])
+
+
+def test_shift_moves_the_g1_weight_over_its_stance_sole_first() -> None:
+    """A biped's step: the base shifts (feet in place) before the foot lifts, and comes back.
+
+    The centre of gravity ends over the left sole's centre line (y 0.1185 m) before the right
+    foot lifts; the right foot is a support while the base shifts and not between; after the
+    step the base is between the soles again, half the step forward.
+    """
+    import pinocchio as pin
+
+    robot = load_robot("g1")
+    q0 = robot.put_on_ground(robot.pose("push"))
+    step = GaitStep(foot=1, start=1.0, duration=4.0, move=(0.1, 0.0, 0.0), shift=(0.0, 0.1377, 0.0))
+    player = GaitPlayer(robot, q0, [step])
+    data = robot.model.createData()
+
+    def com_and_feet(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pin.framesForwardKinematics(robot.model, data, q)
+        return pin.centerOfMass(robot.model, data, q), robot.foot_points(data)
+
+    _, feet0 = com_and_feet(q0)
+    q_lift, _ = player.targets(1.0 + step.shift_time)  # the shift done, the foot about to unload
+    assert np.allclose(q_lift[:3], q0[:3] + np.asarray(step.shift))  # the planned base
+    com, feet = com_and_feet(q_lift)
+    assert np.allclose(feet, feet0, atol=1e-5)  # the shift keeps both feet in place
+    assert abs(com[1] - feet0[0, 1]) < 0.005  # over the left sole (it is 0.05 m wide)
+    assert player.in_contact(1.0 + 0.5 * step.shift_time).all()  # shifting: both support
+    assert not player.in_contact(3.0)[1] and player.in_contact(3.0)[0]  # swing: left only
+    assert player.in_contact(5.0 - 0.5 * step.shift_time).all()  # shifting back
+    q_end, ff = player.targets(6.0)
+    assert ff is not None
+    assert np.allclose(q_end[:3], q0[:3] + np.array([0.05, 0.0, 0.0]))  # back by move / 2 - shift
+    _, feet_end = com_and_feet(q_end)
+    assert np.allclose(feet_end[0], feet0[0], atol=1e-5)
+    assert np.allclose(feet_end[1], feet0[1] + [0.1, 0.0, 0.0], atol=1e-5)
