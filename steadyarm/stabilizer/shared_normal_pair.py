@@ -35,7 +35,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from steadyarm.stabilizer import perturbed_hull
 from steadyarm.stabilizer.contact_surfaces import ContactSurface
+from steadyarm.stabilizer.perturbed_hull import row_products
 from steadyarm.stabilizer.wrench_polyhedron import (
     DIM,
     cone_facets,
@@ -71,29 +73,117 @@ def facets(groups: Sequence[np.ndarray], normal: np.ndarray) -> np.ndarray:
     Raises:
         scipy.spatial.QhullError: A hull failed or did not pass its checks.
     """
+    from scipy.spatial import QhullError
+
     G1, G2 = (np.asarray(g, dtype=float) for g in groups)
     G = np.vstack([G1, G2])
     X = np.vstack([np.hstack([G1, np.ones((len(G1), 1))]), np.hstack([G2, np.zeros((len(G2), 1))])])
     c_w = slicing_direction(G)
-    nu = hull_normals_checked(X, np.r_[c_w, 0.0])
+    n_w = np.r_[np.asarray(normal, dtype=float), np.zeros(3)]
+    try:
+        lifted = perturbed_hull.cone_facets(X, np.r_[c_w, 0.0])
+    except QhullError:
+        lifted = None
+    if lifted is None:
+        nu = hull_normals_checked(X, np.r_[c_w, 0.0])
+        known = np.zeros((0, DIM))
+        projected = _cone_facets(G)
+    else:
+        nu = lifted.normals
+        projected = _projected_facets(nu, lifted.incidence)
+        if projected is None:
+            projected = _cone_facets(G)
+        # an upper facet of K through a generator of contact 1 (a lower one through one of
+        # contact 2) gives a facet of W: its face holds their differences and contact 2's
+        # (1's) tight generators, which span the facet's 6 - 1 directions
+        on = lifted.incidence
+        spans = lifted.spans
+        b, c = nu[:, :DIM], nu[:, DIM]
+        scale = np.linalg.norm(nu, axis=1)
+        up = spans & (c > 1e-6 * scale) & on[:, : len(G1)].any(axis=1)
+        low = spans & (c < -1e-6 * scale) & on[:, len(G1) :].any(axis=1)
+        known = np.vstack([b[up], b[low] + c[low, None] * n_w])
+        nu = nu[~(up | low)]
     b, c = nu[:, :DIM], nu[:, DIM]
     scale = np.linalg.norm(nu, axis=1)
-    n_w = np.r_[np.asarray(normal, dtype=float), np.zeros(3)]
     upper = c > 1e-12 * scale
     lower = c < -1e-12 * scale
-    rows = [
-        _cone_facets(G),
-        b[upper],
-        b[lower] + c[lower, None] * n_w,
-        -n_w[None, :],
-    ]
-    A = np.vstack(rows)
+    tol = 1e-9 * max(1.0, float(np.abs(G).max()))
+    rows = [b[upper], b[lower] + c[lower, None] * n_w, -n_w[None, :]]
+    A = _unit_polar_rows(np.vstack(rows), G, tol)
+    cone = face_rank_filter(_unit_polar_rows(projected, G, tol), [G1, G2], np.ones(2))
+    H = [_unit_polar_rows(known, G, tol), face_rank_filter(A, [G1, G2], np.ones(2))]
+    return unique_rows(np.vstack([*H, _polished(cone, G, tol)]))
+
+
+def _polished(A: np.ndarray, G: np.ndarray, tol: float) -> np.ndarray:
+    """Facets of the cone ``C`` recomputed through their own generators (full accuracy).
+
+    The elimination of a pair of facets cancels terms (rows 1e-9 off); each row is refitted
+    as the normal of the generators it holds, so that it equals the same facet found by
+    another route to the last digits (one row, not two, after rounding).
+    """
+    if len(A) == 0:
+        return A
+    vals = row_products(A, G)  # (m, n), <= 0
+    member = vals >= -1e-7 * max(1.0, float(np.abs(G).max()))
+    outer = (G[:, :, None] * G[:, None, :]).reshape(len(G), DIM * DIM)
+    a = perturbed_hull.null_directions(A, member, outer)
+    a *= np.sign(np.einsum("mk,mk->m", a, A))[:, None]
+    # kept as they were: rows that moved (their generators do not fix them) or left the polar cone
+    keep = (np.abs(a - A).max(axis=1) > 1e-7) | (row_products(a, G).max(axis=1) > tol)
+    a[keep] = A[keep]
+    return a
+
+
+def _unit_polar_rows(A: np.ndarray, G: np.ndarray, tol: float) -> np.ndarray:
+    """The rows of ``A`` made unit, without repeats, that lie in the polar cone of ``G``."""
     norm = np.linalg.norm(A, axis=1)
     A = A[norm > 1e-12] / norm[norm > 1e-12, None]
     A = unique_rows(A)
-    tol = 1e-9 * max(1.0, float(np.abs(G).max()))
-    A = A[(A @ G.T).max(axis=1) <= tol]  # in the polar cone: a bounded support
-    return face_rank_filter(A, [G1, G2], np.ones(2))
+    return A[row_products(A, G).max(axis=1) <= tol]  # in the polar cone: a bounded support
+
+
+def _projected_facets(nu: np.ndarray, incidence: np.ndarray) -> np.ndarray | None:
+    r"""Candidates for the facets of :math:`C`, the projection of :math:`K` along :math:`s`.
+
+    A facet of the projection comes from a face of :math:`K` of dimension 6 containing the
+    :math:`s` direction (a facet with :math:`c = 0`) or of dimension 5 (a ridge, between an
+    upper and a lower facet): the elimination of :math:`s` from such a pair,
+    :math:`-c_l b_u + c_u b_l`. A ridge of the 7-D cone holds at least 5 generators, so only
+    pairs sharing 5 are combined (the others cannot be adjacent). Redundant rows go in the
+    rank filter. None: too many pairs to count cheaply (then :math:`C`'s own 5-D hull is cheaper).
+
+    Args:
+        nu: The facets of :math:`K`, rows :math:`(b, c)`, shape (m, 7).
+        incidence: Which generators lie on each facet, shape (m, n) bool.
+    """
+    b, c = nu[:, :DIM], nu[:, DIM]
+    scale = np.linalg.norm(nu, axis=1)
+    upper = np.flatnonzero(c > 1e-12 * scale)
+    lower = np.flatnonzero(c < -1e-12 * scale)
+    zero = np.abs(c) <= 1e-12 * scale
+    if len(upper) * len(lower) > _MAX_PAIRS:
+        return None
+    words = _bit_words(incidence)
+    shared = np.bitwise_count(words[upper][:, None, :] & words[lower][None, :, :]).sum(axis=2)
+    iu, il = np.nonzero(shared >= DIM + 1 - 2)
+    u, low = upper[iu], lower[il]
+    pairs = -c[low, None] * b[u] + c[u, None] * b[low]
+    return np.vstack([b[zero], pairs])
+
+
+_MAX_PAIRS = 400_000
+"""Most upper x lower facet pairs of :math:`K` counted for the projection (two soles: 50,000 at
+k 8, 320,000 with one sole higher, 2-15 million at k 16) [-]."""
+
+
+def _bit_words(incidence: np.ndarray) -> np.ndarray:
+    """Each row of a bool matrix as 64-bit words of its bits, shape (m, ceil(n / 64))."""
+    packed = np.packbits(incidence, axis=1)
+    pad = (-packed.shape[1]) % 8
+    packed = np.pad(packed, ((0, 0), (0, pad)))
+    return np.ascontiguousarray(packed).view(np.uint64)
 
 
 def _cone_facets(G: np.ndarray) -> np.ndarray:

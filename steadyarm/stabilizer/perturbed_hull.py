@@ -1,0 +1,218 @@
+r"""Exact facets of a degenerate polyhedral cone from one Qhull of slightly perturbed points.
+
+The lifted cone of two soles (:mod:`steadyarm.stabilizer.shared_normal_pair`) is highly
+degenerate: its ~500 facets (k 8) hold 6 to 30 generators each. Qhull without pre-merging
+(``Q0``) stops on it with a precision error, and merging the coplanar facets costs about twice
+the unmerged hull. Pushing each point outward by a tiny random amount (about 1e-7 of its
+distance from the points' mean) puts them in general position, where ``Q0`` succeeds; each of
+its simplices then lies, up to the perturbation, on one face of the true hull, and the exact
+hyperplane of each simplex that does not collapse is refitted through the *original* points.
+
+With :math:`P` the original points sliced by :math:`c^\top x = 1` (as in
+:func:`steadyarm.stabilizer.wrench_polyhedron._hull_normals`) and :math:`\tilde P` the pushed
+ones, the answer is accepted only if
+
+1. Qhull's hull of :math:`\tilde P` passes the checks of the unperturbed path: every pushed
+   point inside every facet, and the triangulation closed (every ridge in an even number of
+   simplices), so its simplices :math:`\Sigma` form the boundary of :math:`\mathrm{conv}
+   \tilde P`, of degree 1 about an interior point;
+2. every refitted hyperplane has every point of :math:`P` inside (tolerance 1e-9 of the
+   points' spread): a supporting hyperplane of :math:`\mathrm{conv} P`;
+3. every simplex of :math:`\Sigma`, its vertices moved back to :math:`P`, lies on one of them
+   (its own refit, or for a simplex that collapses, one that holds all its vertices).
+
+By 1 and 3 moving the vertices back maps :math:`\Sigma` into the boundary of
+:math:`\mathrm{conv} P`, homotopic (the moves are tiny against the distance to an interior
+point) to the pushed boundary, so of degree 1: it covers the whole boundary. A facet of
+:math:`\mathrm{conv} P` is then covered, in positive measure, by a simplex that does not
+collapse, and that simplex's supporting hyperplane is the facet's: no facet is missed, and by 2
+none is wrong. These checks contain the unperturbed path's (1) and add 2 and 3; a failure
+raises, and the caller falls back to Qhull with merging.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from steadyarm.stabilizer.wrench_polyhedron import _closed
+
+PUSH = 1e-7
+"""Largest outward move of a point, relative to its distance from the points' mean [-]."""
+_NEAR = 1e-6
+"""Original points this close to a simplex's perturbed hyperplane (relative to the points'
+spread) are taken as that simplex's face, to refit it from [-]."""
+
+
+@dataclass(frozen=True)
+class ConeFacets:
+    r"""Facets :math:`\nu^\top x \le 0` of a cone and which generators each holds.
+
+    Attributes:
+        normals: Outward normals, one row per facet, shape (m, d).
+        incidence: ``incidence[f, i]``: generator ``i`` lies on facet ``f``, shape (m, n).
+        spans: Whether facet ``f``'s generators are seen to span it (d-1 independent ones),
+            shape (m,); False only means not shown (every row is a facet).
+    """
+
+    normals: np.ndarray
+    incidence: np.ndarray
+    spans: np.ndarray
+
+
+def cone_facets(X: np.ndarray, c: np.ndarray, seed: int = 0) -> ConeFacets:
+    r"""Every facet of ``cone(X)``, exactly, with its generators (see the module).
+
+    Args:
+        X: Generators of the cone, shape (n, d), each with ``X @ c > 0``.
+        c: Slicing direction, unit, shape (d,).
+        seed: Seed of the push (fixed: the same input gives the same answer).
+
+    Raises:
+        scipy.spatial.QhullError: Qhull failed on the pushed points, or a check did not pass.
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    d = X.shape[1]
+    basis = np.linalg.svd(np.eye(d) - np.outer(c, c))[0][:, : d - 1]  # (d, d-1), orthogonal to c
+    Y = (X / (X @ c)[:, None]) @ basis
+    n = len(Y)
+    spread = max(1.0, float(np.ptp(Y, axis=0).max()))
+    tol = 1e-9 * spread
+    rng = np.random.default_rng(seed)
+    o = Y.mean(axis=0)
+    push = PUSH * rng.uniform(0.5, 1.0, n)
+    Z = o + (Y - o) * (1.0 + push[:, None])
+    hull = ConvexHull(Z, qhull_options="Q0")
+    eq = np.asarray(hull.equations)  # (m, d): unit normal in the slice, offset
+    S = np.asarray(hull.simplices)  # (m, d-1)
+    # 1. the unperturbed path's checks, on the pushed points
+    if np.max(row_products(eq, np.hstack([Z, np.ones((n, 1))]))) > tol:
+        raise QhullError("the perturbed hull leaves an input point outside a facet")
+    if not _closed(S, n):
+        raise QhullError("the perturbed triangulated hull is not closed: a facet is missing")
+    # the original points near each simplex's perturbed hyperplane: its face, if it does not
+    # collapse (a guess only: the refit and the checks decide)
+    Pt = np.hstack([Y, np.ones((n, 1))])  # (n, d): (y, 1)
+    near = np.abs(row_products(eq, Pt)) <= _NEAR * spread  # (m, n)
+    _, first, group = np.unique(_row_keys(near), return_index=True, return_inverse=True)
+    # refit each group's hyperplane through its original points: inverse iteration on their
+    # Gram matrix (shifted a hair: positive definite), from the perturbed equation
+    outer = (Pt[:, :, None] * Pt[:, None, :]).reshape(n, d * d)
+    nu = null_directions(eq[first], near[first], outer)
+    size = np.linalg.norm(nu[:, :-1], axis=1)
+    nu = nu / np.maximum(size, 1e-300)[:, None]
+    nu *= np.sign(np.einsum("gk,gk->g", nu, eq[first]))[:, None]  # outward, as Qhull's
+    dist = row_products(nu, Pt)  # (groups, n)
+    # 2. keep the refits that support the original points (the collapsed simplices' guesses
+    # do not, and go)
+    keep = (size > 1e-12) & (dist.max(axis=1) <= tol)
+    on = np.abs(dist) <= tol  # (groups, n)
+    # 3. every simplex, collapsed or not, has all its vertices on a kept refit: its own
+    # group's, else any
+    own = keep[group] & on[group[:, None], S].all(axis=1)
+    rest = S[~own]
+    if len(rest) and not _all_on(on[keep], rest):
+        raise QhullError("a simplex of the perturbed hull lies on no refitted facet")
+    nu, on = nu[keep], on[keep]
+    R = np.ascontiguousarray(np.round(nu, 9) + 0.0)  # + 0.0 folds -0.0 into 0.0
+    _, first = np.unique(R.view(np.dtype((np.void, R.dtype.itemsize * d))), return_index=True)
+    first = np.sort(first)
+    nu, on = nu[first], on[first]
+    # which facets' generators span them: their Gram matrix plus the normal's own direction is
+    # positive definite (Cholesky pivots clear of roundoff)
+    gram = row_products(on.astype(float), outer.T).reshape(-1, d, d)
+    trace = np.einsum("gii->g", gram)
+    unit = nu / np.linalg.norm(nu, axis=1, keepdims=True)
+    gram += trace[:, None, None] * (unit[:, :, None] * unit[:, None, :])
+    pivots = np.einsum("gii->gi", _cholesky(gram)) ** 2
+    spans = pivots.min(axis=1) > 1e-10 * trace
+    return ConeFacets(np.asarray(nu[:, :-1] @ basis.T + nu[:, -1:] * c), on, spans)
+
+
+def null_directions(guess: np.ndarray, member: np.ndarray, outer: np.ndarray) -> np.ndarray:
+    """Unit vectors orthogonal to given sets of points, refined from a guess each.
+
+    Two steps of inverse iteration on each set's Gram matrix, shifted by 1e-13 of its trace
+    (positive definite), from the guess: the eigenvector of the smallest eigenvalue, which
+    is the set's normal when the points span all other directions.
+
+    Args:
+        guess: A starting direction per set, shape (m, d).
+        member: Which points are in each set, shape (m, n) bool.
+        outer: Each point's outer product ``p p^T``, flattened, shape (n, d * d).
+    """
+    d = guess.shape[1]
+    gram = row_products(member.astype(float), outer.T).reshape(-1, d, d)
+    trace = np.einsum("gii->g", gram)
+    gram += (1e-13 * trace)[:, None, None] * np.eye(d)
+    L = _cholesky(gram)
+    x = guess
+    for _ in range(2):
+        x = _cholesky_solve(L, x)
+        x /= np.linalg.norm(x, axis=1, keepdims=True)
+    return np.asarray(x)
+
+
+def row_products(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A @ B.T`` in row blocks small enough that OpenBLAS does not start its threads.
+
+    On a busy 2-core machine a threaded product of a few million multiply-adds took 5-15 ms
+    against 0.1-0.3 ms on one thread (OpenBLAS threads products above 65,536 x 4 of them).
+    """
+    block = max(1, _SINGLE_THREAD_MNK // max(1, B.shape[0] * B.shape[1]))
+    if len(A) <= block:
+        return np.asarray(A @ B.T)
+    return np.vstack([A[i : i + block] @ B.T for i in range(0, len(A), block)])
+
+
+_SINGLE_THREAD_MNK = 400_000
+
+
+def _row_keys(rows: np.ndarray) -> np.ndarray:
+    """One hashable key per row of a bool matrix (its bits), shape (m,), for ``np.unique``."""
+    packed = np.packbits(rows, axis=1)
+    if packed.shape[1] <= 8:
+        packed = np.pad(packed, ((0, 0), (0, 8 - packed.shape[1])))
+        return np.ascontiguousarray(packed).view(np.uint64).ravel()
+    packed = np.ascontiguousarray(packed)
+    return packed.view(np.dtype((np.void, packed.shape[1]))).ravel()
+
+
+def _all_on(on: np.ndarray, S: np.ndarray) -> bool:
+    """Whether every simplex (rows of vertex indices) has all its vertices on one facet.
+
+    ``on``: (facets, n) incidence; each vertex's bit set of facets, intersected over a simplex.
+    """
+    bits = np.packbits(on, axis=0)  # (ceil(facets / 8), n): facet bit sets per vertex
+    common = np.bitwise_and.reduce(bits[:, S], axis=2)  # (bytes, simplices)
+    return bool(np.all(common.any(axis=0)))
+
+
+def _cholesky(A: np.ndarray) -> np.ndarray:
+    """Lower Cholesky factors of positive definite matrices (m, d, d), vectorised over m.
+
+    Written out (d is small) since ``np.linalg.cholesky`` costs microseconds per matrix.
+    """
+    d = A.shape[1]
+    L = np.zeros_like(A)
+    for j in range(d):
+        diag = A[:, j, j] - np.einsum("mk,mk->m", L[:, j, :j], L[:, j, :j])
+        L[:, j, j] = np.sqrt(np.maximum(diag, 1e-300))
+        if j + 1 < d:
+            below = A[:, j + 1 :, j] - np.einsum("mik,mk->mi", L[:, j + 1 :, :j], L[:, j, :j])
+            L[:, j + 1 :, j] = below / L[:, j, j][:, None]
+    return L
+
+
+def _cholesky_solve(L: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve ``L L^T x = b`` for each of the (m, d, d) factors and (m, d) right-hand sides."""
+    d = L.shape[1]
+    y = np.zeros_like(b)
+    for i in range(d):
+        y[:, i] = (b[:, i] - np.einsum("mk,mk->m", L[:, i, :i], y[:, :i])) / L[:, i, i]
+    x = np.zeros_like(b)
+    for i in reversed(range(d)):
+        x[:, i] = (y[:, i] - np.einsum("mk,mk->m", L[:, i + 1 :, i], x[:, i + 1 :])) / L[:, i, i]
+    return x
