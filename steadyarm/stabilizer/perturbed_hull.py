@@ -100,7 +100,7 @@ def cone_facets(X: np.ndarray, c: np.ndarray, seed: int = 0) -> ConeFacets:
     # refit each group's hyperplane through its original points: inverse iteration on their
     # Gram matrix (shifted a hair: positive definite), from the perturbed equation
     outer = (Pt[:, :, None] * Pt[:, None, :]).reshape(n, d * d)
-    nu = null_directions(eq[first], near[first], outer)
+    nu, pivots = null_directions(eq[first], near[first], outer)
     size = np.linalg.norm(nu[:, :-1], axis=1)
     nu = nu / np.maximum(size, 1e-300)[:, None]
     nu *= np.sign(np.einsum("gk,gk->g", nu, eq[first]))[:, None]  # outward, as Qhull's
@@ -112,26 +112,23 @@ def cone_facets(X: np.ndarray, c: np.ndarray, seed: int = 0) -> ConeFacets:
     # 3. every simplex, collapsed or not, has all its vertices on a kept refit: its own
     # group's, else any
     own = keep[group] & on[group[:, None], S].all(axis=1)
+    # a group whose points are its facet's and span all but the normal (the first d-1 pivots
+    # clear of roundoff: its Gram matrix has rank d-1) is a facet through d-1 independent ones
+    spans = np.all(near[first] == on, axis=1) & (pivots[:, : d - 1].min(axis=1) > 1e-10)
     rest = S[~own]
     if len(rest) and not _all_on(on[keep], rest):
         raise QhullError("a simplex of the perturbed hull lies on no refitted facet")
-    nu, on = nu[keep], on[keep]
+    nu, on, spans = nu[keep], on[keep], spans[keep]
     R = np.ascontiguousarray(np.round(nu, 9) + 0.0)  # + 0.0 folds -0.0 into 0.0
     _, first = np.unique(R.view(np.dtype((np.void, R.dtype.itemsize * d))), return_index=True)
     first = np.sort(first)
-    nu, on = nu[first], on[first]
-    # which facets' generators span them: their Gram matrix plus the normal's own direction is
-    # positive definite (Cholesky pivots clear of roundoff)
-    gram = row_products(on.astype(float), outer.T).reshape(-1, d, d)
-    trace = np.einsum("gii->g", gram)
-    unit = nu / np.linalg.norm(nu, axis=1, keepdims=True)
-    gram += trace[:, None, None] * (unit[:, :, None] * unit[:, None, :])
-    pivots = np.einsum("gii->gi", _cholesky(gram)) ** 2
-    spans = pivots.min(axis=1) > 1e-10 * trace
+    nu, on, spans = nu[first], on[first], spans[first]
     return ConeFacets(np.asarray(nu[:, :-1] @ basis.T + nu[:, -1:] * c), on, spans)
 
 
-def null_directions(guess: np.ndarray, member: np.ndarray, outer: np.ndarray) -> np.ndarray:
+def null_directions(
+    guess: np.ndarray, member: np.ndarray, outer: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors orthogonal to given sets of points, refined from a guess each.
 
     Two steps of inverse iteration on each set's Gram matrix, shifted by 1e-13 of its trace
@@ -142,6 +139,10 @@ def null_directions(guess: np.ndarray, member: np.ndarray, outer: np.ndarray) ->
         guess: A starting direction per set, shape (m, d).
         member: Which points are in each set, shape (m, n) bool.
         outer: Each point's outer product ``p p^T``, flattened, shape (n, d * d).
+
+    Returns:
+        The unit directions, shape (m, d), and the Cholesky pivots of each shifted Gram
+        matrix relative to its trace, shape (m, d) (squared diagonal of the factor).
     """
     d = guess.shape[1]
     gram = row_products(member.astype(float), outer.T).reshape(-1, d, d)
@@ -152,7 +153,8 @@ def null_directions(guess: np.ndarray, member: np.ndarray, outer: np.ndarray) ->
     for _ in range(2):
         x = _cholesky_solve(L, x)
         x /= np.linalg.norm(x, axis=1, keepdims=True)
-    return np.asarray(x)
+    pivots = np.einsum("gii->gi", L) ** 2 / np.maximum(trace, 1e-300)[:, None]
+    return np.asarray(x), pivots
 
 
 def row_products(A: np.ndarray, B: np.ndarray) -> np.ndarray:

@@ -128,7 +128,7 @@ def _polished(A: np.ndarray, G: np.ndarray, tol: float) -> np.ndarray:
     vals = row_products(A, G)  # (m, n), <= 0
     member = vals >= -1e-7 * max(1.0, float(np.abs(G).max()))
     outer = (G[:, :, None] * G[:, None, :]).reshape(len(G), DIM * DIM)
-    a = perturbed_hull.null_directions(A, member, outer)
+    a = perturbed_hull.null_directions(A, member, outer)[0]
     a *= np.sign(np.einsum("mk,mk->m", a, A))[:, None]
     # kept as they were: rows that moved (their generators do not fix them) or left the polar cone
     keep = (np.abs(a - A).max(axis=1) > 1e-7) | (row_products(a, G).max(axis=1) > tol)
