@@ -240,7 +240,13 @@ def scenario_raw(spec: SweepSpec, params: Mapping[str, Any], limiter: bool) -> d
         task[_direction_key(task["kind"])] = params["direction"]
         raw["task"] = task
     if params["stance"] == BALANCE:
-        raw["stance_controller"] = BALANCE
+        # the robot's own stance QP assumes the friction steadyarm is told: a base cannot carry
+        # tangential forces its controller will not distribute (with the QP's 0.5 against a told
+        # 0.67-0.86, 10 of 31 balance draws tipped)
+        stance = raw.get("stance_controller")
+        options = dict(stance) if isinstance(stance, Mapping) else {}
+        options.update(kind=BALANCE, friction=params["friction"])
+        raw["stance_controller"] = options
     elif params["stance"] is not None:
         raw["stance_gains"] = params["stance"]
     limiter_raw = dict(raw.get("limiter", {}))

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from steadyarm.errors import ConfigError
+from steadyarm.sim.balance_stance import stance_controller
 from steadyarm.sim.sweep import SweepSpec, draw, parse_vary, scenario_raw
 from steadyarm.sim.sweep_executor import read_records, run_sweep
 from steadyarm.sim.sweep_summary import summarize, wilson_interval
@@ -53,7 +54,10 @@ def test_bad_vary_names_the_field(text: str, field: str) -> None:
 def test_the_stance_choice_picks_gains_or_the_balance_stance(tmp_path: Path) -> None:
     spec = short_spec(tmp_path)
     params = {**draw(spec, 0), "stance": "balance"}
-    assert scenario_raw(spec, params, limiter=True)["stance_controller"] == "balance"
+    stance = scenario_raw(spec, params, limiter=True)["stance_controller"]
+    # the stance QP assumes the friction the controller is told
+    assert stance == {"kind": "balance", "friction": params["friction"]}
+    assert stance_controller(stance).friction == params["friction"]  # type: ignore[union-attr]
     params["stance"] = "menagerie"
     raw = scenario_raw(spec, params, limiter=True)
     assert raw["stance_gains"] == "menagerie" and "stance_controller" not in raw
