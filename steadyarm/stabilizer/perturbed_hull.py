@@ -87,15 +87,15 @@ def cone_facets(X: np.ndarray, c: np.ndarray, seed: int = 0) -> ConeFacets:
     hull = ConvexHull(Z, qhull_options="Q0")
     eq = np.asarray(hull.equations)  # (m, d): unit normal in the slice, offset
     S = np.asarray(hull.simplices)  # (m, d-1)
-    # 1. the unperturbed path's checks, on the pushed points
-    if np.max(row_products(eq, np.hstack([Z, np.ones((n, 1))]))) > tol:
+    # 1. the unperturbed path's checks, on the pushed points; and the original points near
+    # each simplex's pushed hyperplane: its face, if it does not collapse (a guess only: the
+    # refit and the checks decide)
+    Pt = np.hstack([Y, np.ones((n, 1))])  # (n, d): (y, 1)
+    outside, near = _distances(eq, Pt, o, push, _NEAR * spread)
+    if outside > tol:
         raise QhullError("the perturbed hull leaves an input point outside a facet")
     if not _closed(S, n):
         raise QhullError("the perturbed triangulated hull is not closed: a facet is missing")
-    # the original points near each simplex's perturbed hyperplane: its face, if it does not
-    # collapse (a guess only: the refit and the checks decide)
-    Pt = np.hstack([Y, np.ones((n, 1))])  # (n, d): (y, 1)
-    near = np.abs(row_products(eq, Pt)) <= _NEAR * spread  # (m, n)
     _, first, group = np.unique(_row_keys(near), return_index=True, return_inverse=True)
     # refit each group's hyperplane through its original points: inverse iteration on their
     # Gram matrix (shifted a hair: positive definite), from the perturbed equation
@@ -124,6 +124,34 @@ def cone_facets(X: np.ndarray, c: np.ndarray, seed: int = 0) -> ConeFacets:
     first = np.sort(first)
     nu, on, spans = nu[first], on[first], spans[first]
     return ConeFacets(np.asarray(nu[:, :-1] @ basis.T + nu[:, -1:] * c), on, spans)
+
+
+def _distances(
+    eq: np.ndarray, Pt: np.ndarray, o: np.ndarray, push: np.ndarray, near_tol: float
+) -> tuple[float, np.ndarray]:
+    r"""Pushed points' largest distance outside the facets; original points near each facet.
+
+    A pushed point is :math:`o + (1 + \epsilon_j)(y_j - o)`, so its distance to a facet is
+    :math:`D_j + \epsilon_j (D_j - D_o)` with :math:`D` the original point's: one product,
+    in blocks of rows that stay in cache (no large temporaries).
+
+    Returns:
+        The largest distance, and which original points lie within ``near_tol`` of each
+        facet's hyperplane, shape (m, n) bool.
+    """
+    m = len(eq)
+    near = np.empty((m, len(Pt)), dtype=bool)
+    at_mean = eq[:, :-1] @ o + eq[:, -1]
+    outside = -np.inf
+    block = max(1, _SINGLE_THREAD_MNK // max(1, Pt.size))
+    for i in range(0, m, block):
+        D = eq[i : i + block] @ Pt.T
+        np.less_equal(np.abs(D), near_tol, out=near[i : i + block])
+        pushed = D - at_mean[i : i + block, None]
+        pushed *= push[None, :]
+        pushed += D
+        outside = max(outside, float(pushed.max()))
+    return outside, near
 
 
 def null_directions(
