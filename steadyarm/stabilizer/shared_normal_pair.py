@@ -25,8 +25,20 @@ with :math:`n_w = (n, 0)`. :math:`K` is a cone in :math:`\mathbb{R}^7` (one 6-D 
 
 Each candidate's offset is then the support function (at most the eliminated offset, and still
 valid), and only rows whose face has rank 5 are kept (the elimination also yields redundant
-rows). Qhull's answers are checked: every input point inside every facet, and the triangulated
-hull closed (every ridge in exactly two simplices), so a dropped facet is caught.
+rows).
+
+:math:`K` is highly degenerate (its ~500 facets at k 8 hold 6 to 30 generators each), so its
+facets come from one Qhull without merging of the generators pushed apart by 1e-7, each facet
+refitted through the original generators and the answer checked
+(:mod:`steadyarm.stabilizer.perturbed_hull`: the closure and input checks of the merged hull,
+every refit supporting every generator, every simplex on a refit); on any failure, from Qhull
+with merging (checked: every input point inside every facet, the triangulated hull closed).
+With the pushed hull, the facets of :math:`C` need no second hull: each is a facet of
+:math:`K` with :math:`c = 0` or the elimination of an upper and a lower facet sharing a ridge
+(at least 5 generators); and an upper facet through a generator of contact 1 (a lower one
+through one of contact 2) whose generators span it is a facet of :math:`W` without the rank
+test. Two soles at k 8: 573 facets (flat), 1,461 (one sole 15 cm higher), the same as the
+merged hull's.
 """
 
 from __future__ import annotations
@@ -90,9 +102,8 @@ def facets(groups: Sequence[np.ndarray], normal: np.ndarray) -> np.ndarray:
         projected = _cone_facets(G)
     else:
         nu = lifted.normals
-        projected = _projected_facets(nu, lifted.incidence)
-        if projected is None:
-            projected = _cone_facets(G)
+        pairs = _projected_facets(nu, lifted.incidence)
+        projected = _cone_facets(G) if pairs is None else pairs
         # an upper facet of K through a generator of contact 1 (a lower one through one of
         # contact 2) gives a facet of W: its face holds their differences and contact 2's
         # (1's) tight generators, which span the facet's 6 - 1 directions
