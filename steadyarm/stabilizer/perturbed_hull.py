@@ -52,8 +52,8 @@ class ConeFacets:
     Attributes:
         normals: Outward normals, one row per facet, shape (m, d).
         incidence: ``incidence[f, i]``: generator ``i`` lies on facet ``f``, shape (m, n).
-        spans: Whether facet ``f``'s generators are seen to span it (d-1 independent ones),
-            shape (m,); False only means not shown (every row is a facet).
+        spans: Whether facet ``f``'s generators span it (d-1 independent ones), shape (m,):
+            every row's do (supporting planes through fewer are dropped).
     """
 
     normals: np.ndarray
@@ -123,6 +123,17 @@ def cone_facets(X: np.ndarray, c: np.ndarray, seed: int = 0) -> ConeFacets:
     _, first = np.unique(R.view(np.dtype((np.void, R.dtype.itemsize * d))), return_index=True)
     first = np.sort(first)
     nu, on, spans = nu[first], on[first], spans[first]
+    # the rest (a few): their generators' rank; a supporting plane through fewer than d-1
+    # independent ones is a lower face's (a collapsed simplex's refit), not a facet: dropped
+    check = np.flatnonzero(~spans)
+    if len(check):
+        gram = row_products(on[check].astype(float), outer.T).reshape(-1, d, d)
+        eig = np.linalg.eigvalsh(gram)  # ascending
+        full = eig[:, 1] > 1e-10 * np.maximum(eig[:, -1], 1e-300)
+        spans[check[full]] = True
+        facet = np.ones(len(nu), dtype=bool)
+        facet[check[~full]] = False
+        nu, on, spans = nu[facet], on[facet], spans[facet]
     return ConeFacets(np.asarray(nu[:, :-1] @ basis.T + nu[:, -1:] * c), on, spans)
 
 
