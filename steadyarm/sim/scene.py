@@ -45,6 +45,17 @@ MIN_FOOT_RADIUS = 1e-3
 """Radius given to the sphere of a point foot (radius 0 in the configuration) [m]."""
 SOLE_THICKNESS = 0.01
 """Thickness of the box a sole foot gets, above its sole plane [m]."""
+SOLE_SOLREF = (0.005, 1.0)
+"""MuJoCo ``solref`` (time constant [s], damping ratio [-]) of a sole box's contacts.
+
+The model takes a sole as a rigid plate on a rigid floor; MuJoCo's default time constant
+(0.02 s) lets a loaded humanoid sole sink and roll 1.1-1.5 deg towards its toes while the
+leg joints hardly move (g1: the body pitches and the limit at the pose falls). 0.005 s is
+stiffer by 16 in stiffness (k ~ 1 / timeconst^2) and still at least 2x the physics step
+(0.001 s or less, :class:`SceneOptions`), below which MuJoCo's ``refsafe`` clamps it (MuJoCo
+Menagerie's Spot feet use 0.004 s). The sole wins the contact's parameters (priority 1), so
+the floor and any step it stands on use these. Point feet keep their description's own.
+Standing, g1's soles sink 0.06 mm (0.56 mm at 0.02 s)."""
 ARM_ARMATURE = 0.02
 """Reflected rotor inertia of every non-leg joint in the simulation (the runner's and the
 real-time backend's scenes, and the runner's Pinocchio model) [kg m^2]. Geared arm motors have it
@@ -435,6 +446,7 @@ def _add_sole(
     g.priority = 1
     g.condim = options.foot_condim
     g.friction = [options.friction, g.friction[1], g.friction[2]]
+    g.solref = list(SOLE_SOLREF)
     return str(g.name)
 
 

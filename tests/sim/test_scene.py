@@ -25,7 +25,7 @@ from steadyarm.sim import (
 )
 from steadyarm.sim.force_ramp import ForceRamp, apply_ee_force, run_force_ramp
 from steadyarm.sim.physics import PhysicsStep
-from steadyarm.sim.scene import ARM_ARMATURE, SOLE_THICKNESS
+from steadyarm.sim.scene import ARM_ARMATURE, SOLE_SOLREF, SOLE_THICKNESS
 from steadyarm.sim.stance import StanceController
 from tests.fixtures import BOX_CONFIG, box_robot_urdf
 
@@ -231,6 +231,31 @@ def test_only_the_configured_feet_can_touch_the_floor(scene: Scene) -> None:
                 m.geom_contype[f] & m.geom_conaffinity[g]
             )
             assert meets == (g in feet), m.geom(g).name
+
+
+def test_soles_are_stiff_and_point_feet_keep_their_contacts() -> None:
+    """g1's sole boxes get the stiff solref; Spot's foot spheres keep their description's.
+
+    The time constant is >= 2 physics steps; standing, g1's soles sink < 0.1 mm (MuJoCo's
+    default 0.02 s: 0.56 mm).
+    """
+    g1 = build_scene(load_robot("g1"))
+    m = g1.model
+    assert SOLE_SOLREF[0] >= 2 * m.opt.timestep
+    assert np.allclose(m.geom_solref[g1.foot_geom_ids], SOLE_SOLREF)
+    q = settle(g1)
+    with PhysicsStep(g1, q, hold_arm=True) as physics:
+        for _ in range(500):
+            physics.step()
+    d = g1.data
+    feet = set(g1.foot_geom_ids.tolist())
+    depths = [-d.contact[i].dist for i in range(d.ncon) if {*d.contact[i].geom} & feet]
+    assert depths and max(depths) < 1e-4
+    spot = build_scene(load_robot("spot-arm"))
+    described = mujoco.MjModel.from_xml_path(str(builtin_paths("spot-arm")[0]))
+    for g in spot.foot_geom_ids:  # the Menagerie feet's own (0.004 s)
+        own = described.geom(spot.model.geom(g).name).solref
+        assert np.allclose(spot.model.geom_solref[g], own)
 
 
 SOLE = (
