@@ -115,10 +115,29 @@ def cone_facets(X: np.ndarray, c: np.ndarray, seed: int = 0) -> ConeFacets:
     # a group whose points are its facet's and span all but the normal (the first d-1 pivots
     # clear of roundoff: its Gram matrix has rank d-1) is a facet through d-1 independent ones
     spans = np.all(near[first] == on, axis=1) & (pivots[:, : d - 1].min(axis=1) > 1e-10)
-    rest = S[~own]
-    if len(rest) and not _all_on(on[keep], rest):
-        raise QhullError("a simplex of the perturbed hull lies on no refitted facet")
     nu, on, spans = nu[keep], on[keep], spans[keep]
+    rest = S[~own][~_each_on(on, S[~own])]
+    if len(rest):
+        # groups that mixed two facets at a small angle (near-parallel soles): refit those
+        # simplices from their own vertices
+        member = np.zeros((len(rest), n), dtype=bool)
+        member[np.repeat(np.arange(len(rest)), d - 1), rest.ravel()] = True
+        guess = eq[~own][~_each_on(on, S[~own])]
+        extra = null_directions(guess, member, outer)[0]
+        size = np.linalg.norm(extra[:, :-1], axis=1)
+        extra = extra / np.maximum(size, 1e-300)[:, None]
+        extra *= np.sign(np.einsum("gk,gk->g", extra, guess))[:, None]
+        dist = row_products(extra, Pt)
+        good = (size > 1e-12) & (dist.max(axis=1) <= tol)
+        nu = np.vstack([nu, extra[good]])
+        on = np.vstack([on, np.abs(dist[good]) <= tol])
+        spans = np.r_[spans, np.zeros(int(good.sum()), dtype=bool)]
+        if not np.all(_each_on(on, rest)):
+            raise QhullError("a simplex of the perturbed hull lies on no refitted facet")
+    # the moves are tiny against the mean's distance to the hull (the homotopy of the module)
+    moved = float(np.max(push * np.linalg.norm(Y - o, axis=1)))
+    if -float(np.max(nu[:, :-1] @ o + nu[:, -1])) <= 10.0 * moved:
+        raise QhullError("the points' mean is too near the hull for the pushed hull's argument")
     R = np.ascontiguousarray(np.round(nu, 9) + 0.0)  # + 0.0 folds -0.0 into 0.0
     _, first = np.unique(R.view(np.dtype((np.void, R.dtype.itemsize * d))), return_index=True)
     first = np.sort(first)
@@ -221,14 +240,16 @@ def _row_keys(rows: np.ndarray) -> np.ndarray:
     return packed.view(np.dtype((np.void, packed.shape[1]))).ravel()
 
 
-def _all_on(on: np.ndarray, S: np.ndarray) -> bool:
-    """Whether every simplex (rows of vertex indices) has all its vertices on one facet.
+def _each_on(on: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """Whether each simplex (rows of vertex indices) has all its vertices on one facet, (m,).
 
     ``on``: (facets, n) incidence; each vertex's bit set of facets, intersected over a simplex.
     """
+    if len(S) == 0 or len(on) == 0:
+        return np.zeros(len(S), dtype=bool)
     bits = np.packbits(on, axis=0)  # (ceil(facets / 8), n): facet bit sets per vertex
     common = np.bitwise_and.reduce(bits[:, S], axis=2)  # (bytes, simplices)
-    return bool(np.all(common.any(axis=0)))
+    return np.asarray(common.any(axis=0))
 
 
 def _cholesky(A: np.ndarray) -> np.ndarray:

@@ -124,7 +124,7 @@ def facets(groups: Sequence[np.ndarray], normal: np.ndarray) -> np.ndarray:
     A = _unit_polar_rows(np.vstack(rows), G, tol)
     cone = face_rank_filter(_unit_polar_rows(projected, G, tol), [G1, G2], np.ones(2))
     H = [_unit_polar_rows(known, G, tol), face_rank_filter(A, [G1, G2], np.ones(2))]
-    return unique_rows(np.vstack([*H, _polished(cone, G, tol)]))
+    return _merge_close(np.vstack([*H, _polished(cone, G, tol)]))
 
 
 def _polished(A: np.ndarray, G: np.ndarray, tol: float) -> np.ndarray:
@@ -145,6 +145,21 @@ def _polished(A: np.ndarray, G: np.ndarray, tol: float) -> np.ndarray:
     keep = (np.abs(a - A).max(axis=1) > 1e-7) | (row_products(a, G).max(axis=1) > tol)
     a[keep] = A[keep]
     return a
+
+
+def _merge_close(A: np.ndarray, decimals: int = 7) -> np.ndarray:
+    """Rows of ``A`` without near-repeats, the first seen kept.
+
+    Near-repeats round alike to ``decimals`` on either of two grids half a step apart.
+    Near-parallel soles (or one a hair higher) give facets a few 1e-8 apart, which the
+    pushed hull finds separately where Qhull's merging keeps one; one is kept here too.
+    """
+    keep = np.arange(len(A))
+    for shift in (0.0, 0.5):
+        R = np.ascontiguousarray(np.round(A[keep] * 10.0**decimals + shift) + 0.0)
+        _, first = np.unique(R.view(np.dtype((np.void, R.dtype.itemsize * DIM))), return_index=True)
+        keep = keep[np.sort(first)]
+    return A[keep]
 
 
 def _unit_polar_rows(A: np.ndarray, G: np.ndarray, tol: float) -> np.ndarray:

@@ -75,7 +75,48 @@ def test_random_sole_pairs_equal_the_dual_hull(
     reference = ContactWrenchSet(hull.H, hull.h, np.zeros((0, 3)), np.zeros((0, 6)), "exact")
     H = shared_normal_pair.facets(groups, n)
     lifted = ContactWrenchSet(H, support(H, groups, f), np.zeros((0, 3)), np.zeros((0, 6)), "exact")
-    assert_same_set(reference, lifted)
+    try:
+        assert_same_set(reference, lifted)
+    except AssertionError:
+        # the two hulls disagree (near-parallel soles, where the dual hull can miss a facet):
+        # the contact-force LP decides, along every row the two do not share
+        assert_lp_decides(reference, lifted, [*contacts], 4)
+
+
+def assert_lp_decides(
+    a: ContactWrenchSet, b: ContactWrenchSet, contacts: list[ContactSurface], sides: int
+) -> None:
+    """``b``'s limits match the LP along the rows ``a`` and ``b`` do not share (and 10 more)."""
+    dist = np.abs(a.H[:, None, :] - b.H[None, :, :]).max(axis=2)
+    differ = np.vstack([a.H[dist.min(axis=1) > 1e-6], b.H[dist.min(axis=0) > 1e-6]])
+    centre = np.mean([c.centre() for c in contacts], axis=0)
+    load = np.r_[0.0, 0.0, 340.0, np.cross(centre, [0.0, 0.0, 340.0])]
+    for d in [*differ, *directions(10, seed=4)]:
+        check_ray_limit(b.H, b.h, contacts, sides, load, d)
+
+
+@pytest.mark.parametrize(
+    ("turn", "rise", "friction"),
+    [(2.0**-9, 0.0, [1.0, 0.75]), (2.0**-8, 0.0, [1.0, 1.0]), (0.0, 2.0**-9, [1.0, 1.0])],
+)
+def test_soles_turned_or_raised_a_hair_match_the_lp(
+    turn: float, rise: float, friction: list[float]
+) -> None:
+    """Near-parallel soles, or one a hair higher: the set's limits are the LP's.
+
+    Hypothesis found these, where the hulls' rows differ: the merged lifted hull lacks one of
+    the dual hull's rows (the first), the dual hull lacks a rank-5 row of the others (the
+    second), and the pushed hull kept rows 1e-9 apart as two (the third, now merged).
+    """
+    contacts: list[ContactSurface] = [
+        *sole_pair(slope_normal(0.0), (0.0, turn), rise, friction, [1.0, 1.0])
+    ]
+    groups = [c.generators(4) for c in contacts]
+    dual = dual_facets(groups, np.ones(2))
+    reference = ContactWrenchSet(dual.H, dual.h, np.zeros((0, 3)), np.zeros((0, 6)), "exact")
+    cws = ContactWrenchSet.from_contacts(contacts, sides=4)
+    assert cws.exact
+    assert_lp_decides(reference, cws, contacts, 4)
 
 
 @pytest.mark.parametrize("turn", [1e-12, 1e-9, 1e-7])
