@@ -29,7 +29,21 @@ centroid moved: a biped's base ends between its soles again); both feet are supp
 The unload, swing and load phases above take the middle of the step, and only there is the
 foot not a support. The shift must be slow: moving the centre of gravity with acceleration
 ``a`` at height ``h`` moves the centre of pressure by ``a h / g`` (0.14 m in 0.4 s is 5 m/s^2:
-0.35 m on the G1, beyond its soles), so ``shift_time`` is about a second.
+0.35 m on the G1, beyond its soles), so ``shift_time`` is about a second; and the joints must
+move slower than their torque limit over the legs' damping (the G1's ankles: 35 N m over
+150 N m s/rad, 0.23 rad/s), or they lag their targets and the sole rolls.
+
+A stiff position-controlled leg cannot land gently where the ground is only known to a few
+millimetres: 1 mm of the target below the ground is about 50 N on the G1's legs. A step with
+``touchdown_force`` [N] > 0 lands softly: its swing ends at rest :data:`TOUCHDOWN_CLEARANCE`
+above the landing place (height ``lift 16 s^2 (1 - s)^2`` plus the clearance, zero vertical
+speed at lift-off and touchdown); in the load phase the landing leg's joint targets are its
+measured joints (no stiffness: the leg acts by its feed-forward only) and the feed-forward adds
+a push of ``touchdown_force`` down on the ground, so the foot comes down at the legs' damping
+speed and touches with that force; over the shift back the leg's targets blend from its measured
+joints to the planned ones (its stiffness ramps from 0 to full) while the push gives way to the
+planned support forces. The measured joints are the ``q_measured`` the runner passes to
+:meth:`GaitPlayer.targets`; without them the planned targets are used.
 """
 
 from __future__ import annotations
@@ -52,7 +66,10 @@ SWING_SAMPLES = 40
 """Leg IK samples along a swing; the joint targets are interpolated between them [-]."""
 DEFAULT_SHIFT_TIME = 1.2
 """Time a step's ``shift`` takes, each way, when the step gives none [s]."""
-STEP_KEYS = ("foot", "start", "duration", "lift", "move", "shift", "shift_time")
+TOUCHDOWN_CLEARANCE = 0.005
+"""Height above its landing place at which a soft-landing swing ends, at rest [m]: more than
+the few millimetres the base's tilt in single support moves the ground relative to the plan."""
+STEP_KEYS = ("foot", "start", "duration", "lift", "move", "shift", "shift_time", "touchdown_force")
 
 
 @dataclass(frozen=True)
@@ -70,6 +87,8 @@ class GaitStep:
             none (the whole step is unload, swing, load).
         shift_time: Time the shift takes, and the shift back [s], > 0; less than half the
             step's duration.
+        touchdown_force: Push of a soft landing [N], >= 0; 0: the swing lands on its
+            position targets (see the module docstring).
     """
 
     foot: int
@@ -79,6 +98,12 @@ class GaitStep:
     move: tuple[float, float, float] = (0.1, 0.0, 0.0)
     shift: tuple[float, float, float] = (0.0, 0.0, 0.0)
     shift_time: float = DEFAULT_SHIFT_TIME
+    touchdown_force: float = 0.0
+
+    @property
+    def soft(self) -> bool:
+        """The step lands softly (``touchdown_force`` > 0)."""
+        return self.touchdown_force > 0.0
 
     @property
     def shifts(self) -> bool:
@@ -131,6 +156,9 @@ def parse_gait(raw: Any) -> tuple[GaitStep, ...]:
                     item.get("shift_time", DEFAULT_SHIFT_TIME),
                     positive=True,
                 ),
+                touchdown_force=finite_float(
+                    f"{where}.touchdown_force", item.get("touchdown_force", 0.0), nonneg=True
+                ),
             )
         )
         step = steps[-1]
@@ -150,11 +178,17 @@ def swing_offset(step: GaitStep, s: float) -> np.ndarray:
     """The swing foot's displacement at swing phase ``s`` in [0, 1], world [m], (3,).
 
     Along the path a smoothstep (``3 s^2 - 2 s^3``: the foot leaves and lands at rest), up a
-    parabola ``lift * 4 s (1 - s)``.
+    parabola ``lift * 4 s (1 - s)``; a soft-landing step (``touchdown_force`` > 0) goes up
+    ``lift * 16 s^2 (1 - s)^2`` (at rest at both ends) plus :data:`TOUCHDOWN_CLEARANCE` along
+    the smoothstep, so it ends at rest above its landing place.
     """
     s = float(np.clip(s, 0.0, 1.0))
     along = s * s * (3.0 - 2.0 * s)
-    return np.asarray(step.move) * along + np.array([0.0, 0.0, step.lift * 4.0 * s * (1.0 - s)])
+    if step.soft:
+        up = step.lift * 16.0 * s * s * (1.0 - s) ** 2 + TOUCHDOWN_CLEARANCE * along
+    else:
+        up = step.lift * 4.0 * s * (1.0 - s)
+    return np.asarray(step.move) * along + np.array([0.0, 0.0, up])
 
 
 def support_feedforward(robot: Robot, q: np.ndarray, support: np.ndarray) -> np.ndarray:
@@ -198,8 +232,11 @@ class _PlannedStep:
     ff_landed: np.ndarray  # every foot a support, after touchdown [N m]
     q_before: np.ndarray  # the stance before the shift (q_lift when none)
     ff_before: np.ndarray  # every foot a support, before the shift [N m]
-    q_after: np.ndarray  # the stance after the shift back (swing_q[-1] when none)
+    q_after: np.ndarray  # the stance after the shift back (landed when none)
     ff_after: np.ndarray  # every foot a support, after the shift back [N m]
+    landed: np.ndarray  # the foot on its landing place (swing_q[-1] unless a soft landing)
+    push: np.ndarray  # joint torques of a 1 N push of the foot down on the ground [N m / N]
+    leg_q: np.ndarray  # configuration indices of the step's leg joints [-]
 
 
 def _smooth(a: float) -> float:
@@ -238,6 +275,8 @@ class GaitPlayer:
                 samples.append(move_feet(robot, q, {step.foot: d}, q_guess=samples[-1]))
             traj = np.array(samples)
             landed = traj[-1]
+            if step.soft:  # the swing ends above the ground; the stance after on it
+                landed = move_feet(robot, q, {step.foot: np.asarray(step.move)}, q_guess=landed)
             back = np.asarray(step.move) / n - np.asarray(step.shift)
             after = shift_base(robot, landed, back) if step.shifts else landed
             plans.append(
@@ -252,6 +291,9 @@ class GaitPlayer:
                     ff_before=support_feedforward(robot, q_before, every),
                     q_after=after,
                     ff_after=support_feedforward(robot, after, every),
+                    landed=landed,
+                    push=_push_torques(robot, landed, step.foot),
+                    leg_q=_leg_q_indices(robot, step.foot),
                 )
             )
             q = after
@@ -272,10 +314,17 @@ class GaitPlayer:
             out[plan.step.foot] = False
         return out
 
-    def targets(self, t: float) -> tuple[np.ndarray, np.ndarray | None]:
+    def targets(
+        self, t: float, q_measured: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """Stance joint targets (Pinocchio q) and leg feed-forward (nv-6,) at task time ``t``.
 
         The feed-forward is None before the first step (the stance controller keeps its own).
+
+        Args:
+            t: Task time [s].
+            q_measured: The simulated robot's configuration now (Pinocchio q); a soft landing's
+                leg follows it (module docstring). None: planned targets only.
         """
         if not self._plans or t < self._plans[0].step.start:
             return self.q_stand, None
@@ -284,26 +333,71 @@ class GaitPlayer:
             done = [p for p in self._plans if p.step.end <= t]
             last = done[-1]
             return last.q_after, last.ff_after
+        q, ff, stiffness, push = self._planned(plan, t)
+        if plan.step.soft and q_measured is not None and stiffness < 1.0:
+            idx = plan.leg_q
+            q = q.copy()
+            q[idx] = (1.0 - stiffness) * np.asarray(q_measured)[idx] + stiffness * q[idx]
+        if push > 0.0:
+            ff = ff + push * plan.push
+        return q, ff
+
+    def _planned(self, plan: _PlannedStep, t: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """Planned targets and feed-forward in a step, the landing leg's stiffness, its push.
+
+        The stiffness is the share of the landing leg's planned targets (1: the PD as
+        planned, 0: its measured joints) [-]; the push is down on the ground [N].
+        """
         step = plan.step
+        force = step.touchdown_force
         phase = step.foot_phase(t)
         if phase is None:  # the base shifting over the stance (t early in the step) or back
             a = (t - step.start) / step.shift_time
             if a < 1.0:
                 w = _smooth(a)
                 q = (1 - w) * plan.q_before + w * plan.q_lift
-                return q, (1 - w) * plan.ff_before + w * plan.ff_all
+                return q, (1 - w) * plan.ff_before + w * plan.ff_all, 1.0, 0.0
             w = _smooth((t - (step.end - step.shift_time)) / step.shift_time)
-            q = (1 - w) * plan.swing_q[-1] + w * plan.q_after
-            return q, (1 - w) * plan.ff_landed + w * plan.ff_after
+            q = (1 - w) * plan.landed + w * plan.q_after
+            ff = (1 - w) * plan.ff_landed + w * plan.ff_after
+            return q, ff, (w if step.soft else 1.0), (1 - w) * force
         if phase < UNLOAD_SHARE:
             a = phase / UNLOAD_SHARE
-            return plan.q_lift, (1 - a) * plan.ff_all + a * plan.ff_swing
+            return plan.q_lift, (1 - a) * plan.ff_all + a * plan.ff_swing, 1.0, 0.0
         if phase > 1.0 - UNLOAD_SHARE:
             a = (phase - (1.0 - UNLOAD_SHARE)) / UNLOAD_SHARE
-            return plan.swing_q[-1], (1 - a) * plan.ff_swing + a * plan.ff_landed
+            ff = (1 - a) * plan.ff_swing + a * plan.ff_landed
+            if step.soft:  # the leg compliant, pushed down: it lands at the legs' damping speed
+                return plan.swing_q[-1], ff, 0.0, _smooth(2.0 * a) * force
+            return plan.swing_q[-1], ff, 1.0, 0.0
         s = (phase - UNLOAD_SHARE) / (1.0 - 2 * UNLOAD_SHARE)
         x = s * SWING_SAMPLES
         k = min(int(x), SWING_SAMPLES - 1)
         w = x - k
         q = (1 - w) * plan.swing_q[k] + w * plan.swing_q[k + 1]
-        return q, plan.ff_swing
+        return q, plan.ff_swing, 1.0, 0.0
+
+
+def _leg_q_indices(robot: Robot, foot: int) -> np.ndarray:
+    """Configuration indices of the joints of ``foot``'s leg [-]."""
+    model = robot.model
+    out: list[int] = []
+    jid = model.frames[robot.feet[foot].frame_id].parentJoint
+    while jid > 1:
+        j = model.joints[jid]
+        out.extend(range(j.idx_q, j.idx_q + j.nq))
+        jid = model.parents[jid]
+    return np.array(sorted(out), dtype=int)
+
+
+def _push_torques(robot: Robot, q: np.ndarray, foot: int) -> np.ndarray:
+    """Joint torques (nv-6,) that push foot ``foot``'s contact point 1 N down at ``q`` [N m/N].
+
+    The ground's reaction is 1 N up: ``-J_z^T`` (the sign of :func:`support_feedforward`).
+    """
+    model = robot.model
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    J = robot.foot_point_jacobians(data, robot.foot_points(data))
+    return np.asarray(-J[foot, 2, 6:])

@@ -453,7 +453,7 @@ class Runner:
         """The gait's stance targets and feed-forward for the simulated legs at ``t_task``."""
         assert self.gait is not None
         stance = physics.stance
-        q_target, ff = self.gait.targets(t_task)
+        q_target, ff = self.gait.targets(t_task, self.scene.joints.to_pin_q(self.scene.data.qpos))
         jm = self.scene.joints
         stance.q_ref = q_target[jm.pin_q_idx]
         if ff is not None:
