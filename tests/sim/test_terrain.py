@@ -144,7 +144,7 @@ def test_shipped_terrain_scenarios_load_and_pair_in_the_demo() -> None:
     paths = shipped_terrain_scenarios()
     names = {p.stem for p in paths}
     assert {"slope", "slope-across", "stairs-push", "stairs-pull", "step-while-pushing"} <= names
-    assert {"slope-g1", "stairs-push-g1", "stairs-pull-g1"} <= names
+    assert {"slope-g1", "stairs-push-g1", "stairs-pull-g1", "step-while-pushing-g1"} <= names
     for p in paths:
         s = load_scenario(p)
         assert s.stance.ground is not None or s.gait
