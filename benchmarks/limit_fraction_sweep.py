@@ -16,7 +16,7 @@ import dataclasses
 from tqdm import tqdm
 
 from steadyarm.sim.runner import run_scenario
-from steadyarm.sim.scenario import RobotSpec, load_scenario, scenario_dir
+from steadyarm.sim.scenario import load_scenario, scenario_dir
 
 SCENARIOS = ("push-wall", "pull-handle", "surprise-bump")
 FRACTIONS = (1.0, 0.95, 0.9, 0.85, 0.8)
@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> None:
     jobs = []
     for name in SCENARIOS:
         base = load_scenario(scenario_dir() / f"{name}.yaml")
-        base = dataclasses.replace(base, robot=RobotSpec(name=args.robot))
+        base = base.on_robot(args.robot)  # with the file's robots: entry for it
         for f in FRACTIONS:
             limiter = dataclasses.replace(
                 base.limiter, enabled=True, limit_fraction=f, projection=args.projection
