@@ -127,6 +127,7 @@ class ArmController:
         """
         if entry is not None:
             self.storage.put(entry)
+            self.limiter.take_over(entry)
             self.limiter.base_fault = None
         elif fault is not None:
             self.limiter.base_fault = fault

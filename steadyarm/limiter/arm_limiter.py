@@ -271,6 +271,28 @@ class ArmLimiter:
         g = self.robot.arm_terms(q).gravity_torques
         self._safe_tau = np.clip(g, -self._limits, self._limits)
 
+    def take_over(self, entry: StoredModel) -> None:
+        """Prepare the model rows of a new base update, between ticks rather than in the next.
+
+        The update is published in :attr:`storage` by the caller; re-pointing the rows (a few
+        microseconds, more for a new stance) here keeps it out of the tick that first limits.
+        Never raises: whatever fails here is left to that tick, which reports it as a fault.
+        """
+        try:
+            self._rows_for(entry)
+        except Exception:  # the tick rebuilds the rows inside its own fault handling
+            self._rows = None
+
+    def _rows_for(self, entry: StoredModel) -> TorqueRows:
+        """The model rows of ``entry``'s allowable set (re-pointed or built when it changed)."""
+        rows = self._rows
+        if rows is None:
+            rows = TorqueRows(entry.base_set, self._limits, self.params.backend)
+        elif rows.base is not entry.base_set:
+            rows = rows.rebase(entry.base_set)
+        self._rows = rows
+        return rows
+
     def reset_episode(self) -> None:
         """Start a new episode: the observer restarts and the detector returns to free."""
         self._observer_ready = False
@@ -405,11 +427,9 @@ class ArmLimiter:
         params = self.params
         fraction = params.limit_fraction * (params.stale_fraction if stale else 1.0)
         terms = self.robot.arm_terms(q)
-        if self._rows is None:
-            self._rows = TorqueRows(entry.base_set, self._limits, params.backend)
-        elif self._rows.base is not entry.base_set:
-            self._rows = self._rows.rebase(entry.base_set)
-        adj = self.adjuster.adjust(self._rows, terms, request, fraction, entry, self.storage)
+        adj = self.adjuster.adjust(
+            self._rows_for(entry), terms, request, fraction, entry, self.storage
+        )
         g = terms.gravity_torques
         if adj is None:
             return self._safe(request, "no_allowable_set", "g(q) outside the model at this pose",

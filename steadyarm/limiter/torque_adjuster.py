@@ -228,10 +228,6 @@ class EuclideanAdjuster(TorqueAdjuster):
         self.max_iterations = max_iterations
         self._eye = np.eye(6)
         self._lower = np.empty(0)
-        # this stance's stored optima, gathered once per storage snapshot (_stance_optima)
-        self._snapshot: tuple[StoredModel, ...] | None = None
-        self._stance: object = None
-        self._optima: tuple[OptimizedTorque, ...] = ()
 
     def adjust(
         self,
@@ -254,9 +250,10 @@ class EuclideanAdjuster(TorqueAdjuster):
         if self._kernel is not None:
             n = request.shape[0]
             tau, coarse = np.empty(n), np.empty(n)
+            optima = storage.stance_optima(entry.base_set.contact_set)
             out = rows.euclidean_limit(
                 terms.ee_point, terms.com, terms.ee_jacobian, terms.gravity_torques, request,
-                fraction, self._stance_optima(storage, entry), self.max_iterations, tau, coarse,
+                fraction, optima, self.max_iterations, tau, coarse,
             )  # fmt: skip
             if out is not None:
                 g_margin, adjusted, exact, iterations, margin, scale = out
@@ -266,29 +263,6 @@ class EuclideanAdjuster(TorqueAdjuster):
                     return Adjustment(request, request, False, True, 0, margin)
                 return Adjustment(tau, coarse, True, exact, iterations, margin, scale)
         return super().adjust(rows, terms, request, fraction, entry, storage)
-
-    def _stance_optima(
-        self, storage: TorqueStorage, entry: StoredModel
-    ) -> tuple[OptimizedTorque, ...]:
-        """The stored optima of ``entry``'s stance, newest first.
-
-        The ones :meth:`TorqueStorage.nearest_optimum` chooses from with ``base_set`` (not
-        inside, same contact set), gathered once per storage snapshot (a new one comes with
-        each base tick) and stance, not every tick: the compiled step picks the nearest of them
-        itself, and only when the request is outside.
-        """
-        entries = storage.snapshot()
-        stance = entry.base_set.contact_set
-        if entries is not self._snapshot or stance is not self._stance:
-            self._snapshot, self._stance = entries, stance
-            self._optima = tuple(
-                e.optimized
-                for e in entries
-                if e.optimized is not None
-                and not e.optimized.inside
-                and e.base_set.contact_set is stance
-            )
-        return self._optima
 
     def _without_rows(
         self,

@@ -68,6 +68,15 @@ class TorqueStorage:
         self._index = index
         self._by_stance = by_stance
 
+    def stance_optima(self, contact_set: object) -> tuple[OptimizedTorque, ...]:
+        """The stored optima computed for the stance ``contact_set``, newest first.
+
+        Those :meth:`nearest_optimum` chooses from with a ``base_set`` of that contact set (not
+        inside): gathered when an entry is published, so the 1 kHz lookup is one dict read.
+        """
+        found = self._by_stance.get(id(contact_set))
+        return () if found is None else found[2]
+
     def snapshot(self) -> tuple[StoredModel, ...]:
         """All entries, newest first: an immutable snapshot."""
         return self._entries

@@ -173,3 +173,27 @@ def test_the_description_joint_damping_and_friction_are_not_contacts() -> None:
         residuals.append(cmd.residual)
     np.testing.assert_allclose(residuals[0], residuals[1], atol=1e-9)
     assert np.max(np.abs(lost)) > 5.0  # what the observer would have read as external
+
+
+def test_a_base_update_prepares_the_rows_between_ticks() -> None:
+    """Rows are re-pointed when an update is handed over; the tick after uses them as they are.
+
+    A handover whose rows cannot be prepared leaves them to the tick, which reports a fault
+    instead of raising out of ``receive_base_update``.
+    """
+    base = ArmController(ROBOT, STANCE)
+    arm = ArmController(ROBOT, STANCE)
+    base.base_tick(Q0, None, t=0.0)
+    entry = base.storage.latest()
+    assert entry is not None
+    arm.receive_base_update(entry)
+    rows = arm.limiter._rows
+    assert rows is not None and rows.base is entry.base_set and entry.model is not None
+    g = entry.model.gravity_torques
+    cmd = arm.arm_tick(Q0, DQ0, g + np.array([60.0, -30.0, 20.0, 5.0, 5.0, 2.0]), g, True, 0.001)
+    assert cmd.adjusted and cmd.fault is None and arm.limiter._rows is rows
+    broken = type(entry)(entry.time, entry.q, entry.model, None, entry.optimized)  # type: ignore[arg-type]
+    arm.receive_base_update(broken)  # must not raise
+    assert arm.limiter._rows is None
+    bad = arm.arm_tick(Q0, DQ0, g, g, True, 0.002)
+    assert bad.fault == "internal_error" and np.all(np.isfinite(bad.tau))

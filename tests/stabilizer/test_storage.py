@@ -43,3 +43,19 @@ def test_nearest_optimum_is_the_closest_request() -> None:
     s.put(entry(1.0, g + np.array([-100.0, 0, 0, 0, 0, 0])))
     best = s.nearest_optimum(g + np.array([90.0, 0, 0, 0, 0, 0]))
     assert best is not None and best.request[0] > g[0]
+
+
+def test_stance_optima_are_the_stances_outside_optima_newest_first() -> None:
+    """Per stance: the optima whose requests were outside, newest first; none for another."""
+    s = TorqueStorage()
+    g = MODEL.gravity_torques
+    far = entry(0.0, g + np.array([400.0, 0, 0, 0, 0, 0]))
+    near = entry(1.0, g + np.array([0.1, 0, 0, 0, 0, 0]))  # inside: no optimum to project from
+    farther = entry(2.0, g + np.array([-400.0, 0, 0, 0, 0, 0]))
+    assert far.optimized is not None and not far.optimized.inside
+    assert near.optimized is not None and near.optimized.inside
+    for e in (far, near, farther):
+        s.put(e)
+    assert s.stance_optima(MODEL.base_set.contact_set) == (farther.optimized, far.optimized)
+    assert s.stance_optima(object()) == ()
+    assert s.nearest_optimum(g, base_set=MODEL.base_set) in (farther.optimized, far.optimized)
