@@ -18,7 +18,9 @@ corners, not each corner).
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -53,9 +55,10 @@ def _vector(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
 
 def _unit_normal(name: str, value: object) -> np.ndarray:
     n = np.array(value, dtype=float)
-    if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-9:
+    norm = math.sqrt(float(n.dot(n))) if n.shape == (3,) else 0.0  # as np.linalg.norm
+    if not math.isfinite(norm) or norm < 1e-9:
         raise ConfigError(name, value, "a nonzero 3-vector (world axes)")
-    n = n / np.linalg.norm(n)
+    n = n / norm
     if n[2] <= 1e-6:
         raise ConfigError(
             name, value, "a ground normal pointing up (world z > 0): a foot cannot stand on it"
@@ -67,14 +70,21 @@ def _unit_normal(name: str, value: object) -> np.ndarray:
 def tangent_basis(normal: np.ndarray, tangent: np.ndarray | None = None) -> np.ndarray:
     """Rows ``t1, t2`` spanning the ground plane, ``t2 = n x t1``: shape (2, 3).
 
-    ``t1`` is ``tangent`` (world x when None) projected on the plane.
+    ``t1`` is ``tangent`` (world x when None) projected on the plane. Written out on floats
+    (3-vectors: NumPy's per-call overhead is most of the cost).
     """
-    t = np.array([1.0, 0.0, 0.0]) if tangent is None else np.asarray(tangent, dtype=float)
-    t1 = t - (t @ normal) * normal
-    if np.linalg.norm(t1) < 1e-9:
-        t1 = np.array([0.0, 1.0, 0.0]) - normal[1] * normal
-    t1 = t1 / np.linalg.norm(t1)
-    return np.stack([t1, cross(normal, t1)])
+    n0, n1, n2 = np.asarray(normal, dtype=float).tolist()
+    t = (1.0, 0.0, 0.0) if tangent is None else np.asarray(tangent, dtype=float).tolist()
+    d = t[0] * n0 + t[1] * n1 + t[2] * n2
+    a0, a1, a2 = t[0] - d * n0, t[1] - d * n1, t[2] - d * n2
+    norm = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    if norm < 1e-9:
+        a0, a1, a2 = -n1 * n0, 1.0 - n1 * n1, -n1 * n2
+        norm = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    a0, a1, a2 = a0 / norm, a1 / norm, a2 / norm
+    return np.array(
+        [[a0, a1, a2], [n1 * a2 - n2 * a1, n2 * a0 - n0 * a2, n0 * a1 - n1 * a0]], dtype=float
+    )
 
 
 def pyramid_edges(normal: np.ndarray, basis: np.ndarray, friction: float, sides: int) -> np.ndarray:
@@ -136,12 +146,25 @@ class ContactSurface(ABC):
             geometry = np.concatenate([self.contact_points().ravel(), self.normal, self.tangent()])
             cached = (
                 type(self).__name__,
-                np.round(geometry, 12).tobytes(),
+                geometry.round(12).tobytes(),
                 float(self.friction),
                 float(self.min_normal_force),
             )
-            object.__setattr__(self, "_key", cached)
+            self.__dict__["_key"] = cached
         return cached
+
+    def _memo(self, name: str, compute: Callable[[], np.ndarray]) -> np.ndarray:
+        """``compute()`` once per contact (the contact is immutable), kept read-only."""
+        value = self.__dict__.get(name)
+        if value is None:
+            value = compute()
+            value.setflags(write=False)
+            self.__dict__[name] = value  # a frozen dataclass: not through __setattr__
+        return value
+
+    def plane_basis(self) -> np.ndarray:
+        """The pyramid's tangent rows ``t1, t2`` (``t1`` along :meth:`tangent`), (2, 3) [-]."""
+        return self._memo("_plane_basis", lambda: tangent_basis(self.normal, self.tangent()))
 
     def centre(self) -> np.ndarray:
         """Where a preload is applied in the ``reserved`` model: the points' mean [m]."""
@@ -149,9 +172,7 @@ class ContactSurface(ABC):
 
     def edges(self, sides: int) -> np.ndarray:
         """Friction pyramid edges about the normal, shape (sides, 3) [-]."""
-        return pyramid_edges(
-            self.normal, tangent_basis(self.normal, self.tangent()), self.friction, sides
-        )
+        return pyramid_edges(self.normal, self.plane_basis(), self.friction, sides)
 
     def generators(self, sides: int) -> np.ndarray:
         """Wrenches ``[v; p x v]`` of every edge at every point, shape (m * sides, 6).
@@ -159,14 +180,22 @@ class ContactSurface(ABC):
         Read-only, computed once per ``sides`` (the contact is immutable).
         """
         cache = self.__dict__.setdefault("_generators", {})
-        if sides not in cache:
+        G = cache.get(sides)
+        if G is None:
             p = self.contact_points()
             v = self.edges(sides)
-            r, f = np.broadcast_arrays(p[:, None, :], v[None, :, :])
-            G = np.concatenate([f, cross(r, f)], axis=-1).reshape(-1, 6)
+            out = np.empty((len(p), len(v), 6))
+            out[:, :, :3] = v
+            # p x v written out per component (as :func:`cross`), every point with every edge
+            px, py, pz = p[:, 0:1], p[:, 1:2], p[:, 2:3]
+            vx, vy, vz = v[:, 0], v[:, 1], v[:, 2]
+            np.subtract(py * vz, pz * vy, out=out[:, :, 3])
+            np.subtract(pz * vx, px * vz, out=out[:, :, 4])
+            np.subtract(px * vy, py * vx, out=out[:, :, 5])
+            G = out.reshape(-1, 6)
             G.setflags(write=False)
             cache[sides] = G
-        return np.asarray(cache[sides])
+        return G
 
     def moved(self, rotation: np.ndarray, offset: np.ndarray) -> ContactSurface:
         """This contact after ``x -> rotation x + offset`` of the whole stance (world axes)."""
@@ -199,7 +228,7 @@ class PointContact(ContactSurface):
 
     def tangent(self) -> np.ndarray:
         """The first edge's tangential direction [-]."""
-        return tangent_basis(self.normal, self.tangent_direction)[0]
+        return self._memo("_tangent", lambda: tangent_basis(self.normal, self.tangent_direction)[0])
 
     def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> PointContact:
         return PointContact(
@@ -239,11 +268,13 @@ class SphereContact(ContactSurface):
 
     def contact_points(self) -> np.ndarray:
         """The touching point, shape (1, 3) [m]."""
-        return np.asarray(self.centre_position - self.radius * self.normal)[None, :]
+        return self._memo(
+            "_points", lambda: np.asarray(self.centre_position - self.radius * self.normal)[None, :]
+        )
 
     def tangent(self) -> np.ndarray:
         """The first edge's tangential direction [-]."""
-        return tangent_basis(self.normal, self.tangent_direction)[0]
+        return self._memo("_tangent", lambda: tangent_basis(self.normal, self.tangent_direction)[0])
 
     def _moved(self, rotation: np.ndarray, offset: np.ndarray) -> SphereContact:
         return SphereContact(
@@ -297,10 +328,16 @@ class SoleContact(ContactSurface):
 
     def contact_points(self) -> np.ndarray:
         """The 4 corners, shape (4, 3) [m]."""
-        return sole_corners(self.centre_position, self.rotation, self.length, self.width)
+        return self._memo(
+            "_points",
+            lambda: sole_corners(self.centre_position, self.rotation, self.length, self.width),
+        )
 
     def tangent(self) -> np.ndarray:
         """The sole's x axis turned by ``pyramid_angle`` about its normal [-]."""
+        return self._memo("_tangent", self._turned_x)
+
+    def _turned_x(self) -> np.ndarray:
         c, s = np.cos(self.pyramid_angle), np.sin(self.pyramid_angle)
         return np.asarray(c * self.rotation[:, 0] + s * self.rotation[:, 1])
 
@@ -325,3 +362,35 @@ def slope_normal(angle: float, azimuth: float = 0.0) -> np.ndarray:
     return np.array(
         [np.sin(angle) * np.cos(azimuth), np.sin(angle) * np.sin(azimuth), np.cos(angle)]
     )
+
+
+def stance_generators(contacts: Sequence[ContactSurface], sides: int) -> list[np.ndarray]:
+    """Each contact's :meth:`ContactSurface.generators`, the ones not yet cached built together.
+
+    The same wrenches as one contact at a time (the same operations, on every contact's
+    points at once): a new stance costs a few array operations, not a few per contact.
+    """
+    todo = [c for c in contacts if sides not in c.__dict__.get("_generators", ())]
+    if len(todo) > 1:
+        normals = np.array([c.normal for c in todo])  # (c, 3)
+        mu = np.array([c.friction for c in todo])
+        bases = np.array([c.plane_basis() for c in todo])  # (c, 2, 3)
+        V = normals[:, None, :] + mu[:, None, None] * (_unit_circle(sides) @ bases)  # (c, k, 3)
+        points = [c.contact_points() for c in todo]
+        counts = [len(p) for p in points]
+        P = np.vstack(points)  # (M, 3)
+        Vp = V[np.repeat(np.arange(len(todo)), counts)]  # (M, k, 3): each point's edges
+        out = np.empty((len(P), sides, 6))
+        out[:, :, :3] = Vp
+        px, py, pz = P[:, 0:1], P[:, 1:2], P[:, 2:3]
+        vx, vy, vz = Vp[:, :, 0], Vp[:, :, 1], Vp[:, :, 2]
+        np.subtract(py * vz, pz * vy, out=out[:, :, 3])
+        np.subtract(pz * vx, px * vz, out=out[:, :, 4])
+        np.subtract(px * vy, py * vx, out=out[:, :, 5])
+        start = 0
+        for c, m in zip(todo, counts, strict=True):
+            G = out[start : start + m].reshape(-1, 6)
+            G.setflags(write=False)
+            c.__dict__.setdefault("_generators", {})[sides] = G
+            start += m
+    return [c.generators(sides) for c in contacts]

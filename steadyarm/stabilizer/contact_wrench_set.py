@@ -42,12 +42,15 @@ import numpy as np
 from steadyarm.errors import ConfigError, InfeasibleBaseError
 from steadyarm.spatial import point_force_wrench
 from steadyarm.stabilizer import coplanar_points, shared_normal_pair
-from steadyarm.stabilizer.contact_surfaces import ContactSurface, PointContact
+from steadyarm.stabilizer.contact_surfaces import (
+    ContactSurface,
+    PointContact,
+    stance_generators,
+)
 from steadyarm.stabilizer.wrench_polyhedron import (
     MAX_DUAL_CONTACTS,
     PolyhedronFacets,
     polyhedron_facets,
-    support,
 )
 
 DIM = 6
@@ -297,7 +300,7 @@ class ContactWrenchSet:
         if cached is not None:
             _FROM_CONTACTS_CACHE.move_to_end(key)
             return cached
-        groups = [c.generators(int(sides)) for c in contacts]
+        groups = stance_generators(contacts, int(sides))
         G = np.vstack(groups)
         _check_span(contacts, groups)
         points = np.vstack([c.contact_points() for c in contacts])
@@ -412,20 +415,42 @@ def _exact_structured(
     if np.all(f > 0):
         direct = coplanar_points.facets(list(contacts), sides)
         if direct is not None and len(direct):
-            return PolyhedronFacets(direct, support(direct, groups, f), True, 0.0, 0, 0)
+            return PolyhedronFacets(direct, _support(direct, groups, f), True, 0.0, 0, 0)
     if shared_normal_pair.applies(contacts):
         try:
             H = shared_normal_pair.facets(groups, contacts[0].normal)
         except QhullError:
             return None
         if len(H):
-            return PolyhedronFacets(H, support(H, groups, f), True, 0.0, 0, 1)
+            return PolyhedronFacets(H, _support(H, groups, f), True, 0.0, 0, 1)
     return None
+
+
+def _support(H: np.ndarray, groups: list[np.ndarray], f: np.ndarray) -> np.ndarray:
+    """:func:`~steadyarm.stabilizer.wrench_polyhedron.support`, from one product for all groups.
+
+    The same sums in the same order (each contact's maximum times its force, added contact by
+    contact), so the same offsets; the maxima run over rows (NumPy reduces short rows slowly).
+    """
+    vals = np.vstack(groups) @ H.T  # (sum k_i, m)
+    h = np.zeros(len(H))
+    start = 0
+    for G, fi in zip(groups, f, strict=True):
+        if fi != 0.0:
+            h += fi * vals[start : start + len(G)].max(axis=0)
+        start += len(G)
+    return h
 
 
 def _check_span(contacts: tuple[ContactSurface, ...], groups: list[np.ndarray]) -> None:
     """Raise unless the contacts' wrenches span all 6 directions (a static stance)."""
     G = np.vstack(groups)
+    # quick accept: a Gram matrix this well conditioned has 6 singular values far above the
+    # rank tolerance below (every generator has unit normal force, so the largest is >= 1;
+    # the eigenvalues' roundoff is ~1e-16 of the largest); otherwise the SVD decides
+    eig = np.linalg.eigvalsh(G.T @ G)
+    if eig[0] > 1e-6 * eig[-1]:
+        return
     tol = 1e-9 * max(1.0, float(np.abs(G).max()))
     rank = int(np.linalg.matrix_rank(G, tol=tol))
     if rank == DIM:
