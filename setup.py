@@ -9,7 +9,16 @@ import numpy
 from setuptools import Extension, setup
 
 CSRC = "steadyarm/csrc/"
-MATHS = ["linalg", "spatial", "ray", "observer", "torque_rows", "free_motion", "euclidean"]
+MATHS = [
+    "linalg",
+    "spatial",
+    "ray",
+    "observer",
+    "torque_rows",
+    "free_motion",
+    "euclidean",
+    "coplanar",
+]
 
 setup(
     ext_modules=[

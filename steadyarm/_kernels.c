@@ -19,6 +19,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "csrc/coplanar.h"
 #include "csrc/euclidean.h"
 #include "csrc/free_motion.h"
 #include "csrc/observer.h"
@@ -765,6 +766,65 @@ static PyObject *segment_point(PyObject *self, PyObject *const *args, Py_ssize_t
 
 /* ---------------------------------------------------------------------------------------- */
 
+PyDoc_STRVAR(coplanar_facets_doc,
+"coplanar_facets(R, points, friction, G, sides) -> ndarray | None\n\n"
+"Unit facet normals (m, 6), world axes, of the contact wrench set of 1 to 4 point feet on one\n"
+"plane: R (3, 3) world -> plane frame (rows t1, t2, n), points (n, 3) [m], friction (n,) [-],\n"
+"G (n sides, 6) the feet's generators, foot-major. None when an eigenvalue iteration did not\n"
+"converge. Base rate, not the 1 kHz path: allocates its scratch. Reference:\n"
+"steadyarm.stabilizer.coplanar_points.facets' NumPy code.");
+
+static PyObject *coplanar_facets(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("coplanar_facets", 5);
+    Arr a[4] = {0}; /* R, points, friction, G */
+    Py_ssize_t sides;
+    if (bind(args[0], &a[0], "R", 2, 3, 3, 0, 'd') < 0 ||
+        bind(args[1], &a[1], "points", 2, -1, 3, 0, 'd') < 0 ||
+        bind(args[2], &a[2], "friction", 1, a[1].n0, -1, 0, 'd') < 0 ||
+        get_index(args[4], &sides, "sides") < 0) {
+        return NULL;
+    }
+    const Py_ssize_t n = a[1].n0;
+    if (n < 1 || n > SA_COPLANAR_MAX_FEET) {
+        PyErr_Format(PyExc_ValueError, "points: 1 to %d feet, got %zd", SA_COPLANAR_MAX_FEET, n);
+        return NULL;
+    }
+    if (sides < 3 || sides > 1024) {
+        PyErr_Format(PyExc_ValueError, "sides: 3 to 1024 pyramid edges, got %zd", sides);
+        return NULL;
+    }
+    if (bind(args[3], &a[3], "G", 2, n * sides, 6, 0, 'd') < 0) {
+        return NULL;
+    }
+    const ptrdiff_t rows = sa_coplanar_max_rows((int)n, (int)sides);
+    const size_t doubles = sa_coplanar_work((int)n, (int)sides) + (size_t)rows * 6;
+    double *work = PyMem_RawMalloc(doubles * sizeof(double));
+    if (work == NULL) {
+        return PyErr_NoMemory();
+    }
+    double *facets = work + (doubles - (size_t)rows * 6);
+    ptrdiff_t m;
+    Py_BEGIN_ALLOW_THREADS
+    m = sa_coplanar_facets((int)n, (int)sides, cmat(&a[0]), cmat(&a[1]), cvec(&a[2]),
+                           cmat(&a[3]), work, facets);
+    Py_END_ALLOW_THREADS
+    if (m < 0) {
+        PyMem_RawFree(work);
+        Py_RETURN_NONE;
+    }
+    npy_intp shape[2] = {m, 6};
+    PyObject *out = PyArray_SimpleNew(2, shape, NPY_DOUBLE);
+    if (out != NULL) {
+        memcpy(PyArray_DATA((PyArrayObject *)out), facets, (size_t)m * 6 * sizeof(double));
+    }
+    PyMem_RawFree(work);
+    return out;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+
 static PyMethodDef methods[] = {
     {"tick_input_check", (PyCFunction)(void (*)(void))tick_input_check, METH_FASTCALL,
      tick_input_check_doc},
@@ -786,6 +846,8 @@ static PyMethodDef methods[] = {
      euclidean_adjust_doc},
     {"euclidean_limit", (PyCFunction)(void (*)(void))euclidean_limit, METH_FASTCALL,
      euclidean_limit_doc},
+    {"coplanar_facets", (PyCFunction)(void (*)(void))coplanar_facets, METH_FASTCALL,
+     coplanar_facets_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -134,3 +134,6 @@ def euclidean_limit(
     tau: np.ndarray,
     coarse: np.ndarray,
 ) -> tuple[float, bool, bool, int, float, float] | None: ...
+def coplanar_facets(
+    R: np.ndarray, points: np.ndarray, friction: np.ndarray, G: np.ndarray, sides: int
+) -> np.ndarray | None: ...

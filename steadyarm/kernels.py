@@ -1,18 +1,26 @@
-"""The 1 kHz path's arithmetic backends, chosen by name: ``"compiled"``, ``"numpy"`` or ``"auto"``.
+"""Arithmetic backends, chosen by name: ``"compiled"``, ``"numpy"`` or ``"auto"``.
 
 ``steadyarm._kernels`` is a small C extension, built at install time when a C compiler is
 present (see ``setup.py``; the maths is in ``steadyarm/csrc``, bound by a thin layer). Each
-kernel does in one call the same arithmetic as a NumPy reference in the package: the arm
-limiter's input check, the momentum observer's step, the contact detector's latches, the model
-rows and task limit of :class:`~steadyarm.limiter.torque_rows.TorqueRows`, the coarse step, the
-free-motion limit and the Euclidean active-set step of the high-speed adjuster (alone, or with
-the rows and the stored optimum's choice in the same call: the Euclidean tick). The tick is made
-of many tiny array operations, each costing NumPy about a microsecond of call overhead; the
-kernels remove that overhead, not any approximation. Where a kernel does not apply (more than
-six joints, a singular case) the NumPy code runs, about 5x slower.
+kernel does in one call the same arithmetic as a NumPy reference in the package. Most are the
+1 kHz path's: the arm limiter's input check, the momentum observer's step, the contact
+detector's latches, the model rows and task limit of
+:class:`~steadyarm.limiter.torque_rows.TorqueRows`, the coarse step, the free-motion limit and
+the Euclidean active-set step of the high-speed adjuster (alone, or with the rows and the stored
+optimum's choice in the same call: the Euclidean tick). The tick is made of many tiny array
+operations, each costing NumPy about a microsecond of call overhead; the kernels remove that
+overhead, not any approximation. Where a kernel does not apply (more than six joints, a
+singular case) the NumPy code runs, about 5x slower.
+
+One is the base rate's: ``coplanar_facets``, the direct facet enumeration of up to 4 point feet
+on one plane (:func:`steadyarm.stabilizer.coplanar_points.facets`), the whole cost of a new
+stance's contact wrench set (a cold build) on such feet. It makes the same candidates and tests
+as the NumPy code; its rows equal the reference's up to roundoff, not always in the same order.
+It allocates its scratch and releases the GIL while it runs.
 
 Every class with a kernel takes ``backend`` (the ``backend`` field of
-:class:`~steadyarm.params.LimiterParams`) and calls :func:`resolve` once, when it is built:
+:class:`~steadyarm.params.LimiterParams`) and calls :func:`resolve` once, when it is built
+(``coplanar_points.facets`` takes ``backend`` too, default ``"auto"``, resolved each call):
 ``"numpy"`` uses the reference code, ``"compiled"`` the kernels (an error where they are not
 built), ``"auto"`` the kernels where built unless the environment variable
 ``STEADYARM_NO_KERNELS`` is set to anything but ``0``.

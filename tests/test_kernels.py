@@ -440,3 +440,43 @@ def test_rate_filter_matches_numpy(robot: Robot) -> None:
         ref.observe(dq, dt)
         np.testing.assert_array_equal(fast.base_acceleration, ref.base_acceleration)
     assert np.abs(ref.base_acceleration).max() > 1.0
+
+
+@needs_kernels
+def test_coplanar_facets_match_numpy_on_spot_arms_stance() -> None:
+    """The base-rate kernel: spot-arm's standing feet, flat and with one foot in swing."""
+    from steadyarm.stabilizer import coplanar_points
+    from steadyarm.stabilizer.contact_surfaces import ContactSurface, PointContact
+    from tests.stabilizer.test_coplanar_points import assert_same_rows
+
+    robot = load_robot("spot-arm")
+    feet = np.array(robot.evaluate(robot.pose()).foot_points, dtype=float)
+    feet[:, 2] = feet[:, 2].mean()
+    contacts: list[ContactSurface] = [
+        PointContact(position=p, friction=0.6, min_normal_force=15.0) for p in feet
+    ]
+    for stance, sides in ((contacts, 8), (contacts[:3], 8), (contacts, 4)):
+        fast = coplanar_points.facets(stance, sides, backend="compiled")
+        ref = coplanar_points.facets(stance, sides, backend="numpy")
+        assert fast is not None and ref is not None and len(ref) > 20
+        assert_same_rows(fast, ref)
+
+
+@needs_kernels
+def test_coplanar_facets_bad_arguments_raise_clear_errors() -> None:
+    assert K is not None
+    R, P, mu, G = np.eye(3), np.zeros((4, 3)), np.full(4, 0.6), np.zeros((32, 6))
+    with pytest.raises(ValueError, match="points: 1 to 4 feet"):
+        K.coplanar_facets(R, np.zeros((5, 3)), np.full(5, 0.6), np.zeros((40, 6)), 8)
+    with pytest.raises(ValueError, match="sides: 3 to 1024"):
+        K.coplanar_facets(R, P, mu, np.zeros((8, 6)), 2)
+    with pytest.raises(ValueError, match="G: wrong shape"):
+        K.coplanar_facets(R, P, mu, G, 4)
+    with pytest.raises(ValueError, match="friction: wrong shape"):
+        K.coplanar_facets(R, P, np.full(3, 0.6), G, 8)
+    with pytest.raises(TypeError, match="R: expected float64"):
+        K.coplanar_facets(np.eye(3, dtype=np.float32), P, mu, G, 8)
+    with pytest.raises(TypeError, match="sides: expected an int"):
+        K.coplanar_facets(R, P, mu, G, "8")
+    with pytest.raises(TypeError, match="takes 5 arguments"):
+        K.coplanar_facets(R, P, mu, G)

@@ -24,6 +24,10 @@ on two edges: :math:`A_i \xi` along a sector bisector, one equation on :math:`\x
 
 Candidates are kept if they are in the polar cone and their face has rank 5 (Gram
 eigenvalues), deduplicated; offsets come from the support function.
+
+The code here is the reference; where the kernels are built, :func:`facets` runs the same
+enumeration compiled (``coplanar_facets`` in ``steadyarm/csrc/coplanar.c``, see
+:mod:`steadyarm.kernels`), about a tenth of the time of this code on spot-arm's feet at k 8.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from steadyarm import kernels
 from steadyarm.stabilizer.contact_surfaces import ContactSurface, cross
 
 DIM = 6
@@ -98,7 +103,7 @@ def coplanar_facets(contacts: list[ContactSurface], sides: int, R: np.ndarray) -
         return np.asarray(np.einsum("ikc,mic->mik", U, t).max(axis=2))
 
     # xi = 0: tipping about the line through two feet
-    two = np.array(list(itertools.combinations(range(n), 2)))
+    two = np.array(list(itertools.combinations(range(n), 2)), dtype=int).reshape(-1, 2)
     tip = cross(L[two[:, 0]], L[two[:, 1]])
     cands = [np.hstack([np.zeros((2 * len(tip), 3)), np.vstack([tip, -tip])])]
     # two ties: intersections of tie planes of two different feet, and A_i xi = 0
@@ -134,7 +139,9 @@ def coplanar_facets(contacts: list[ContactSurface], sides: int, R: np.ndarray) -
     )
     T = np.kron(np.eye(2), R)  # world -> plane on wrenches
     a = a_plane @ T
-    return np.asarray(a / np.linalg.norm(a, axis=1, keepdims=True))
+    norm = np.linalg.norm(a, axis=1)
+    keep = norm > 0.0  # a tipping line through two feet at one point: no candidate
+    return np.asarray(a[keep] / norm[keep, None])
 
 
 def _arc_candidates(
@@ -224,16 +231,40 @@ _MINOR_COLUMNS = np.array([[c for c in range(5) if c != k] for k in range(5)])  
 _MINOR_SIGNS = np.array([1.0, -1.0, 1.0, -1.0, 1.0])
 
 
-def facets(contacts: list[ContactSurface], sides: int) -> np.ndarray | None:
+def facets(contacts: list[ContactSurface], sides: int, backend: str = "auto") -> np.ndarray | None:
     """Unit facet normals (world axes) for coplanar point contacts; None if they are not.
 
     Each candidate is kept if it is in the polar cone of the generators and its face has
-    rank 5: the differences between each foot's maximising generators and, for a foot whose
-    maximum is 0, those generators themselves, span the 5 directions orthogonal to it.
+    rank 5: the differences between each foot's maximising generators and their mean and, for
+    a foot whose maximum is 0, those generators themselves, span the 5 directions orthogonal to
+    it (second smallest eigenvalue of their Gram above 1e-9 times the largest).
+
+    Args:
+        contacts: The contacts (the enumeration applies to 1 to 4 point contacts on one plane).
+        sides: Pyramid edges [-], >= 3.
+        backend: ``"compiled"`` (the kernel ``coplanar_facets``: the same candidates and
+            tests in one call), ``"numpy"`` (the code below, the reference) or ``"auto"``
+            (see :func:`steadyarm.kernels.resolve`). Both give the same rows up to roundoff,
+            not always in the same order.
+
+    Raises:
+        ConfigError: Unknown backend.
+        SolverNotFound: ``"compiled"`` where the kernels were not built.
     """
+    kernel = kernels.resolve(backend)
     R = plane_frame(contacts)
     if R is None:
         return None
+    if kernel is not None:
+        H = kernel.coplanar_facets(
+            R,
+            np.array([c.contact_points()[0] for c in contacts]),
+            np.array([float(c.friction) for c in contacts]),
+            np.concatenate([c.generators(sides) for c in contacts]),
+            int(sides),
+        )
+        if H is not None:  # None: an eigenvalue iteration did not converge
+            return np.asarray(H)
     G = np.stack([c.generators(sides) for c in contacts])  # (n, k, 6)
     Gf = G.reshape(-1, DIM)
     a = coplanar_facets(contacts, sides, R)
@@ -248,17 +279,15 @@ def facets(contacts: list[ContactSurface], sides: int) -> np.ndarray | None:
     scale = max(1.0, float(np.abs(G).max()))
     mask = vals3 >= top - 1e-9 * scale  # (m, n, k): each foot's maximising generators
     tight = (top >= -1e-9 * scale) & mask
-    best = G[np.arange(n)[None, :], vals3.argmax(axis=2)]  # (m, n, 6)
-    # Gram of the rows (g - best) over mask and g over tight, expanded into matrix products:
-    # sum mask g g^T + sum tight g g^T - sum_n (S_n b_n^T + b_n S_n^T) + sum_n c_n b_n b_n^T
+    # Gram of the rows g - c_n over mask (c_n: the mean of foot n's maximisers, which no tie
+    # between them can move) and g over tight, expanded into matrix products:
+    # sum mask g g^T + sum tight g g^T - sum_n S_n S_n^T / cnt_n, S_n the maximisers' sum
     GG = (Gf[:, :, None] * Gf[:, None, :]).reshape(n * k, DIM * DIM)
     mk = mask.reshape(m, n * k).astype(float)
     gram = ((mk + tight.reshape(m, n * k)) @ GG).reshape(m, DIM, DIM)
     S = np.matmul(mask.astype(float).transpose(1, 0, 2), G).transpose(1, 0, 2)  # (m, n, 6)
-    cross_term = np.matmul(S.transpose(0, 2, 1), best)
-    cnt = mk.reshape(m, n, k).sum(axis=2)
-    gram += np.matmul((best * cnt[..., None]).transpose(0, 2, 1), best)
-    gram -= cross_term + cross_term.transpose(0, 2, 1)
+    cnt = mk.reshape(m, n, k).sum(axis=2)  # >= 1: the maximum itself
+    gram -= np.matmul((S / cnt[..., None]).transpose(0, 2, 1), S)
     eig = np.linalg.eigvalsh(gram)  # ascending
     rank5 = eig[:, 1] > 1e-9 * np.maximum(eig[:, -1], 1e-300)
     return np.asarray(a[rank5])
