@@ -32,7 +32,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -41,6 +41,7 @@ from steadyarm.errors import SteadyArmError
 from steadyarm.limiter.torque_transmitter import ArmState
 from steadyarm.realtime.channel import MODEL_CAPACITY, SeqlockChannel, StateCodec
 from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
+from steadyarm.realtime.ground import Grounds, grounds_from_rows
 from steadyarm.realtime.os_grants import resolve_cpus, set_affinity
 from steadyarm.realtime.pacing import BASE_SPIN, Slots, get_sched, is_fifo, set_fifo
 from steadyarm.realtime.stats import LoopStats
@@ -57,7 +58,23 @@ from steadyarm.stabilizer.storage import StoredModel
 READY_TIMEOUT = 120.0
 """Time for the base process to import, load the robot and build its first model [s]."""
 
-Sample = tuple[np.ndarray, np.ndarray | None]  # configuration (nq,), request (n_arm,) [N m]
+GroundEntry = tuple[int, Grounds]  # generation (1, 2, ...), one ground per foot
+
+
+class Sample(NamedTuple):
+    """What a base tick runs on.
+
+    Attributes:
+        q: Configuration (nq,).
+        request: The latest requested arm torques (n_arm,) [N m], or None.
+        ground: The newest ground from the application with its generation, None if none.
+    """
+
+    q: np.ndarray
+    request: np.ndarray | None
+    ground: GroundEntry | None = None
+
+
 Publish = Callable[[BaseUpdate, StoredModel | None], None]
 Samples = tuple[np.ndarray, np.ndarray, int]  # compute [s], start lateness [s], skipped slots
 
@@ -82,6 +99,13 @@ class BaseSide:
 
     def share_request(self, request: np.ndarray) -> None:
         """Leave the newest request [N m] for the base loop."""
+
+    def share_ground(self, grounds: Grounds) -> None:
+        """Leave a new terrain estimate (one checked ground per foot) for the base loop.
+
+        The base loop passes it to ``base_tick(..., ground=...)`` once, at its next tick; it
+        stays the stance's ground until the next one. Sent with the next :meth:`share_request`.
+        """
 
     def poll(self, ctrl: ArmController) -> None:
         """Take over a new base update, if any, without waiting."""
@@ -109,9 +133,14 @@ def take_update(ctrl: ArmController, decoder: WireDecoder, data: bytes | None) -
     return 1
 
 
-def base_tick(ctrl: ArmController, sample: Sample, t: float, publish: Publish) -> None:
-    """One base tick at run time ``t`` [s] on ``sample``; its result goes to ``publish``."""
-    update = ctrl.base_tick(sample[0], sample[1], t=t)
+def base_tick(
+    ctrl: ArmController, sample: Sample, t: float, publish: Publish, ground: Grounds | None = None
+) -> None:
+    """One base tick at run time ``t`` [s] on ``sample``; its result goes to ``publish``.
+
+    ``ground``: a new ground for this tick on (None keeps the last one).
+    """
+    update = ctrl.base_tick(sample.q, sample.request, t=t, ground=ground)
     publish(update, ctrl.storage.latest() if update.fault is None else None)
 
 
@@ -123,6 +152,8 @@ def base_loop(
     stop: Callable[[], bool],
 ) -> Samples:
     """The base stabilizer on ``slots``: per slot, a base tick on the newest sample, published.
+
+    A sample's ground is passed to the tick when its generation is new.
 
     Args:
         ctrl: The base loop's own controller.
@@ -136,6 +167,7 @@ def base_loop(
     """
     compute: list[float] = []
     lateness: list[float] = []
+    applied = 0  # generation of the last ground passed on
     while not stop():
         slot = slots.wait(BASE_SPIN)
         if slot is None:
@@ -143,7 +175,10 @@ def base_loop(
         scheduled, start = slot
         sample = latest()
         if sample is not None:
-            base_tick(ctrl, sample, start - slots.t0, publish)
+            ground = None
+            if sample.ground is not None and sample.ground[0] != applied:
+                applied, ground = sample.ground
+            base_tick(ctrl, sample, start - slots.t0, publish, ground)
             end = time.perf_counter()
             compute.append(end - start)
             lateness.append(start - scheduled)
@@ -163,6 +198,7 @@ class ThreadBase(BaseSide):
         self.fast = fast
         self._latest_q: tuple[np.ndarray, float] | None = None
         self._latest_request: np.ndarray | None = None
+        self._latest_ground: GroundEntry | None = None
         self._stop = False
         self._result: Samples | None = None
         self._error = ""
@@ -170,8 +206,10 @@ class ThreadBase(BaseSide):
         self.updates = 0
 
     def warm_up(self, state: ArmState, request: np.ndarray) -> None:
-        """Build the first model in the calling thread."""
-        base_tick(self.ctrl, (state.q, request), 0.0, self._publish)
+        """Build the first model in the calling thread (on the ground shared before, if any)."""
+        ground = self._latest_ground
+        sample = Sample(state.q, request, ground)
+        base_tick(self.ctrl, sample, 0.0, self._publish, None if ground is None else ground[1])
 
     def _publish(self, update: BaseUpdate, entry: StoredModel | None) -> None:
         fault = None if update.fault is None else (update.time, update.fault)
@@ -180,7 +218,7 @@ class ThreadBase(BaseSide):
 
     def _latest(self) -> Sample | None:
         s = self._latest_q
-        return None if s is None else (s[0], self._latest_request)
+        return None if s is None else Sample(s[0], self._latest_request, self._latest_ground)
 
     def start(self, t0: float, t_end: float) -> None:
         """Start the thread (it inherits the calling thread's scheduling policy)."""
@@ -207,6 +245,11 @@ class ThreadBase(BaseSide):
         """Leave ``request`` by one reference swap."""
         self._latest_request = request
 
+    def share_ground(self, grounds: Grounds) -> None:
+        """Leave ``grounds`` (with the next generation) by one reference swap."""
+        previous = self._latest_ground
+        self._latest_ground = (1 if previous is None else previous[0] + 1, grounds)
+
     def finish(self, wall: float) -> tuple[LoopStats, dict[str, int], str]:
         """Stop and join the thread."""
         self._stop = True
@@ -230,6 +273,7 @@ class _Link:
         stance: :func:`~steadyarm.realtime.wire.stance_id` of the spec.
         nq: Configuration size [-].
         n_arm: Arm joints [-].
+        n_feet: Configured feet [-].
         state_raw: Shared bytes of the state channel (fast loop -> base).
         model_raw: Shared bytes of the model channel (base -> fast loop).
         times: Shared ``[t0, t_end]`` on ``perf_counter`` [s].
@@ -243,6 +287,7 @@ class _Link:
     stance: int
     nq: int
     n_arm: int
+    n_feet: int
     state_raw: Any
     model_raw: Any
     times: Any
@@ -256,12 +301,23 @@ class ProcessBase(BaseSide):
     """The base stabilizer in a spawned process, talking through two seqlock channels."""
 
     def __init__(
-        self, spec: ControllerSpec, cfg: RealtimeConfig, robot: str, nq: int, n_arm: int
+        self,
+        spec: ControllerSpec,
+        cfg: RealtimeConfig,
+        robot: str,
+        nq: int,
+        n_arm: int,
+        n_feet: int,
     ) -> None:
-        """Start the process; it loads the robot (named ``robot``) and builds its controller."""
+        """Start the process; it loads the robot (named ``robot``) and builds its controller.
+
+        ``nq``, ``n_arm``, ``n_feet``: the robot's configuration size, arm joints and
+        configured feet [-] (the state channel's size).
+        """
         self.cfg = cfg
         self.decoder = WireDecoder(robot, stance_id(spec), (KIND_MODEL, KIND_FAULT))
-        self._codec = StateCodec(nq, n_arm)
+        self._codec = StateCodec(nq, n_arm, n_feet)
+        self._generation = 0
         ctx = mp.get_context("spawn")  # no fork of a process with MuJoCo, threads and locks
         self._state_chan, state_raw = SeqlockChannel.create(self._codec.size, ctx)
         self._model_chan, model_raw = SeqlockChannel.create(MODEL_CAPACITY, ctx)
@@ -273,6 +329,7 @@ class ProcessBase(BaseSide):
             stance_id(spec),
             nq,
             n_arm,
+            n_feet,
             state_raw,
             model_raw,
             self._times,
@@ -323,6 +380,11 @@ class ProcessBase(BaseSide):
         """Send the newest configuration and ``request`` through the state channel."""
         self._state_chan.write(self._codec.encode(self._t, self._q, request))
 
+    def share_ground(self, grounds: Grounds) -> None:
+        """Put ``grounds`` (the next generation) into every state message from now on."""
+        self._generation += 1
+        self._codec.set_ground(self._generation, grounds)
+
     def poll(self, ctrl: ArmController) -> None:
         """Take over the newest complete model message, if there is a new one."""
         self.updates += take_update(ctrl, self.decoder, self._model_chan.read())
@@ -362,17 +424,27 @@ class _ProcessEnd:
     """The base process's ends of the two channels."""
 
     def __init__(self, link: _Link) -> None:
-        self._codec = StateCodec(link.nq, link.n_arm)
+        self._codec = StateCodec(link.nq, link.n_arm, link.n_feet)
         self._state_chan = SeqlockChannel(link.state_raw, self._codec.size)
         self._model_chan = SeqlockChannel(link.model_raw, MODEL_CAPACITY)
         self._encoder = WireEncoder(link.robot, link.stance)
         self._cache: Sample | None = None
+        self._ground: GroundEntry | None = None
+        self._seen = 0  # generation of the last ground received
+        self.ground_invalid = 0  # grounds received that did not make a ground [-]
 
     def latest(self) -> Sample | None:
-        """The newest state sent, None before the first."""
+        """The newest state sent, None before the first; its ground rebuilt when it is new."""
         data = self._state_chan.read()
         if data is not None:
-            self._cache = self._codec.decode(data)
+            msg = self._codec.decode(data)
+            if msg.ground is not None and msg.generation != self._seen:
+                self._seen = msg.generation
+                try:
+                    self._ground = (msg.generation, grounds_from_rows(msg.ground))
+                except Exception:  # checked by the fast loop: only a corrupted one gets here
+                    self.ground_invalid += 1
+            self._cache = Sample(msg.q, msg.request, self._ground)
         return self._cache
 
     def publish(self, update: BaseUpdate, entry: StoredModel | None) -> None:
@@ -405,6 +477,7 @@ def base_process_main(spec: ControllerSpec, cfg: RealtimeConfig, link: _Link) ->
     ctrl: ArmController | None = None
     granted = False
     pinned: tuple[tuple[int, ...] | None, str] = (None, "")
+    end: _ProcessEnd | None = None
     try:
         end = _ProcessEnd(link)
         ctrl = spec.build()
@@ -414,7 +487,8 @@ def base_process_main(spec: ControllerSpec, cfg: RealtimeConfig, link: _Link) ->
             time.sleep(0.01)
         sample = end.latest()
         if sample is not None:
-            base_tick(ctrl, sample, 0.0, end.publish)
+            ground = None if sample.ground is None else sample.ground[1]
+            base_tick(ctrl, sample, 0.0, end.publish, ground)
         link.ready.set()
         link.go.wait()
         if cfg.priority is not None:  # below the fast loop, above everything else
@@ -427,6 +501,8 @@ def base_process_main(spec: ControllerSpec, cfg: RealtimeConfig, link: _Link) ->
         error = repr(e)
         link.ready.set()
     faults = dict(ctrl.diagnostics.base_faults) if ctrl is not None else {}
+    if end is not None and end.ground_invalid:
+        faults["ground_invalid"] = end.ground_invalid
     try:
         link.conn.send((*samples, faults, error, granted, pinned))
     except (OSError, BrokenPipeError):

@@ -9,9 +9,9 @@ unpickles a half-written entry. Two slots alternate, so the writer is almost nev
 the reader wants. 8-byte aligned stores are atomic and stay in order on x86-64 (total store
 order); the CRC also catches a reordered read on a weaker CPU.
 
-Two kinds of message cross it: the fast loop's newest configuration and request towards the
-base stabilizer (:class:`StateCodec`, raw floats: both ends are the same program on the same
-machine), and the base stabilizer's updates back in the checked wire format of
+Two kinds of message cross it: the fast loop's newest configuration, request and terrain
+estimate towards the base stabilizer (:class:`StateCodec`, raw floats: both ends are the same
+program on the same machine), and the base stabilizer's updates back in the checked wire format of
 :mod:`steadyarm.realtime.wire` (a :class:`~steadyarm.stabilizer.storage.StoredModel` or a
 fault notice; the Zenoh transport's format too).
 """
@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import zlib
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from steadyarm.errors import ConfigError
+from steadyarm.realtime.ground import GROUND_FIELDS, Grounds, ground_rows
 
 _HEADER = 64  # bytes per header: published count, or a slot's seq, length, crc
 
@@ -121,18 +122,36 @@ class StateCodec:
     """The fast loop's newest state for the base stabilizer as one message of floats.
 
     Layout (float64): run time [s], configuration q (nq,), a request flag (1.0: a request
-    follows), request (n_arm,) [N m].
+    follows), request (n_arm,) [N m], the ground's generation (0: none given yet), the ground
+    (``n_feet`` rows of :data:`~steadyarm.realtime.ground.GROUND_FIELDS`). The configuration and
+    the ground stay in the message until new ones are given: every message carries the newest
+    ground, and its generation tells the receiver whether it is new.
     """
 
-    def __init__(self, nq: int, n_arm: int) -> None:
-        """Messages for a robot with ``nq`` configuration entries and ``n_arm`` arm joints."""
-        self.nq, self.n_arm = nq, n_arm
-        self._buf = np.zeros(1 + nq + 1 + n_arm)
+    def __init__(self, nq: int, n_arm: int, n_feet: int = 0) -> None:
+        """Messages for ``nq`` configuration entries, ``n_arm`` arm joints, ``n_feet`` feet."""
+        self.nq, self.n_arm, self.n_feet = nq, n_arm, n_feet
+        self._ground_at = 1 + nq + 1 + n_arm  # the generation, then the rows
+        self._buf = np.zeros(self._ground_at + 1 + n_feet * len(GROUND_FIELDS))
+        self._rows = self._buf[self._ground_at + 1 :].reshape(n_feet, len(GROUND_FIELDS))
 
     @property
     def size(self) -> int:
         """Bytes of one message [B]."""
         return 8 * len(self._buf)
+
+    def set_ground(self, generation: int, grounds: Grounds) -> None:
+        """Carry ``grounds`` (one per foot) as generation ``generation`` (> 0) from now on.
+
+        Raises:
+            ConfigError: Not one ground per foot, or a generation < 1.
+        """
+        if len(grounds) != self.n_feet:
+            raise ConfigError("ground", len(grounds), f"one ground per foot, {self.n_feet}")
+        if generation < 1:
+            raise ConfigError("generation", generation, "an int >= 1")
+        ground_rows(grounds, self._rows)
+        self._buf[self._ground_at] = generation
 
     def encode(self, t: float, q: np.ndarray | None, request: np.ndarray) -> bytes:
         """The message for run time ``t`` [s], ``q`` (None: the last one given) and ``request``.
@@ -143,16 +162,36 @@ class StateCodec:
         buf[0] = t
         if q is not None:
             buf[1 : 1 + nq] = q
+        end = self._ground_at
         if request.shape == (self.n_arm,):
             buf[1 + nq] = 1.0
-            buf[2 + nq :] = request
+            buf[2 + nq : end] = request
         else:
             buf[1 + nq] = 0.0
         return buf.tobytes()
 
-    def decode(self, data: bytes) -> tuple[np.ndarray, np.ndarray | None]:
-        """Configuration and request (None when none was sent) of a message, as copies."""
-        nq = self.nq
+    def decode(self, data: bytes) -> StateMessage:
+        """Configuration, request (None when none was sent) and ground of a message, as copies."""
+        nq, at = self.nq, self._ground_at
         v = np.frombuffer(data, dtype=float)
-        request = v[2 + nq :].copy() if v[1 + nq] > 0.5 else None
-        return v[1 : 1 + nq].copy(), request
+        request = v[2 + nq : at].copy() if v[1 + nq] > 0.5 else None
+        generation = int(v[at])
+        rows = v[at + 1 :].reshape(self.n_feet, len(GROUND_FIELDS)).copy() if generation else None
+        return StateMessage(v[1 : 1 + nq].copy(), request, generation, rows)
+
+
+class StateMessage(NamedTuple):
+    """A decoded state message.
+
+    Attributes:
+        q: Configuration (nq,).
+        request: Requested arm torques (n_arm,) [N m], None when none was sent.
+        generation: The ground's generation [-], 0 when none was given.
+        ground: The ground's rows (n_feet, 6) of
+            :data:`~steadyarm.realtime.ground.GROUND_FIELDS`, None when none was given.
+    """
+
+    q: np.ndarray
+    request: np.ndarray | None
+    generation: int
+    ground: np.ndarray | None

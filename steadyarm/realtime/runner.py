@@ -8,9 +8,10 @@ runs at its own rate in a process or a thread (:mod:`steadyarm.realtime.base_loo
 paced on one clock (:mod:`steadyarm.realtime.pacing`); the report is
 :class:`~steadyarm.realtime.stats.RealtimeReport`.
 
-A fast-loop tick: read the arm's state, leave it for the base loop, take over a new base update
-if there is one, ask the application for its request, ``arm_tick``, send. By default the fast
-loop busy-waits between ticks instead of sleeping (see
+A fast-loop tick: read the arm's state, leave it for the base loop (with a new terrain estimate
+when the application's ground source gives one, :mod:`steadyarm.realtime.ground`), take over a
+new base update if there is one, ask the application for its request, ``arm_tick``, send. By
+default the fast loop busy-waits between ticks instead of sleeping (see
 :class:`~steadyarm.realtime.config.RealtimeConfig`).
 """
 
@@ -28,6 +29,7 @@ import numpy as np
 from steadyarm.limiter.torque_transmitter import ArmInterface, ArmState, TorqueTransmitter
 from steadyarm.realtime.base_loop import BaseSide, ProcessBase, ThreadBase
 from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
+from steadyarm.realtime.ground import GroundFeed, GroundSource
 from steadyarm.realtime.miss_probe import MissProbe, MissReport
 from steadyarm.realtime.os_grants import Grants, resolve_cpus
 from steadyarm.realtime.pacing import BASE_SPIN, Slots, realtime_section
@@ -67,6 +69,7 @@ class RealtimeRunner:
         request: Callable[[Robot], RequestSource],
         config: RealtimeConfig | None = None,
         robot: Robot | None = None,
+        ground: GroundSource | None = None,
     ) -> None:
         """Build the fast loop's controller (the base loop's is built when the run starts).
 
@@ -80,9 +83,17 @@ class RealtimeRunner:
             config: Rates and pacing; defaults when None.
             robot: The fast loop's robot; loaded from ``spec`` when None. Must not be the
                 backend's or another loop's (each loop needs its own Pinocchio data).
+            ground: The terrain estimate and the feet in swing: ``ground(state, t)`` of the arm
+                state and the run time [s], called every arm tick in the fast loop (keep it
+                short), returns None (unchanged), a :class:`~steadyarm.params.FootGround` for
+                every foot or a list of one per configured foot (heights [m] in world z,
+                normals in world axes; see :mod:`steadyarm.realtime.ground`). The base
+                stabilizer uses each new one from its next tick on; until the first, the
+                stance's ``ground``. None: the stance's ``ground`` throughout.
 
         Raises:
-            ConfigError: The controller cannot be built from ``spec`` (e.g. an unknown observer).
+            ConfigError: The controller cannot be built from ``spec`` (e.g. an unknown
+                observer), or ``ground`` is not callable.
         """
         self.spec = spec
         self.config = config or RealtimeConfig()
@@ -91,12 +102,14 @@ class RealtimeRunner:
         self.robot = robot if robot is not None else spec.load_robot()
         self.controller = spec.build(self.robot)
         self.request: RequestSource = request(self.robot)
+        self.ground = None if ground is None else GroundFeed(ground, len(self.robot.feet))
 
     def run(self) -> RealtimeReport:
         """Run both loops for ``config.duration`` and report their timing.
 
         Raises:
             SteadyArmError: The base stabilizer process died or did not start.
+            ConfigError: The ground source's first ground (at the warm-up) is not a ground.
         """
         load = os.getloadavg()
         state = self.backend.read_state()
@@ -115,10 +128,20 @@ class RealtimeRunner:
 
             return ZenohBase(self.spec, self.config, self.robot.name)
         robot = self.robot
-        return ProcessBase(self.spec, self.config, robot.name, robot.model.nq, robot.n_arm)
+        return ProcessBase(
+            self.spec, self.config, robot.name, robot.model.nq, robot.n_arm, len(robot.feet)
+        )
 
     def _warm_up(self, base: BaseSide, state: ArmState) -> None:
-        """First model, then ``warmup_ticks`` arm ticks on ``state``; their faults forgotten."""
+        """First model, then ``warmup_ticks`` arm ticks on ``state``; their faults forgotten.
+
+        Raises:
+            ConfigError: The ground source's first ground is not a ground per foot.
+        """
+        if self.ground is not None:
+            grounds = self.ground.first(state)
+            if grounds is not None:
+                base.share_ground(grounds)
         base.warm_up(state, self._request(state, 0.0)[0])
         for _ in range(self.config.warmup_ticks):
             base.poll(self.controller)
@@ -202,6 +225,8 @@ class RealtimeRunner:
         modes, taus, capacity = samples.modes, samples.taus, len(samples)
         all_finite, adjusted, last_time, n = True, 0, math.nan, 0
         after_tick = probe.after_tick if probe.active else None
+        ground = None if self.ground is None else self.ground.poll
+        share_ground = base.share_ground
         while n < capacity:
             slot = slots.wait(spin)
             if slot is None:
@@ -211,6 +236,10 @@ class RealtimeRunner:
             state = read_state()
             r1 = time.perf_counter()
             base.share(state.q, t)
+            if ground is not None:
+                grounds = ground(state, t)
+                if grounds is not None:
+                    share_ground(grounds)
             base.poll(ctrl)
             request, contact = self._request(state, t)
             base.share_request(request)
@@ -283,4 +312,5 @@ class RealtimeRunner:
             grants=grants,
             misses=fast.misses.with_parts(samples.arm_tick[:n], samples.backend[:n]),
             trace=samples.trace(n),
+            ground={} if self.ground is None else self.ground.counts(),
         )

@@ -192,6 +192,9 @@ class RealtimeReport:
             (:mod:`steadyarm.realtime.miss_probe`).
         trace: With ``config.record``: per arm tick ``tau``, ``compute``, ``lateness``,
             ``arm_tick``, ``backend``, ``mode`` arrays; else empty.
+        ground: With a ground source: new grounds shared with the base (``updates``, the
+            warm-up's included) and grounds dropped by reason (``dropped_<reason>`` of
+            :data:`~steadyarm.realtime.ground.GROUND_DROP_REASONS`) [-]; else empty.
     """
 
     config: RealtimeConfig
@@ -215,6 +218,7 @@ class RealtimeReport:
     grants: Grants = field(default_factory=Grants)
     misses: MissReport = field(default_factory=lambda: MissReport(probed=False))
     trace: Mapping[str, np.ndarray] = field(default_factory=dict)
+    ground: Mapping[str, int] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no per-tick trace): config, both loops, grants, misses.
@@ -222,7 +226,7 @@ class RealtimeReport:
         Keys: ``config`` (the :class:`RealtimeConfig` fields), ``arm`` and ``base`` (the
         :class:`LoopStats` fields), ``arm_tick_s``, ``backend_s``, ``base_updates``,
         ``torn_reads``, ``base_faults``, ``faults``, ``modes``, ``adjusted``, ``all_finite``,
-        ``load_average``, ``wall_s``, ``backend_info``, ``base_error``, ``grants`` (the
+        ``load_average``, ``wall_s``, ``backend_info``, ``base_error``, ``ground``, ``grants`` (the
         :class:`~steadyarm.realtime.os_grants.Grants` fields) and ``misses``
         (:meth:`~steadyarm.realtime.miss_probe.MissReport.as_dict`). Times in seconds.
         """
@@ -247,6 +251,7 @@ class RealtimeReport:
             base_faults=dict(self.base_faults),
             faults=dict(self.faults),
             modes=dict(self.modes),
+            ground=dict(self.ground),
             backend_info={k: v for k, v in self.backend_info.items()},
             grants=asdict(self.grants),
             misses=self.misses.as_dict(),
@@ -272,6 +277,8 @@ class RealtimeReport:
             f" faults {dict(self.faults)}; base faults {dict(self.base_faults)}; all finite "
             f"{self.all_finite}",
         ]
+        if self.ground:
+            lines.append(f"ground {dict(self.ground)}")
         if self.backend_info:
             lines.append(f"backend {dict(self.backend_info)}")
         if self.base_error:

@@ -6,10 +6,11 @@ unpickled: a message is decoded with ``struct`` and ``np.frombuffer`` only, and 
 made before any object is built.
 
 Header (:data:`HEADER`, 96 bytes): schema name (16 bytes, :data:`SCHEMA`), version (u16),
-kind (u8: model, fault or state), array count (u8), epoch (u64: the sender's start time [ns],
-so a restarted sender is told from a replay), sequence number (u64), time (f64 [s], the robot's
-run time of the state the message is about), stance id (u64, :func:`stance_id`), robot name
-(32 bytes), CRC-32 (u32, of every byte but its own field), total length (u32).
+kind (u8: model, fault, state, or state with the terrain estimate), array count (u8), epoch
+(u64: the sender's start time [ns], so a restarted sender is told from a replay), sequence
+number (u64), time (f64 [s], the robot's run time of the state the message is about), stance id
+(u64, :func:`stance_id`), robot name (32 bytes), CRC-32 (u32, of every byte but its own
+field), total length (u32).
 
 :class:`WireDecoder` drops (and counts by reason, :data:`DROP_REASONS`) a message of another
 schema or version, of the wrong length or kind, with a bad checksum, of another robot or stance
@@ -21,6 +22,11 @@ its :class:`~steadyarm.stabilizer.base_evaluator.AllowableBaseWrenchSet` with th
 gravity, mass and feet, and its :class:`~steadyarm.stabilizer.torque_optimizer.OptimizedTorque`.
 Not carried: the torque-limit model itself (``model``: the arm limiter never reads it; it is
 None after decoding) and the contact set's generators (empty after decoding).
+
+A state message (robot -> remote base stabilizer) carries ``q`` and the request
+(:data:`KIND_STATE`) and, once the application has given a terrain estimate, also the newest
+ground as ``(n_feet, 6)`` floats of :data:`~steadyarm.realtime.ground.GROUND_FIELDS` and its
+generation (:data:`KIND_STATE_GROUND`; a decoder from before it drops it as ``kind``).
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ import struct
 import time
 import zlib
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -46,8 +52,9 @@ SCHEMA = b"steadyarm.base"
 """Schema name at the start of every message."""
 VERSION = 1
 """Schema version; a message of another version is dropped."""
-KIND_MODEL, KIND_FAULT, KIND_STATE = 1, 2, 3
-"""Message kinds: a stored model, a fault notice (failed base tick), the robot's state."""
+KIND_MODEL, KIND_FAULT, KIND_STATE, KIND_STATE_GROUND = 1, 2, 3, 4
+"""Message kinds: a stored model, a fault notice (failed base tick), the robot's state, the
+robot's state with its terrain estimate (a decoder that predates it drops it as ``kind``)."""
 
 HEADER = struct.Struct("<16sHBB4xQQdQ32sII")
 _ENTRY = struct.Struct("<BB2xII")  # dtype code, dimensions, shape
@@ -142,9 +149,28 @@ class WireEncoder:
             return self.model(entry)
         return self.fault(update.time, update.fault or "no_allowable_set")
 
-    def state(self, t: float, q: np.ndarray, request: np.ndarray | None) -> bytes:
-        """The robot's state at run time ``t`` [s]: ``q`` and the request (none: empty)."""
-        return self.pack(KIND_STATE, t, [q, np.zeros(0) if request is None else request])
+    def state(
+        self,
+        t: float,
+        q: np.ndarray,
+        request: np.ndarray | None,
+        ground: tuple[int, np.ndarray] | None = None,
+    ) -> bytes:
+        """The robot's state at run time ``t`` [s]: ``q``, the request (none: empty), the ground.
+
+        Args:
+            t: Run time [s].
+            q: Configuration (nq,).
+            request: Requested arm torques (n_arm,) [N m], or None.
+            ground: None (a :data:`KIND_STATE` message), or the newest ground's generation and
+                its rows (n_feet, 6) of :data:`~steadyarm.realtime.ground.GROUND_FIELDS` (a
+                :data:`KIND_STATE_GROUND` message).
+        """
+        arrays = [q, np.zeros(0) if request is None else request]
+        if ground is None:
+            return self.pack(KIND_STATE, t, arrays)
+        generation, rows = ground
+        return self.pack(KIND_STATE_GROUND, t, [*arrays, rows, np.array([generation], np.int64)])
 
 
 def _text(s: str) -> np.ndarray:
@@ -181,6 +207,25 @@ class Message:
     def __init__(self, kind: int, epoch: int, seq: int, t: float, arrays: list[np.ndarray]) -> None:
         """The message's ``kind``, sender ``epoch``, sequence number, time [s] and arrays."""
         self.kind, self.epoch, self.seq, self.time, self.arrays = kind, epoch, seq, t, arrays
+
+
+class WireState(NamedTuple):
+    """A received state message.
+
+    Attributes:
+        time: The robot's run time [s].
+        q: Configuration (nq,).
+        request: Requested arm torques (n_arm,) [N m], None when none was sent.
+        generation: The ground's generation [-] (0: no ground in the message).
+        ground: Its rows (n_feet, 6) of :data:`~steadyarm.realtime.ground.GROUND_FIELDS`, None
+            without one.
+    """
+
+    time: float
+    q: np.ndarray
+    request: np.ndarray | None
+    generation: int
+    ground: np.ndarray | None
 
 
 class WireDecoder:
@@ -256,16 +301,20 @@ class WireDecoder:
             self.dropped["malformed"] += 1
             return None
 
-    def state(self, data: bytes) -> tuple[float, np.ndarray, np.ndarray | None] | None:
-        """Run time [s], ``q`` and request (None when none was sent) of a state message."""
+    def state(self, data: bytes) -> WireState | None:
+        """The contents of a state message (with or without a ground), None when dropped."""
         msg = self.check(data)
         if msg is None:
             return None
-        if len(msg.arrays) != 2:
+        arrays = msg.arrays
+        if len(arrays) != (4 if msg.kind == KIND_STATE_GROUND else 2) or (
+            len(arrays) == 4 and (arrays[3].shape != (1,) or arrays[2].ndim != 2)
+        ):
             self.dropped["malformed"] += 1
             return None
-        q, request = msg.arrays
-        return msg.time, q, request if request.size else None
+        q, request = arrays[:2]
+        generation, rows = (int(arrays[3][0]), arrays[2]) if len(arrays) == 4 else (0, None)
+        return WireState(msg.time, q, request if request.size else None, generation, rows)
 
     def _model(self, msg: Message) -> StoredModel:
         a = dict(zip(MODEL_ARRAYS, msg.arrays, strict=True))

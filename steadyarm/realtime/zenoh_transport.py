@@ -8,7 +8,8 @@ Its subscriber copies every received message into an in-process
 from there and decodes it (:class:`~steadyarm.realtime.wire.WireDecoder`: a message that fails a
 check is dropped and counted, never raised), so the fast loop never waits on the network and its
 code path is that of the process mode. Every ``arm_hz / base_hz``-th tick the fast loop publishes
-its state (q and the latest request) for the remote stabilizer.
+its state (q, the latest request and, once the application gave one, the newest terrain
+estimate) for the remote stabilizer.
 
 Key expressions: ``steadyarm/<robot>/model`` (remote -> robot) and ``steadyarm/<robot>/state``
 (robot -> remote). Sessions are Zenoh peers with multicast scouting off: each side is told the
@@ -32,6 +33,7 @@ from steadyarm.limiter.torque_transmitter import ArmState
 from steadyarm.realtime.base_loop import READY_TIMEOUT, BaseSide, take_update
 from steadyarm.realtime.channel import MODEL_CAPACITY, SeqlockChannel
 from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
+from steadyarm.realtime.ground import Grounds, ground_rows
 from steadyarm.realtime.stats import LoopStats
 from steadyarm.realtime.wire import (
     KIND_FAULT,
@@ -146,6 +148,7 @@ class ZenohBase(BaseSide):
         self._q: np.ndarray | None = None
         self._t = 0.0
         self._first: tuple[StoredModel | None, tuple[float, str] | None] | None = None
+        self._ground: tuple[int, np.ndarray] | None = None  # generation, rows
         self.updates = 0
         self.closed = False
 
@@ -173,7 +176,16 @@ class ZenohBase(BaseSide):
                 )
 
     def _publish_state(self, t: float, q: np.ndarray, request: np.ndarray | None) -> None:
-        self._state_pub.put(self._encoder.state(t, q, request))
+        self._state_pub.put(self._encoder.state(t, q, request, self._ground))
+
+    def share_ground(self, grounds: Grounds) -> None:
+        """Send ``grounds`` (the next generation) in every state message from now on.
+
+        Those are :data:`~steadyarm.realtime.wire.KIND_STATE_GROUND` messages: a
+        ``serve-base`` from before them drops them (``dropped {'kind': ...}``).
+        """
+        generation = 1 if self._ground is None else self._ground[0] + 1
+        self._ground = (generation, ground_rows(grounds))
 
     def share(self, q: np.ndarray, t: float) -> None:
         """Keep ``q`` until :meth:`share_request` sends both."""

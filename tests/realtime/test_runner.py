@@ -10,7 +10,9 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
+from steadyarm.errors import ConfigError
 from steadyarm.realtime import (
     ControllerSpec,
     ImpedanceRequest,
@@ -20,6 +22,8 @@ from steadyarm.realtime import (
     RealtimeRunner,
     save_log,
 )
+from steadyarm.realtime.stats import MODE_CODES
+from tests.realtime.grounds import N_FEET, NAN_GROUND, OFF_GROUND, SWING, ground_script
 from tests.realtime.logs import ROBOT, log_arrays
 
 SPEC = ControllerSpec()
@@ -57,6 +61,33 @@ def test_thread_mode_against_a_log(tmp_path: Path) -> None:
     assert np.all(np.isfinite(report.trace["tau"]))
 
 
+def test_thread_mode_ground_reaches_the_base_stabilizer() -> None:
+    """A foot in swing shrinks the stance; a NaN ground is counted; off the ground is a fault."""
+    backend = LogBackend(log_arrays())
+    config = RealtimeConfig(duration=0.3, base_mode="thread", record=True)
+    source = ground_script((0.05, SWING), (0.1, NAN_GROUND), (0.2, OFF_GROUND))
+    runner = RealtimeRunner(SPEC, backend, CONTACT_REQUEST, config, ground=source)
+    report = runner.run()
+    assert report.ground == {"updates": 2, "dropped_invalid": 1}
+    entry = runner.controller.storage.latest()  # the last good model: one foot in swing
+    assert entry is not None and entry.time >= 0.05
+    assert entry.base_set.foot_points.shape == (N_FEET - 1, 3)
+    assert report.base_faults.get("no_allowable_set", 0) > 0  # from 0.2 s on
+    assert report.trace["mode"][-1] == MODE_CODES["safe"]  # not standing: safe to the end
+    assert report.all_finite and report.base_error == ""
+
+
+def test_a_bad_ground_source_is_refused_before_the_run() -> None:
+    """Not callable: refused when built; a bad first ground: refused at the warm-up."""
+    backend = LogBackend(log_arrays())
+    config = RealtimeConfig(duration=0.05, base_mode="thread")
+    with pytest.raises(ConfigError, match="callable"):
+        RealtimeRunner(SPEC, backend, CONTACT_REQUEST, config, ground=SWING)  # type: ignore[arg-type]
+    runner = RealtimeRunner(SPEC, backend, CONTACT_REQUEST, config, ground=lambda s, t: SWING[:2])
+    with pytest.raises(ConfigError, match="one ground per configured foot"):
+        runner.run()
+
+
 def test_every_torque_goes_through_the_transmitter() -> None:
     """The transmitter [0058] sent the last tick's torque, the one the backend got."""
     backend = LogBackend(log_arrays())
@@ -75,12 +106,16 @@ def test_process_mode_against_mujoco() -> None:
 
     backend = MujocoBackend(SPEC.load_robot())
     config = RealtimeConfig(duration=0.3, base_mode="process")
-    runner = RealtimeRunner(SPEC, backend, CONTACT_REQUEST, config)
+    source = ground_script((0.1, SWING), (0.15, NAN_GROUND))  # through the state channel
+    runner = RealtimeRunner(SPEC, backend, CONTACT_REQUEST, config, ground=source)
     report = runner.run()
     check_report(report)
     assert report.torn_reads >= 0
     entry = runner.controller.storage.latest()
-    assert entry is not None and entry.time > 0.0
+    assert entry is not None and entry.time >= 0.1
+    assert entry.base_set.foot_points.shape == (N_FEET - 1, 3)  # the foot in swing is no support
+    assert report.ground == {"updates": 1, "dropped_invalid": 1}
+    assert "ground_invalid" not in report.base_faults
     info = report.backend_info
     assert info["physics_steps"] >= report.arm.ticks and info["max_tilt_deg"] < 5.0
 

@@ -13,13 +13,16 @@ import numpy as np
 import pytest
 
 from steadyarm.controller import ArmController, BaseUpdate
+from steadyarm.params import FootGround
 from steadyarm.realtime.config import ControllerSpec
+from steadyarm.realtime.ground import ground_rows, grounds_from_rows
 from steadyarm.realtime.wire import (
     DROP_REASONS,
     HEADER,
     KIND_FAULT,
     KIND_MODEL,
     KIND_STATE,
+    KIND_STATE_GROUND,
     WireDecoder,
     WireEncoder,
     stance_id,
@@ -108,6 +111,41 @@ def test_fault_and_state_round_trip() -> None:
     got = states.state(enc.state(0.6, Q0, None))
     assert got is not None and got[2] is None
     assert decoder().update(enc.state(0.7, Q0, None)) is None  # a state is not a model
+
+
+SWING = (FootGround(),) * (len(ROBOT.feet) - 1) + (FootGround(in_contact=False),)
+
+
+def test_state_with_ground_reaches_the_base_stabilizer() -> None:
+    """A state with a foot in swing: decoded, ticked, the model sent back has one support less."""
+    enc = WireEncoder(ROBOT.name, SID)
+    states = decoder((KIND_STATE, KIND_STATE_GROUND))
+    got = states.state(enc.state(0.5, Q0, PUSH, (3, ground_rows(SWING))))
+    assert got is not None and got.generation == 3 and got.ground is not None
+    np.testing.assert_array_equal(got.q, Q0)
+    ctrl = SPEC.build()
+    before = ctrl.base_tick(got.q, got.request, t=0.4)
+    after = ctrl.base_tick(got.q, got.request, t=got.time, ground=grounds_from_rows(got.ground))
+    assert before.fault is None and after.fault is None
+    stored = ctrl.storage.latest()
+    assert stored is not None
+    result = decoder().update(WireEncoder(ROBOT.name, SID).model(stored))
+    assert result is not None and result[0] is not None
+    feet = result[0].base_set.foot_points
+    assert feet.shape == (len(ROBOT.feet) - 1, 3)  # the swing foot is no support
+    plain = states.state(enc.state(0.6, Q0, None))
+    assert plain is not None and plain.generation == 0 and plain.ground is None
+
+
+def test_an_old_decoder_refuses_a_state_with_ground() -> None:
+    """A plain-state decoder drops a state with a ground as ``kind``; a short one: malformed."""
+    enc = WireEncoder(ROBOT.name, SID)
+    old = decoder((KIND_STATE,))
+    assert old.state(enc.state(0.5, Q0, PUSH, (1, ground_rows(SWING)))) is None
+    assert old.dropped["kind"] == 1
+    new = decoder((KIND_STATE, KIND_STATE_GROUND))
+    short = enc.pack(KIND_STATE_GROUND, 0.7, [Q0, PUSH, ground_rows(SWING)])  # no generation
+    assert new.state(short) is None and new.dropped["malformed"] == 1
 
 
 def _resealed(data: bytes, fmt: str, offset: int, value: object) -> bytes:

@@ -27,8 +27,12 @@ from steadyarm.errors import ConfigError
 from steadyarm.limiter.torque_transmitter import ArmState
 from steadyarm.realtime import ImpedanceRequest, LogBackend, RealtimeRunner, save_log
 from steadyarm.realtime.config import ControllerSpec, RealtimeConfig
+from steadyarm.realtime.ground import ground_rows
 from steadyarm.realtime.pacing import sleep_until
+from steadyarm.realtime.remote_base import RemoteBase
+from steadyarm.realtime.wire import WireEncoder
 from steadyarm.realtime.zenoh_transport import ZenohBase
+from tests.realtime.grounds import NAN_GROUND, OFF_GROUND, SWING, ground_script
 from tests.realtime.logs import G0, Q0, ROBOT, log_arrays
 
 SPEC = ControllerSpec()
@@ -135,14 +139,19 @@ def test_models_over_zenoh_stale_on_kill_and_back_on_restart(tmp_path: Path) -> 
 
 
 def run_the_runner(cfg: RealtimeConfig, tmp: Path) -> None:
-    """The real-time runner in zenoh mode against the running serve-base: models taken, used."""
+    """The runner in zenoh mode against serve-base: models taken, used, on the robot's ground."""
     backend = LogBackend(save_log(tmp / "log.npz", **log_arrays()))
     config = replace(cfg, duration=0.3)
     factory = functools.partial(ImpedanceRequest, contact=True, force=40.0)
-    report = RealtimeRunner(SPEC, backend, factory, config).run()
+    ground = ground_script((0.0, SWING), (0.1, NAN_GROUND))  # the first one at the warm-up
+    runner = RealtimeRunner(SPEC, backend, factory, config, ground=ground)
+    report = runner.run()
     assert report.base_updates > 0.5 * config.base_hz * config.duration
     assert report.modes.get("contact", 0) > 0.9 * report.arm.ticks
     assert report.all_finite and report.base_error == ""
+    assert report.ground == {"updates": 1, "dropped_invalid": 1}
+    entry = runner.controller.storage.latest()  # serve-base ticked on the robot's ground
+    assert entry is not None and entry.base_set.foot_points.shape == (len(ROBOT.feet) - 1, 3)
 
 
 def test_bad_endpoints_are_refused() -> None:
@@ -150,3 +159,36 @@ def test_bad_endpoints_are_refused() -> None:
     with pytest.raises(ConfigError, match="endpoint"):
         RealtimeConfig(base_mode="zenoh", endpoint="127.0.0.1:7447")
     assert main(["serve-base", "--listen", "tcp/nowhere"]) == USAGE
+
+
+def test_serve_base_ticks_on_each_robots_ground() -> None:
+    """serve-base takes each new ground once, keeps it past a bad one, resets on a restart.
+
+    States go straight into the subscriber's slot (no network); a robot that restarted (a new
+    epoch) gets the stance's ground until it sends its own.
+    """
+    remote = RemoteBase(SPEC, f"tcp/127.0.0.1:{free_port()}")
+    try:
+
+        def tick(enc: WireEncoder, ground: tuple[int, np.ndarray] | None) -> int:
+            """Feed one state as the subscriber would; the feet of the model it gave, 0: none."""
+            remote._states.channel.write(enc.state(0.1 * enc.seq, Q0, PUSH, ground))
+            assert remote.tick()
+            entry = remote.ctrl.storage.latest()
+            failed = any(remote.ctrl.diagnostics.base_faults.values())
+            return 0 if entry is None or failed else len(entry.base_set.foot_points)
+
+        n = len(ROBOT.feet)
+        first = WireEncoder(ROBOT.name, remote.stance_id, epoch=10)
+        assert tick(first, (1, ground_rows(SWING))) == n - 1
+        assert tick(first, (1, ground_rows(SWING))) == n - 1 and remote.ground_updates == 1
+        bad = ground_rows(SWING)
+        bad[0, 1:4] = np.nan
+        assert tick(first, (2, bad)) == n - 1 and remote.ground_invalid == 1
+        second = WireEncoder(ROBOT.name, remote.stance_id, epoch=20)  # the robot restarted
+        assert tick(second, None) == n
+        assert tick(second, (1, ground_rows((OFF_GROUND,) * n))) == 0  # not standing
+        assert remote.ctrl.diagnostics.base_faults.get("no_allowable_set", 0) == 1
+        assert remote.ground_updates == 2 and remote.decoder.drops == 0
+    finally:
+        remote.close()
