@@ -8,6 +8,7 @@
 - :mod:`~steadyarm.realtime.channel`: the seqlock shared-memory channel and the state messages;
 - :mod:`~steadyarm.realtime.wire`: the checked wire format of the models (no pickle);
 - :mod:`~steadyarm.realtime.base_loop`: the base stabilizer in a process or a thread;
+- :mod:`~steadyarm.realtime.ground`: the application's terrain estimate (a ground source);
 - :mod:`~steadyarm.realtime.request_source`: the application's requests;
 - :mod:`~steadyarm.realtime.log_backend`: a recorded log as the arm;
 - :mod:`~steadyarm.realtime.stats`: timing and the run's report;
