@@ -33,6 +33,7 @@ enumeration compiled (``coplanar_facets`` in ``steadyarm/csrc/coplanar.c``, see
 from __future__ import annotations
 
 import itertools
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -47,19 +48,35 @@ _TOL = 1e-9
 
 def plane_frame(contacts: list[ContactSurface], tol: float = 1e-9) -> np.ndarray | None:
     """Rotation world -> plane frame (rows), if every contact is one point on one plane."""
-    if len(contacts) > MAX_FEET or any(len(c.contact_points()) != 1 for c in contacts):
+    plane = _plane(contacts, tol)
+    return None if plane is None else plane[0]
+
+
+def _plane(
+    contacts: list[ContactSurface], tol: float = 1e-9
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`plane_frame` and the points (n, 3) [m] (world axes), or None."""
+    if len(contacts) > MAX_FEET:
         return None
-    n = contacts[0].normal
-    if any(np.max(np.abs(c.normal - n)) > tol for c in contacts):
+    points = [c.contact_points() for c in contacts]
+    if any(len(p) != 1 for p in points):
         return None
-    heights = np.array([c.contact_points()[0] @ n for c in contacts])
-    if np.ptp(heights) > tol:
+    P = np.concatenate(points)  # (n, 3)
+    normals = np.array([c.normal for c in contacts])
+    n = normals[0]
+    if np.abs(normals - n).max() > tol:
         return None
-    t1 = np.array([1.0, 0.0, 0.0]) - n[0] * n
-    if np.linalg.norm(t1) < 1e-6:
-        t1 = np.array([0.0, 1.0, 0.0]) - n[1] * n
-    t1 /= np.linalg.norm(t1)
-    return np.stack([t1, cross(n, t1), n])
+    heights = P @ n
+    if heights.max() - heights.min() > tol:
+        return None
+    nx, ny, nz = n.tolist()
+    t1 = (1.0 - nx * nx, -nx * ny, -nx * nz)  # world x on the plane, else world y
+    if math.hypot(*t1) < 1e-6:
+        t1 = (-ny * nx, 1.0 - ny * ny, -ny * nz)
+    norm = math.hypot(*t1)
+    ax, ay, az = t1[0] / norm, t1[1] / norm, t1[2] / norm
+    R = np.array([[ax, ay, az], [ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax], n])
+    return R, P
 
 
 @lru_cache(maxsize=16)
@@ -252,13 +269,14 @@ def facets(contacts: list[ContactSurface], sides: int, backend: str = "auto") ->
         SolverNotFound: ``"compiled"`` where the kernels were not built.
     """
     kernel = kernels.resolve(backend)
-    R = plane_frame(contacts)
-    if R is None:
+    plane = _plane(contacts)
+    if plane is None:
         return None
+    R, P = plane
     if kernel is not None:
         H = kernel.coplanar_facets(
             R,
-            np.array([c.contact_points()[0] for c in contacts]),
+            P,
             np.array([float(c.friction) for c in contacts]),
             np.concatenate([c.generators(sides) for c in contacts]),
             int(sides),
