@@ -21,7 +21,7 @@
 
 typedef struct {
     ptrdiff_t planes, ties, arcs, rows, slots;
-    size_t G, N, pos, U, tie_xi, tie_S, arc, breaks, keys, vals, table, total; /* doubles */
+    size_t G, GT, N, pos, U, tie_xi, tie_S, arc, breaks, keys, vals, table, total; /* doubles */
 } layout;
 
 static ptrdiff_t choose(ptrdiff_t a, int b)
@@ -49,6 +49,7 @@ static layout plan(int n, int k)
     }
     size_t at = 0;
     w.G = at, at += (size_t)P * 6;
+    w.GT = at, at += (size_t)P * 6;
     w.N = at, at += (size_t)P * 3;
     w.pos = at, at += (size_t)P * 3;
     w.U = at, at += (size_t)P * 2;
@@ -343,7 +344,8 @@ static int second_above(double z[6][6], double rel)
 typedef struct {
     int n, k;
     double R[3][3], z0, scale;
-    const double *G; /* (n k, 6), contiguous */
+    const double *G;  /* (n k, 6), contiguous */
+    const double *GT; /* (6, n k): G transposed, for the cone test's products */
     double *keys, *vals;
     int32_t *table;
     uint64_t mask;
@@ -473,13 +475,14 @@ static void consider(sink *s, const double xi[3], const double g[3])
         return;
     }
     const ptrdiff_t P = (ptrdiff_t)s->n * s->k;
-    double top = -INFINITY;
+    const double *GT = s->GT;
+    double *vals = s->vals, top = -INFINITY;
     for (ptrdiff_t j = 0; j < P; j++) {
-        const double *gj = s->G + 6 * j;
-        const double v = a[0] * gj[0] + a[1] * gj[1] + a[2] * gj[2] + a[3] * gj[3] +
-                         a[4] * gj[4] + a[5] * gj[5];
-        s->vals[j] = v;
-        top = v > top ? v : top;
+        vals[j] = a[0] * GT[j] + a[1] * GT[P + j] + a[2] * GT[2 * P + j] +
+                  a[3] * GT[3 * P + j] + a[4] * GT[4 * P + j] + a[5] * GT[5 * P + j];
+    }
+    for (ptrdiff_t j = 0; j < P; j++) {
+        top = vals[j] > top ? vals[j] : top;
     }
     if (!(top <= TOL) || !face_rank5(s, s->vals)) {
         return;
@@ -834,10 +837,13 @@ ptrdiff_t sa_coplanar_facets(int n, int sides, sa_cmat R, sa_cmat points, sa_cve
         }
     }
     s.scale = 1.0;
+    double *GT = work + w.GT;
     for (int j = 0; j < P; j++) {
+        double *g = Gc + 6 * j;
         for (int c = 0; c < 6; c++) {
-            Gc[6 * j + c] = SA_AT2(G, j, c);
-            s.scale = fabs(Gc[6 * j + c]) > s.scale ? fabs(Gc[6 * j + c]) : s.scale;
+            g[c] = SA_AT2(G, j, c);
+            GT[(ptrdiff_t)c * P + j] = g[c];
+            s.scale = fabs(g[c]) > s.scale ? fabs(g[c]) : s.scale;
         }
     }
     for (int i = 0; i < n; i++) {
@@ -876,6 +882,7 @@ ptrdiff_t sa_coplanar_facets(int n, int sides, sa_cmat R, sa_cmat points, sa_cve
     }
     st.N = N, st.pos = pos, st.U = U;
     s.G = Gc;
+    s.GT = GT;
     s.keys = work + w.keys;
     s.vals = work + w.vals;
     s.table = (int32_t *)(work + w.table);
