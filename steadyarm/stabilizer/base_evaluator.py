@@ -20,6 +20,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
+from itertools import combinations
 from typing import Any
 
 import numpy as np
@@ -505,10 +507,15 @@ class BaseEvaluator:
           row of its pyramid and its minimum normal force is linear in :math:`w_c`, with
           gravity weight 1 (the centre of gravity's later moves are a load like any other).
           With ``max_base_displacement`` set, its translation is also how far a foot may slip
-          before the base counts as moved: a foot that reaches its friction limit slides and
-          sheds force to the others, :math:`d\,u^\top K^{slip}_i u` along each pyramid face's
-          horizontal direction :math:`u` (:meth:`StanceCompliance.slip_stiffness`), so its
-          face rows are relaxed by that much. The rigid rows still bound the whole stance.
+          before the base counts as moved: feet that reach their friction limit slide, and
+          sliding together by :math:`d` along a pyramid face's horizontal direction :math:`u`
+          the set :math:`P` sheds :math:`d\,a^\top K^{slip}_P u` onto the others (:math:`a`
+          the face's row, so the normal force a sliding foot loses counts too;
+          :meth:`StanceCompliance.set_slip_stiffness`). So for every set of up to
+          :data:`MAX_SLIP_SET` feet the sum of its feet's face rows may exceed the sum of their
+          offsets by that much (a set's row that its feet's own rows imply is left out). Two
+          feet that slide together shed less than each alone: a push slides both front feet.
+          The rigid rows still bound the whole stance.
         - Displacement: :math:`\delta = K^{-1} w_{ext} = -K^{-1} (w_c + w_{grav})`: bounding
           :math:`\pm\delta_k` gives rows :math:`\mp e_k K^{-1}` on :math:`w_c` whose offsets
           on the end-effector wrench are the limits themselves (gravity weight 0: the weight's
@@ -578,20 +585,28 @@ class BaseEvaluator:
             c[:k] = -apothem * f_min  # the preload f_min z carries no friction
         slip = 0.0 if self.max_base_displacement is None else self.max_base_displacement[0]
         u = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(k)])
-        rows, offsets = [], []
-        for i in range(n):
-            Si = S[3 * i : 3 * i + 3]
-            relax = np.zeros(k + 1)
-            if slip > 0.0:
-                # the foot may slip alone or with any one other: the least it then sheds
-                shed = [
-                    np.einsum("ij,jk,ik->i", u, compliance.slip_stiffness(i, pair), u)
-                    for pair in [(), *((j,) for j in range(n) if j != i)]
-                ]
-                relax[:k] = slip * np.maximum(np.min(shed, axis=0), 0.0)
-            # a (f0 + S (w_c - w_c0)) <= c
-            rows.append(a @ Si)
-            offsets.append(c + relax - a @ f0[i] + a @ Si @ w_c0)
+        # foot i's rows a (f0 + S_i (w_c - w_c0)) <= c: each row's normal and its offset
+        own = [a @ S[3 * i : 3 * i + 3] for i in range(n)]
+        base = [c - a @ f0[i] + own[i] @ w_c0 for i in range(n)]
+        rows = [r[k:] for r in own]  # the minimum normal forces, never relaxed
+        offsets = [b[k:] for b in base]
+        if slip <= 0.0:
+            rows += [r[:k] for r in own]
+            offsets += [b[:k] for b in base]
+        alone: list[np.ndarray] = []
+        for feet in _slip_sets(n) if slip > 0.0 else ():
+            # the feet slide together by `slip` along a face's direction u and shed
+            # a . (K_slip u) each (the normal part too: a sliding foot unloads); the sum of their
+            # face rows may exceed the sum of their offsets by what they shed together
+            shed = np.einsum("ij,jk,ik->i", a[:k], compliance.set_slip_stiffness(feet), u)
+            offset = sum(base[i][:k] for i in feet) + slip * np.maximum(shed, 0.0)
+            if len(feet) == 1:
+                alone.append(offset)
+                keep = np.ones(k, dtype=bool)
+            else:  # a face the feet's own rows already imply is left out
+                keep = offset < sum(alone[i] for i in feet) - 1e-9 * (1.0 + np.abs(offset))
+            rows.append(sum(own[i][:k] for i in feet)[keep])
+            offsets.append(offset[keep])
         R = np.vstack(rows)
         off = np.concatenate(offsets)
         norms = np.linalg.norm(R, axis=1)
@@ -720,6 +735,21 @@ class _StanceRows:
     base_stiffness: np.ndarray | None
     compliance: StanceCompliance | None
     polygon: np.ndarray
+
+
+MAX_SLIP_SET = 4
+"""Most feet sliding together that the shared-load rows consider (every set up to this size) [-].
+
+Feet slide together more often than alone (a push's two front feet, a pull's two hind feet), and
+together each sheds less than alone; sets are counted from one foot up, singles first."""
+
+
+@lru_cache(maxsize=16)
+def _slip_sets(n: int) -> tuple[tuple[int, ...], ...]:
+    """Every set of up to :data:`MAX_SLIP_SET` of ``n`` feet, the single feet first, in order."""
+    return tuple(
+        feet for r in range(1, min(n, MAX_SLIP_SET) + 1) for feet in combinations(range(n), r)
+    )
 
 
 def least_norm_weight_sharing(foot_points: np.ndarray, com: np.ndarray, mass: float) -> np.ndarray:

@@ -15,10 +15,13 @@ joints (world axes, shape (3 n_feet, n_legjoints)) and :math:`K_q = \mathrm{diag
   more joints than 3, this is the stiffness the springs settle to at least energy);
 - :math:`\Phi = [\Phi_1 \dots \Phi_n]`, :math:`\Phi_i = [I; [r_i]_\times]`, maps foot forces at
   :math:`r_i` (relative to the stance reference :math:`o`) to a wrench about :math:`o`;
-- :math:`K_g = -[m g]_\times [c - o]_\times` (rotation block only) is gravity's share: tilting the
-  base by :math:`\delta\theta` about :math:`o` carries the centre of gravity with it and adds the
-  moment :math:`[m g]_\times [c - o]_\times \delta\theta` (about :math:`m g h` per radian for a
-  centre of gravity :math:`h` above the feet, about 10 % of a soft Spot stance's tilt stiffness).
+- :math:`K_g` is gravity's share: moving the base by :math:`\delta p` and tilting it by
+  :math:`\delta\theta` about :math:`o` carries the centre of gravity with it and adds the moment
+  :math:`-[m g]_\times \delta p + [m g]_\times [c - o]_\times \delta\theta` (the tilt term is
+  about :math:`m g h` per radian for a centre of gravity :math:`h` above the feet, about 10 % of a
+  soft Spot stance's tilt stiffness; the translation term shifts the weight towards the feet the
+  base moves over, and without it the stance's load sharing on kp 500 legs was 10-15 N off per
+  foot near the limit, against MuJoCo).
 
 An external wrench :math:`w` on the robot about :math:`o` then moves the base by the twist
 :math:`\delta x = K^{-1} w` (translation of the point :math:`o` [m], rotation [rad], world axes)
@@ -33,6 +36,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -206,9 +210,32 @@ class StanceCompliance:
         feet = (i, *together)
         idx = np.concatenate([np.arange(3 * j, 3 * j + 3) for j in feet])
         K_S = self.foot_stiffness[np.ix_(idx, idx)]
-        Phi_S = self.grasp[:, idx]
-        shed = K_S - K_S @ Phi_S.T @ np.linalg.solve(self.base_stiffness, Phi_S @ K_S)
+        shed = K_S - K_S @ self._coupling[np.ix_(idx, idx)] @ K_S
         return np.asarray(shed[:3].reshape(3, len(feet), 3).sum(axis=1))
+
+    def set_slip_stiffness(self, feet: tuple[int, ...]) -> np.ndarray:
+        r"""What the feet ``feet`` shed together per metre they all slip, summed over them [N/m].
+
+        :meth:`slip_stiffness` of each foot of the set (the others of the set slipping with it),
+        added: every row and column block of :math:`K_S - K_S \Phi_S^\top K^{-1} \Phi_S K_S`
+        summed, shape (3, 3), in one product for the set.
+        """
+        idx = self._foot_index[list(feet)].ravel()
+        K_S = self.foot_stiffness[np.ix_(idx, idx)]
+        shed = K_S - K_S @ self._coupling[np.ix_(idx, idx)] @ K_S
+        p = len(feet)
+        return np.asarray(shed.reshape(p, 3, p, 3).sum(axis=(0, 2)))
+
+    @cached_property
+    def _foot_index(self) -> np.ndarray:
+        """Each foot's three rows of the (3 n) foot vectors, (n, 3) [-]."""
+        return np.arange(3 * self.n_feet).reshape(-1, 3)
+
+    @cached_property
+    def _coupling(self) -> np.ndarray:
+        r""":math:`\Phi^\top K^{-1} \Phi` (3 n, 3 n) [m/N], once for every slip set."""
+        Phi = self.grasp
+        return np.asarray(Phi.T @ np.linalg.solve(self.base_stiffness, Phi))
 
     def twist(self, wrench: np.ndarray) -> np.ndarray:
         """Base twist under an external wrench on the robot about the reference.
@@ -244,17 +271,26 @@ def grasp_matrix(points: np.ndarray) -> np.ndarray:
 
 
 def gravity_stiffness(mass: float, com_from_reference: np.ndarray) -> np.ndarray:
-    r"""Gravity's share :math:`K_g`: a base tilt :math:`\delta\theta` adds :math:`K_g \delta\theta`.
+    r"""Gravity's share :math:`K_g`: a base twist :math:`\delta x` adds :math:`K_g \delta x`.
+
+    The twist moves the centre of gravity by :math:`\delta p + \delta\theta \times (c - o)`, so
+    gravity's moment about :math:`o` changes by :math:`-[m g]_\times \delta p + [m g]_\times
+    [c - o]_\times \delta\theta` (its force does not change). The translation term is the one a
+    soft stance feels most: Spot's base pushed 2 cm forward on kp 500 legs moves 11 N m of its
+    weight's moment onto the front feet.
 
     Args:
         mass: Whole-robot mass [kg].
         com_from_reference: Centre of gravity minus the reference point (3,) [m].
 
     Returns:
-        (6, 6), zero but the rotation block :math:`[m g]_\times [c - o]_\times` [N m/rad].
+        (6, 6) [N/m, N m/rad]: zero but the moment rows, :math:`-[m g]_\times` (translation) and
+        :math:`[m g]_\times [c - o]_\times` (rotation).
     """
     Kg = np.zeros((6, 6))
-    Kg[3:, 3:] = skew(mass * GRAVITY) @ skew(com_from_reference)
+    mg = skew(mass * GRAVITY)
+    Kg[3:, :3] = -mg  # the base's translation carries the centre of gravity with it
+    Kg[3:, 3:] = mg @ skew(com_from_reference)
     return Kg
 
 

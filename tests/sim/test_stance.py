@@ -77,10 +77,11 @@ def test_scenario_stance_keys_reach_stance_params() -> None:
 
 
 def test_soft_legs_share_a_push_as_the_compliance_says() -> None:
-    """Legs at kp 500, 60 N push: foot normal forces change as modelled (15 %), pitch <= 1.6x.
+    """Legs at kp 500, 60 N push: foot normal forces change as modelled (5 %), pitch <= 1.35x.
 
-    The model leaves out MuJoCo's soft contacts (the feet sink about 1.4 cm), so the simulated
-    base pitches more than the legs alone explain; the load sharing follows the legs.
+    Measured: 43.8-46.8 N against 45.7 N modelled (41 N before the weight's shift with the
+    base's translation was modelled). The model leaves out MuJoCo's soft contacts (the feet sink
+    about 1.4 cm), so the simulated base pitches more than the legs explain (1.24x).
     """
     gains = STANCE_GAIN_PRESETS["menagerie"]
     scene = build_scene(ROBOT, SceneOptions(friction=0.8, actuator_limits=False))
@@ -109,5 +110,5 @@ def test_soft_legs_share_a_push_as_the_compliance_says() -> None:
         dn = physics.foot_forces()[0] - n0
         pitch = np.radians(physics.tilt_deg())
     model_dn = c.foot_force_change(w)[:, 2]
-    assert np.allclose(dn, model_dn, rtol=0.15, atol=0.05 * np.abs(model_dn).max())
-    assert 1.0 <= pitch / abs(c.twist(w)[4]) <= 1.6
+    assert np.allclose(dn, model_dn, rtol=0.05, atol=0.02 * np.abs(model_dn).max())
+    assert 1.0 <= pitch / abs(c.twist(w)[4]) <= 1.35

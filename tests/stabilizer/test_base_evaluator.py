@@ -198,10 +198,11 @@ def test_displacement_metric_bounds_a_low_push_by_translation(tmp_path: Path) ->
 
 
 def test_displacement_metric_bounds_a_high_push_by_rotation(tmp_path: Path) -> None:
-    """Claim 2: a push at height h pitches the base F h / (4 k a^2 - m g z_c).
+    """Claim 2: a push at height h pitches the base (F h + m g dx) / (4 k a^2 - m g z_c).
 
     The legs' tilt stiffness 4 k a^2 less gravity's m g z_c (the centre of gravity z_c above the
-    feet moves with the tilt): the limit is (4 k a^2 - m g z_c) rot / h.
+    feet moves with the tilt), and the weight carried forward by the base's dx = F / 4 k: the
+    limit is (4 k a^2 - m g z_c) rot / (h + m g / 4 k).
     """
     k, a, h, rot = 2.0e4, 0.4, 0.8, 0.002
     robot = box_robot(tmp_path, a, 0.3, h)
@@ -214,7 +215,8 @@ def test_displacement_metric_bounds_a_high_push_by_rotation(tmp_path: Path) -> N
         leg_stiffness=(k, k, k),
     )
     z_c = robot.evaluate(standing_q(robot)).com[2]
-    expected = (4 * k * a**2 - robot.mass * G * z_c) * rot / h
+    weight = robot.mass * G
+    expected = (4 * k * a**2 - weight * z_c) * rot / (h + weight / (4 * k))
     assert expected < robot.mass * G * a / h  # the metric binds before tipping
     assert model.max_ee_force(np.array([1.0, 0.0, 0.0])) == pytest.approx(expected, rel=1e-6)
     delta = model.base_set.displacement(
@@ -424,3 +426,38 @@ def test_a_lifted_foot_is_refused_naming_it_and_its_height() -> None:
     assert torque_limit_model(
         robot, q, friction=0.6, min_normal_force=15.0, ground_tolerance=lifted + 0.01
     )
+
+
+def test_feet_sliding_together_shed_less_than_each_alone(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A +x push on kp 1000 legs slides both front feet at once: their pair row sets the limit.
+
+    Alone, each front foot could shed its excess onto three others; sliding together they shed
+    less (MuJoCo: first failure at 175 N; singles only 203 N, the pair's row 166 N). At the
+    limit both feet's elastically shared forces are outside their own pyramids: they slide.
+    """
+    import steadyarm.stabilizer.base_evaluator as be
+    from steadyarm import load_robot
+    from steadyarm.spatial import shift_matrix
+
+    spot = load_robot("spot-arm")
+    q = spot.pose("reach")
+    params = {
+        "friction": 0.6, "min_normal_force": 0.0, "leg_joint_stiffness": 1000.0,
+        "max_base_displacement": (0.02, np.radians(5.0)),
+    }  # fmt: skip
+    model = torque_limit_model(spot, q, **params)  # type: ignore[arg-type]
+    F = float(model.ee_force_limits()["+x"]["base_limit_N"])
+    monkeypatch.setattr(be, "MAX_SLIP_SET", 1)
+    be._slip_sets.cache_clear()
+    singles = torque_limit_model(spot, q, **params)  # type: ignore[arg-type]
+    be._slip_sets.cache_clear()
+    assert F < 0.9 * float(singles.ee_force_limits()["+x"]["base_limit_N"])
+    c = model.base_set.compliance
+    assert c is not None
+    w = shift_matrix(model.state.ee_point - c.reference) @ np.concatenate([[-F, 0, 0], [0, 0, 0]])
+    f = c.foot_force_change(w)
+    f[:, 2] += _least_norm(spot, q)
+    angles = (2 * np.arange(8) + 1) * np.pi / 8
+    u = np.column_stack([np.cos(angles), np.sin(angles)])
+    outside = (f[:, :2] @ u.T - 0.6 * np.cos(np.pi / 8) * f[:, 2:3]).max(axis=1) > 0.0
+    assert outside.sum() == 2

@@ -91,6 +91,21 @@ def test_gravity_takes_m_g_h_off_the_tilt_stiffness(tmp_path: Path) -> None:
     assert c.base_stiffness[4, 4] == pytest.approx(c.leg_stiffness[4, 4] - mgh)
 
 
+def test_gravity_stiffness_is_the_moment_of_the_moved_weight() -> None:
+    """K_g dx against the weight's moment about o with the centre of gravity moved by dx."""
+    from steadyarm.stabilizer.stance_compliance import gravity_stiffness
+
+    mass, r = 32.0, np.array([0.05, -0.02, 0.45])  # centre of gravity from the reference [m]
+    weight = mass * GRAVITY
+    Kg = gravity_stiffness(mass, r)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        dx = 1e-6 * rng.normal(size=6)
+        moved = r + dx[:3] + pin.exp3(dx[3:]) @ r - r  # translated, then turned about o
+        change = np.cross(moved, weight) - np.cross(r, weight)
+        np.testing.assert_allclose(Kg @ dx, np.r_[0.0, 0.0, 0.0, change], rtol=1e-4, atol=1e-12)
+
+
 def test_a_redundant_leg_puts_its_springs_in_series(tmp_path: Path) -> None:
     """Two prismatic joints along z in one leg: k / 2 vertically, k sideways."""
     k = 1.0e4
@@ -100,14 +115,17 @@ def test_a_redundant_leg_puts_its_springs_in_series(tmp_path: Path) -> None:
 
 
 def test_push_on_the_box_twists_it_and_shares_by_stiffness(tmp_path: Path) -> None:
-    """A push F x at height h: dx = F / 4k, pitch F h / K_ry; the feet share F / 4 each."""
+    """A push F x at height h: dx = F / 4k, pitch (F h + m g dx) / K_ry; F / 4 on each foot.
+
+    The base moved forward by dx carries its weight with it: m g dx more moment to tilt it.
+    """
     a, b, k, F, h = 0.3, 0.2, 2.0e4, 40.0, 0.5
     robot = _sprung_box(tmp_path, a, b)
     c = _compliance(robot, _box_q(robot), k)
     w = np.array([F, 0, 0, 0, F * h, 0])  # a force F along x, h above the reference
     dx = c.twist(w)
     assert dx[0] == pytest.approx(F / (4 * k))
-    assert dx[4] == pytest.approx(F * h / c.base_stiffness[4, 4])
+    assert dx[4] == pytest.approx((F * h + robot.mass * G * dx[0]) / c.base_stiffness[4, 4])
     df = c.foot_force_change(w)
     assert np.allclose(df[:, 0], -F / 4)
     assert np.allclose(df.sum(axis=0), -w[:3])  # the legs push back what the push brings
@@ -270,3 +288,18 @@ def test_leg_gains_read_from_the_mjcf_position_actuators() -> None:
     with pytest.raises(ConfigError, match="MJCF"):
         b1 = load_robot("b1-z1")  # a URDF: no actuators to read
         torque_limit_model(b1, b1.pose(), replace(bound, leg_joint_stiffness="actuators"))
+
+
+def test_a_slip_sets_shedding_is_the_sum_of_its_feet() -> None:
+    """set_slip_stiffness(S) = sum over i in S of slip_stiffness(i, S - i), Spot at kp 500."""
+    q = SPOT.pose("reach")
+    state = SPOT.evaluate(q)
+    o = np.array([*state.foot_points[:, :2].mean(axis=0), state.foot_points[:, 2].mean()])
+    joints = LegJointStiffness.resolve(SPOT, 500.0)
+    c = compliance_from_joints(SPOT, q, joints, o, state.mass, state.com)
+    for feet in ((0,), (0, 1), (2, 3), (0, 1, 3), (0, 1, 2, 3)):
+        each = sum(c.slip_stiffness(i, tuple(j for j in feet if j != i)) for i in feet)
+        np.testing.assert_allclose(c.set_slip_stiffness(feet), each, rtol=1e-9, atol=1e-6)
+    # sliding together, the front pair sheds less along x than the two feet alone
+    alone = c.slip_stiffness(0)[0, 0] + c.slip_stiffness(1)[0, 0]
+    assert c.set_slip_stiffness((0, 1))[0, 0] < alone
