@@ -33,6 +33,8 @@ raises, and the caller falls back to Qhull with merging.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -72,7 +74,7 @@ def cone_facets(X: np.ndarray, c: np.ndarray, seed: int = 0) -> ConeFacets:
     Raises:
         scipy.spatial.QhullError: Qhull failed on the pushed points, or a check did not pass.
     """
-    from scipy.spatial import ConvexHull, QhullError
+    from scipy.spatial import QhullError
 
     d = X.shape[1]
     basis = np.linalg.svd(np.eye(d) - np.outer(c, c))[0][:, : d - 1]  # (d, d-1), orthogonal to c
@@ -80,21 +82,20 @@ def cone_facets(X: np.ndarray, c: np.ndarray, seed: int = 0) -> ConeFacets:
     n = len(Y)
     spread = max(1.0, float(np.ptp(Y, axis=0).max()))
     tol = 1e-9 * spread
-    rng = np.random.default_rng(seed)
     o = Y.mean(axis=0)
-    push = PUSH * rng.uniform(0.5, 1.0, n)
+    push = _push(seed, n)
     Z = o + (Y - o) * (1.0 + push[:, None])
-    hull = ConvexHull(Z, qhull_options="Q0")
+    hull = _hull(Z, "Q0")
     eq = np.asarray(hull.equations)  # (m, d): unit normal in the slice, offset
     S = np.asarray(hull.simplices)  # (m, d-1)
     # 1. the unperturbed path's checks, on the pushed points; and the original points near
     # each simplex's pushed hyperplane: its face, if it does not collapse (a guess only: the
     # refit and the checks decide)
     Pt = np.hstack([Y, np.ones((n, 1))])  # (n, d): (y, 1)
-    outside, near = _distances(eq, Pt, o, push, _NEAR * spread)
+    outside, near = _distances(eq, Pt, np.hstack([Z, np.ones((n, 1))]), _NEAR * spread)
     if outside > tol:
         raise QhullError("the perturbed hull leaves an input point outside a facet")
-    if not _closed(S, n):
+    if not closed(S, n):
         raise QhullError("the perturbed triangulated hull is not closed: a facet is missing")
     _, first, group = np.unique(_row_keys(near), return_index=True, return_inverse=True)
     # refit each group's hyperplane through its original points: inverse iteration on their
@@ -156,32 +157,104 @@ def cone_facets(X: np.ndarray, c: np.ndarray, seed: int = 0) -> ConeFacets:
     return ConeFacets(np.asarray(nu[:, :-1] @ basis.T + nu[:, -1:] * c), on, spans)
 
 
+@lru_cache(maxsize=8)
+def _push(seed: int, n: int) -> np.ndarray:
+    """Each point's relative push, ``PUSH`` times uniform in [0.5, 1), shape (n,), read-only."""
+    push = PUSH * np.random.default_rng(seed).uniform(0.5, 1.0, n)
+    push.setflags(write=False)
+    return push
+
+
+def _hull(points: np.ndarray, options: str) -> Any:
+    """``scipy.spatial.ConvexHull(points, qhull_options=options)`` without its volume and area.
+
+    scipy computes both for every hull (Qhull's facet areas: about 9 % of the pushed 6-D hull
+    of two soles); nothing here reads them. The hull is otherwise scipy's own (same
+    simplices and equations); if the way around stops working, scipy's class is used as is.
+    """
+    global _LEAN_HULL_WORKS
+    from scipy.spatial import ConvexHull
+
+    if _LEAN_HULL_WORKS:
+        try:
+            return _lean_hull_class(ConvexHull)(points, qhull_options=options)
+        except (TypeError, AttributeError):
+            _LEAN_HULL_WORKS = False
+    return ConvexHull(points, qhull_options=options)
+
+
+_LEAN_HULL_WORKS = True
+
+
+@lru_cache(maxsize=4)
+def _lean_hull_class(base: type) -> type:
+    """``base`` (scipy's ``ConvexHull``, or what stands in for it) without ``volume_area``."""
+
+    class _NoArea:
+        """Forwards everything to scipy's Qhull object but the volume and area (None)."""
+
+        __slots__ = ("_qhull",)
+
+        def __init__(self, qhull: object) -> None:
+            self._qhull = qhull
+
+        def volume_area(self) -> tuple[None, None]:
+            return None, None
+
+        def __getattr__(self, name: str) -> object:
+            return getattr(self._qhull, name)
+
+    class LeanConvexHull(base):
+        def _update(self, qhull: object) -> None:
+            super()._update(_NoArea(qhull))
+
+    return LeanConvexHull
+
+
 def _distances(
-    eq: np.ndarray, Pt: np.ndarray, o: np.ndarray, push: np.ndarray, near_tol: float
+    eq: np.ndarray, Pt: np.ndarray, Zt: np.ndarray, near_tol: float
 ) -> tuple[float, np.ndarray]:
     r"""Pushed points' largest distance outside the facets; original points near each facet.
 
-    A pushed point is :math:`o + (1 + \epsilon_j)(y_j - o)`, so its distance to a facet is
-    :math:`D_j + \epsilon_j (D_j - D_o)` with :math:`D` the original point's: one product,
-    in blocks of rows that stay in cache (no large temporaries).
+    ``Pt``, ``Zt``: the original and the pushed points, each with a column of ones, (n, d).
+    An original point is :math:`y_j = o + (z_j - o) / (1 + \epsilon_j)`, a convex combination
+    of the pushed one and the mean :math:`o`, itself a convex combination of the pushed points;
+    so once every pushed point is within :math:`\tau` of every facet (the caller raises
+    otherwise) so is every original one, and "within ``near_tol`` of the hyperplane" is one
+    comparison, :math:`D_j \ge -` ``near_tol``. Blocks of rows stay in cache.
 
     Returns:
         The largest distance, and which original points lie within ``near_tol`` of each
-        facet's hyperplane, shape (m, n) bool.
+        facet's hyperplane, shape (m, n) bool (valid when the distance is below ``near_tol``).
     """
     m = len(eq)
     near = np.empty((m, len(Pt)), dtype=bool)
-    at_mean = eq[:, :-1] @ o + eq[:, -1]
     outside = -np.inf
     block = max(1, _SINGLE_THREAD_MNK // max(1, Pt.size))
     for i in range(0, m, block):
-        D = eq[i : i + block] @ Pt.T
-        np.less_equal(np.abs(D), near_tol, out=near[i : i + block])
-        pushed = D - at_mean[i : i + block, None]
-        pushed *= push[None, :]
-        pushed += D
-        outside = max(outside, float(pushed.max()))
+        rows = eq[i : i + block]
+        outside = max(outside, float((rows @ Zt.T).max()))
+        np.greater_equal(rows @ Pt.T, -near_tol, out=near[i : i + block])
     return outside, near
+
+
+def closed(simplices: np.ndarray, n_points: int) -> bool:
+    """:func:`~steadyarm.stabilizer.wrench_polyhedron._closed`, cheaper for up to 64 points.
+
+    Every ridge of the triangulated hull in an even number of its simplices: each ridge as the
+    bit set of its vertices (one 64-bit word), all sorted; every value occurs an even number of
+    times exactly when the sorted list pairs up (entries 2i and 2i+1 equal).
+    """
+    m, d = simplices.shape
+    if n_points > 64 or m == 0:
+        return _closed(simplices, n_points)
+    bit = np.left_shift(np.uint64(1), simplices.astype(np.uint64))  # (m, d)
+    full = bit[:, 0].copy()
+    for col in range(1, d):
+        full |= bit[:, col]
+    ridges = (full[:, None] ^ bit).ravel()  # each simplex without one vertex
+    ridges.sort()
+    return bool(np.array_equal(ridges[0::2], ridges[1::2]))
 
 
 def null_directions(
@@ -206,7 +279,10 @@ def null_directions(
     gram = row_products(member.astype(float), outer.T).reshape(-1, d, d)
     trace = np.einsum("gii->g", gram)
     gram += (1e-13 * trace)[:, None, None] * np.eye(d)
-    L = _cholesky(gram)
+    try:
+        L = np.linalg.cholesky(gram)  # LAPACK, one call for all (2-3 times the loop's speed)
+    except np.linalg.LinAlgError:
+        L = _cholesky(gram)  # one is not numerically positive definite: clamped pivots
     x = guess
     for _ in range(2):
         x = _cholesky_solve(L, x)
@@ -234,8 +310,9 @@ def _row_keys(rows: np.ndarray) -> np.ndarray:
     """One hashable key per row of a bool matrix (its bits), shape (m,), for ``np.unique``."""
     packed = np.packbits(rows, axis=1)
     if packed.shape[1] <= 8:
-        packed = np.pad(packed, ((0, 0), (0, 8 - packed.shape[1])))
-        return np.ascontiguousarray(packed).view(np.uint64).ravel()
+        padded = np.zeros((len(packed), 8), dtype=np.uint8)  # np.pad costs ~30 us more
+        padded[:, : packed.shape[1]] = packed
+        return padded.view(np.uint64).ravel()
     packed = np.ascontiguousarray(packed)
     return packed.view(np.dtype((np.void, packed.shape[1]))).ravel()
 
@@ -255,7 +332,9 @@ def _each_on(on: np.ndarray, S: np.ndarray) -> np.ndarray:
 def _cholesky(A: np.ndarray) -> np.ndarray:
     """Lower Cholesky factors of positive definite matrices (m, d, d), vectorised over m.
 
-    Written out (d is small) since ``np.linalg.cholesky`` costs microseconds per matrix.
+    Written out (d is small), its pivots clamped at 1e-300 where ``np.linalg.cholesky`` stops
+    (a matrix that is not numerically positive definite); the fallback of
+    :func:`null_directions`.
     """
     d = A.shape[1]
     L = np.zeros_like(A)

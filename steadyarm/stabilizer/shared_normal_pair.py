@@ -192,7 +192,10 @@ def _projected_facets(nu: np.ndarray, incidence: np.ndarray) -> np.ndarray | Non
     if len(upper) * len(lower) > _MAX_PAIRS:
         return None
     words = _bit_words(incidence)
-    shared = np.bitwise_count(words[upper][:, None, :] & words[lower][None, :, :]).sum(axis=2)
+    if words.shape[1] == 1:  # up to 64 generators (two soles at k 8): no sum over words
+        shared = np.bitwise_count(words[upper, 0][:, None] & words[lower, 0][None, :])
+    else:
+        shared = np.bitwise_count(words[upper][:, None, :] & words[lower][None, :, :]).sum(axis=2)
     iu, il = np.nonzero(shared >= DIM + 1 - 2)
     u, low = upper[iu], lower[il]
     pairs = -c[low, None] * b[u] + c[u, None] * b[low]
@@ -207,9 +210,9 @@ k 8, 320,000 with one sole higher, 2-15 million at k 16) [-]."""
 def _bit_words(incidence: np.ndarray) -> np.ndarray:
     """Each row of a bool matrix as 64-bit words of its bits, shape (m, ceil(n / 64))."""
     packed = np.packbits(incidence, axis=1)
-    pad = (-packed.shape[1]) % 8
-    packed = np.pad(packed, ((0, 0), (0, pad)))
-    return np.ascontiguousarray(packed).view(np.uint64)
+    padded = np.zeros((len(packed), -(-packed.shape[1] // 8) * 8), dtype=np.uint8)
+    padded[:, : packed.shape[1]] = packed
+    return padded.view(np.uint64)
 
 
 def _cone_facets(G: np.ndarray) -> np.ndarray:

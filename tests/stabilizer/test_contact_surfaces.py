@@ -13,6 +13,7 @@ from steadyarm.stabilizer.contact_surfaces import (
     SoleContact,
     SphereContact,
     slope_normal,
+    stance_generators,
 )
 from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet, friction_pyramid_edges
 
@@ -94,3 +95,26 @@ def test_bad_contacts_are_config_errors_naming_the_contact(
     """Each invalid field raises a ConfigError that names the contact and the field."""
     with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
         make()
+
+
+def test_a_stance_built_together_has_each_contact_s_own_generators() -> None:
+    """``stance_generators`` (one batch) gives every contact exactly its ``generators``."""
+    R = np.array([[np.cos(0.2), -np.sin(0.2), 0.0], [np.sin(0.2), np.cos(0.2), 0.0], [0, 0, 1]])
+
+    def stance() -> list:
+        return [
+            SoleContact(centre_position=np.array([0.02, 0.1, -0.7]), rotation=R, length=0.2,
+                        width=0.07, friction=0.6, min_normal_force=20.0, pyramid_angle=0.3),
+            PointContact(position=np.array([0.3, -0.1, -0.6]), normal=slope_normal(0.2, 1.0),
+                         friction=0.5, tangent_direction=np.array([0.3, 1.0, 0.0])),
+            SphereContact(centre_position=np.array([-0.3, -0.1, -0.65]), radius=0.02,
+                          normal=slope_normal(0.1), friction=0.7),
+        ]  # fmt: skip
+
+    for sides in (3, 4, 8):
+        together, alone = stance(), stance()
+        batch = stance_generators(together, sides)
+        for c, G, one in zip(together, batch, alone, strict=True):
+            assert np.array_equal(G, one.generators(sides))
+            assert c.generators(sides) is G  # cached on the contact, read-only
+            assert not G.flags.writeable

@@ -142,3 +142,23 @@ def test_null_directions_and_row_products() -> None:
     assert np.allclose(got, normal, atol=1e-10)
     A, B = rng.normal(size=(5000, 7)), rng.normal(size=(64, 7))
     assert np.allclose(perturbed_hull.row_products(A, B), A @ B.T)
+
+
+def test_the_closure_check_agrees_with_the_general_one() -> None:
+    """The 64-bit ridge check says "closed" exactly when the general check does."""
+    from steadyarm.stabilizer.wrench_polyhedron import _closed
+
+    rng = np.random.default_rng(5)
+    for n, d in [(64, 6), (40, 5), (12, 3), (70, 4)]:
+        S = ConvexHull(rng.normal(size=(n, d))).simplices
+        for sub in (S, S[1:], S[:0], np.vstack([S, S[:1]]), np.vstack([S, S[:3], S[:3]])):
+            assert perturbed_hull.closed(sub, n) == _closed(sub, n)
+
+
+def test_the_hull_without_volume_is_scipy_s_hull() -> None:
+    """The hull that skips the volume and area has scipy's simplices and equations."""
+    points = np.random.default_rng(2).normal(size=(60, 6))
+    lean = perturbed_hull._hull(points, "Q0")
+    full = ConvexHull(points, qhull_options="Q0")
+    assert np.array_equal(lean.simplices, full.simplices)
+    assert np.array_equal(lean.equations, full.equations)
