@@ -63,6 +63,13 @@ def _parser() -> argparse.ArgumentParser:
         help="friction=LO:HI, true_friction=LO:HI (x told), payload=LO:HI [kg], "
         "limit_fraction=LO:HI, direction=cone:DEG, stance=PRESET,PRESET (repeatable)",
     )
+    w.add_argument(
+        "--told",
+        choices=("rigid", "gains"),
+        default="rigid",
+        help="what the controller is told of PD legs: the rigid set (default) or their joint "
+        "gain and a displacement bound (leg_joint_stiffness, max_base_displacement)",
+    )
     w.add_argument("--json", dest="json_path", help="JSON-lines file of runs (resumed if present)")
     w.add_argument("--report", dest="report_dir", help="write an HTML report into this folder")
     w.add_argument("--workers", type=int, help="local processes (default: the CPU count)")
@@ -268,7 +275,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         return run_sweep_command(
             args.scenario, args.robot, args.runs, args.seed, args.vary, args.json_path,
-            args.report_dir, args.workers, args.ray_address,
+            args.report_dir, args.workers, args.ray_address, args.told,
         )  # fmt: skip
     robots = args.robots or (simulation.DEMO_ROBOT, *simulation.OTHER_ROBOTS)
     return simulation.run_demo(args.report, robots, faults=not args.no_faults)

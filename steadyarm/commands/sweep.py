@@ -23,13 +23,14 @@ def run_sweep_command(
     report_dir: str | None,
     workers: int | None = None,
     ray_address: str | None = None,
+    told: str = "rigid",
 ) -> int:
     """Run the sweep (resuming ``json_path``), print its summary, write the report.
 
     Returns:
         0, 3 when a limiter-on run failed, 1 on a steadyarm error (message on stderr).
     """
-    spec = SweepSpec(scenario, robot, runs, seed, tuple(parse_vary(v) for v in vary))
+    spec = SweepSpec(scenario, robot, runs, seed, tuple(parse_vary(v) for v in vary), told)
     path = Path(json_path) if json_path else None
     records = run_sweep(spec, path, workers=workers, ray_address=ray_address)
     summary = summarize(records)

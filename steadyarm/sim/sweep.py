@@ -12,6 +12,11 @@ A sweep is a scenario, a robot, a number of runs, a seed and what varies::
                             torque-controlled balance stance (balance), uniform
     limit_fraction=0.7:0.9  the limiter's share of the quasi-static limit [-]
 
+and what the controller is told of a PD stance (``told``): ``rigid`` (the rigid quasi-static
+set, the default) or ``gains``: the simulated legs' joint gain as ``leg_joint_stiffness`` and
+:data:`TOLD_BOUND` as ``max_base_displacement`` (what a user of position-controlled legs knows:
+claim 2's metric, the stiffness-shared load); the balance stance is always told the rigid set.
+
 Run ``i`` draws its parameters from ``numpy.random.default_rng([seed, i])``: the same seed gives
 the same draws, whichever process or machine runs them, in any order. Each run is the scenario
 limiter on and off on that draw; its record (:func:`run_one`) is one JSON object:
@@ -34,7 +39,7 @@ import numpy as np
 from steadyarm.errors import ConfigError
 from steadyarm.sim.runner import run_scenario
 from steadyarm.sim.scenario import TASK_PARAMETERS, scenario_dir, scenario_from_dict
-from steadyarm.sim.stance import STANCE_GAIN_PRESETS
+from steadyarm.sim.stance import STANCE_GAIN_PRESETS, stance_gains
 from steadyarm.yaml_file import read_yaml
 
 SCHEMA = "steadyarm.sweep/1"
@@ -47,6 +52,10 @@ DIRECTION_KEYS = ("direction", "axis")
 """Task parameters holding the task's direction (the first one the task has)."""
 BALANCE = "balance"
 """The ``stance`` choice that stands the robot on :mod:`steadyarm.sim.balance_stance`."""
+TOLD = ("rigid", "gains")
+"""What the controller may be told of a PD stance (see the module docstring)."""
+TOLD_BOUND = (0.02, 0.087)
+"""The displacement bound told with ``gains``: a run's slip and tilt thresholds [m], [rad]."""
 
 
 @dataclass(frozen=True)
@@ -118,6 +127,7 @@ class SweepSpec:
         runs: Number of random draws [-], >= 1.
         seed: Seed of the draws.
         varies: The varied parameters, each name at most once.
+        told: What the controller is told of a PD stance, one of :data:`TOLD`.
     """
 
     scenario: str
@@ -125,6 +135,7 @@ class SweepSpec:
     runs: int
     seed: int = 0
     varies: tuple[Vary, ...] = ()
+    told: str = "rigid"
     # the scenario as read and checked once (set in __post_init__)
     _raw: dict[str, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
     _friction: float = field(default=0.0, init=False, repr=False, compare=False)
@@ -132,6 +143,8 @@ class SweepSpec:
     def __post_init__(self) -> None:
         if self.runs < 1:
             raise ConfigError("runs", self.runs, "at least 1")
+        if self.told not in TOLD:
+            raise ConfigError("told", self.told, f"one of {TOLD}")
         names = [v.name for v in self.varies]
         if len(set(names)) != len(names):
             raise ConfigError("vary", names, "each parameter at most once")
@@ -167,8 +180,8 @@ def draw(spec: SweepSpec, index: int) -> dict[str, Any]:
 
     Returns:
         ``friction``, ``true_friction`` (absolute), ``payload`` [kg], ``direction`` (unit,
-        world) or None when not varied, ``stance`` (a preset name) or None, and
-        ``limit_fraction`` or None.
+        world) or None when not varied, ``stance`` (a preset name) or None,
+        ``limit_fraction`` or None, and ``told`` (the spec's).
     """
     rng = np.random.default_rng([spec.seed, index])
     varies = {v.name: v for v in spec.varies}
@@ -195,6 +208,7 @@ def draw(spec: SweepSpec, index: int) -> dict[str, Any]:
     if "stance" in varies:
         choices = varies["stance"].choices
         out["stance"] = choices[min(int(u[-1] * len(choices)), len(choices) - 1)]
+    out["told"] = spec.told
     return out
 
 
@@ -249,12 +263,22 @@ def scenario_raw(spec: SweepSpec, params: Mapping[str, Any], limiter: bool) -> d
         raw["stance_controller"] = options
     elif params["stance"] is not None:
         raw["stance_gains"] = params["stance"]
+    if params.get("told") == "gains" and not _balance(raw):
+        raw["leg_joint_stiffness"] = stance_gains(raw.get("stance_gains", "stiff")).leg_kp
+        raw.setdefault("max_base_displacement", list(TOLD_BOUND))
     limiter_raw = dict(raw.get("limiter", {}))
     limiter_raw["enabled"] = limiter
     if params["limit_fraction"] is not None:
         limiter_raw["limit_fraction"] = params["limit_fraction"]
     raw["limiter"] = limiter_raw
     return raw
+
+
+def _balance(raw: Mapping[str, Any]) -> bool:
+    """Whether the scenario mapping stands the robot on the balance stance."""
+    stance = raw.get("stance_controller", "pd")
+    kind = stance.get("kind", "pd") if isinstance(stance, Mapping) else stance
+    return bool(kind == BALANCE)
 
 
 def _outcome(raw: dict[str, Any], path: Path) -> dict[str, Any]:

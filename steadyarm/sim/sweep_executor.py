@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from steadyarm.errors import ConfigError
-from steadyarm.sim.sweep import SCHEMA, SweepSpec, run_one
+from steadyarm.sim.sweep import SCHEMA, SweepSpec, draw, run_one
 
 
 def read_records(path: Path | None, spec: SweepSpec) -> dict[int, dict[str, Any]]:
@@ -42,7 +42,12 @@ def read_records(path: Path | None, spec: SweepSpec) -> dict[int, dict[str, Any]
             raise ConfigError(
                 f"{path}:{n}", rec.get("seed"), f"a {SCHEMA} record of seed {spec.seed}"
             )
-        out[int(rec["index"])] = rec
+        index = int(rec["index"])
+        if rec.get("params") != draw(spec, index):
+            raise ConfigError(
+                f"{path}:{n}", rec.get("params"), "a record of this sweep's --vary and --told"
+            )
+        out[index] = rec
     return out
 
 

@@ -64,6 +64,28 @@ def test_the_stance_choice_picks_gains_or_the_balance_stance(tmp_path: Path) -> 
     assert parse_vary("stance=stiff,balance").choices == ("stiff", "balance")
 
 
+def test_told_gains_tell_a_pd_stance_its_kp_and_leave_the_balance_stance_rigid(
+    tmp_path: Path,
+) -> None:
+    """``told="gains"``: leg_joint_stiffness = the PD legs' kp and claim 2's bound; not balance."""
+    spec = SweepSpec(
+        short_spec(tmp_path).scenario, None, 2, 7, (parse_vary("stance=stiff,balance"),), "gains"
+    )
+    params = draw(spec, 0)
+    assert params["told"] == "gains"
+    for stance, kp in (("stiff", 5000.0), ("menagerie", 500.0), (None, 5000.0)):
+        raw = scenario_raw(spec, {**params, "stance": stance}, limiter=True)
+        assert raw["leg_joint_stiffness"] == kp
+        assert raw["max_base_displacement"] == [0.02, 0.087]
+    raw = scenario_raw(spec, {**params, "stance": "balance"}, limiter=True)
+    assert "leg_joint_stiffness" not in raw and "max_base_displacement" not in raw
+    rigid = scenario_raw(short_spec(tmp_path), draw(short_spec(tmp_path), 0), limiter=True)
+    assert "leg_joint_stiffness" not in rigid
+    with pytest.raises(ConfigError) as info:
+        SweepSpec(spec.scenario, None, 2, 7, (), "soft")
+    assert info.value.field == "told"
+
+
 def test_draws_depend_only_on_seed_and_index(tmp_path: Path) -> None:
     """Same (seed, index) -> same draw; in range; the direction within its cone."""
     spec = short_spec(tmp_path)
@@ -103,6 +125,19 @@ def test_records_of_another_seed_are_refused(tmp_path: Path) -> None:
     out.write_text(json.dumps({"schema": "steadyarm.sweep/1", "seed": 1, "index": 0}) + "\n")
     with pytest.raises(ConfigError):
         read_records(out, short_spec(tmp_path))
+
+
+def test_records_of_other_draws_are_refused(tmp_path: Path) -> None:
+    """A resumed file must hold this sweep's draws: other --vary or --told settings are refused."""
+    spec = short_spec(tmp_path)
+    out = tmp_path / "sweep.jsonl"
+    record = {"schema": "steadyarm.sweep/1", "seed": spec.seed, "index": 0}
+    out.write_text(json.dumps({**record, "params": draw(spec, 0)}) + "\n")
+    assert list(read_records(out, spec)) == [0]
+    out.write_text(json.dumps({**record, "params": {**draw(spec, 0), "told": "gains"}}) + "\n")
+    with pytest.raises(ConfigError) as info:
+        read_records(out, spec)
+    assert "--told" in info.value.expected
 
 
 def test_wilson_interval_and_summary() -> None:
