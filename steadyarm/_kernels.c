@@ -770,9 +770,9 @@ PyDoc_STRVAR(coplanar_facets_doc,
 "coplanar_facets(R, points, friction, G, sides) -> ndarray | None\n\n"
 "Unit facet normals (m, 6), world axes, of the contact wrench set of 1 to 4 point feet on one\n"
 "plane: R (3, 3) world -> plane frame (rows t1, t2, n), points (n, 3) [m], friction (n,) [-],\n"
-"G (n sides, 6) the feet's generators, foot-major. None when an eigenvalue iteration did not\n"
-"converge. Base rate, not the 1 kHz path: allocates its scratch. Reference:\n"
-"steadyarm.stabilizer.coplanar_points.facets' NumPy code.");
+"G (n sides, 6) the feet's generators, foot-major; 3 <= sides <= 64. None when an eigenvalue\n"
+"iteration did not converge. Base rate, not the 1 kHz path: allocates its scratch and releases\n"
+"the GIL. Reference: steadyarm.stabilizer.coplanar_points.facets' NumPy code.");
 
 static PyObject *coplanar_facets(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -791,8 +791,9 @@ static PyObject *coplanar_facets(PyObject *self, PyObject *const *args, Py_ssize
         PyErr_Format(PyExc_ValueError, "points: 1 to %d feet, got %zd", SA_COPLANAR_MAX_FEET, n);
         return NULL;
     }
-    if (sides < 3 || sides > 1024) {
-        PyErr_Format(PyExc_ValueError, "sides: 3 to 1024 pyramid edges, got %zd", sides);
+    if (sides < 3 || sides > SA_COPLANAR_MAX_SIDES) {
+        PyErr_Format(PyExc_ValueError, "sides: 3 to %d pyramid edges, got %zd",
+                     SA_COPLANAR_MAX_SIDES, sides);
         return NULL;
     }
     if (bind(args[3], &a[3], "G", 2, n * sides, 6, 0, 'd') < 0) {

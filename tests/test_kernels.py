@@ -468,8 +468,10 @@ def test_coplanar_facets_bad_arguments_raise_clear_errors() -> None:
     R, P, mu, G = np.eye(3), np.zeros((4, 3)), np.full(4, 0.6), np.zeros((32, 6))
     with pytest.raises(ValueError, match="points: 1 to 4 feet"):
         K.coplanar_facets(R, np.zeros((5, 3)), np.full(5, 0.6), np.zeros((40, 6)), 8)
-    with pytest.raises(ValueError, match="sides: 3 to 1024"):
+    with pytest.raises(ValueError, match="sides: 3 to 64"):
         K.coplanar_facets(R, P, mu, np.zeros((8, 6)), 2)
+    with pytest.raises(ValueError, match="sides: 3 to 64"):
+        K.coplanar_facets(R, P, mu, np.zeros((260, 6)), 65)
     with pytest.raises(ValueError, match="G: wrong shape"):
         K.coplanar_facets(R, P, mu, G, 4)
     with pytest.raises(ValueError, match="friction: wrong shape"):

@@ -17,6 +17,7 @@
 #include "view.h"
 
 #define SA_COPLANAR_MAX_FEET 4
+#define SA_COPLANAR_MAX_SIDES 64 /* the scratch grows as sides^2 (44 MB at 64) */
 
 /* The most candidates (so the most facets) n feet (1..4) of `sides` edges can give. */
 ptrdiff_t sa_coplanar_max_rows(int n, int sides);
@@ -32,7 +33,8 @@ size_t sa_coplanar_work(int n, int sides);
  * [m], world axes, all at one height along R's last row; friction (n,): each foot's coefficient
  * [-], > 0; G (n sides, 6): the generators [v; p x v] of each foot's pyramid edges, foot-major,
  * edge j of foot i at angle 2 pi j / sides from its first edge (world axes; the first edges'
- * directions give the pyramids' orientations). 3 <= sides; 1 <= n <= 4.
+ * directions give the pyramids' orientations). 3 <= sides <= SA_COPLANAR_MAX_SIDES;
+ * 1 <= n <= 4.
  *
  * Returns the number of facets, or -1 when an eigenvalue iteration did not converge (the
  * caller then runs the reference). */

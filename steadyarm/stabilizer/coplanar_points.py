@@ -44,6 +44,7 @@ from steadyarm.stabilizer.contact_surfaces import ContactSurface, cross
 DIM = 6
 MAX_FEET = 4
 _TOL = 1e-9
+_KERNEL_MAX_SIDES = 64  # the kernel's scratch grows as sides^2; beyond, the NumPy code
 
 
 def plane_frame(contacts: list[ContactSurface], tol: float = 1e-9) -> np.ndarray | None:
@@ -273,7 +274,7 @@ def facets(contacts: list[ContactSurface], sides: int, backend: str = "auto") ->
     if plane is None:
         return None
     R, P = plane
-    if kernel is not None:
+    if kernel is not None and sides <= _KERNEL_MAX_SIDES:
         H = kernel.coplanar_facets(
             R,
             P,
