@@ -1,4 +1,4 @@
-"""The compiled kernels of the 1 kHz path; everything else is in pyproject.toml.
+"""The compiled kernels (the 1 kHz path, the base rate's facets); the rest is in pyproject.toml.
 
 The extension is optional: without a C compiler the package installs and runs on its NumPy
 reference code, slower (see steadyarm.kernels). steadyarm/_kernels.c is the CPython binding; the
