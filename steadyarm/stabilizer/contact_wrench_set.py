@@ -47,6 +47,7 @@ from steadyarm.stabilizer.contact_surfaces import (
     PointContact,
     stance_generators,
 )
+from steadyarm.stabilizer.perturbed_hull import row_products
 from steadyarm.stabilizer.wrench_polyhedron import (
     MAX_DUAL_CONTACTS,
     PolyhedronFacets,
@@ -431,8 +432,11 @@ def _support(H: np.ndarray, groups: list[np.ndarray], f: np.ndarray) -> np.ndarr
 
     The same sums in the same order (each contact's maximum times its force, added contact by
     contact), so the same offsets; the maxima run over rows (NumPy reduces short rows slowly).
+    The product goes in row blocks (:func:`~steadyarm.stabilizer.perturbed_hull.row_products`):
+    in one piece, 64 generators against two soles' 1,461 facets started OpenBLAS's threads and
+    took 20-30 ms on the busy machine, against 0.15 ms.
     """
-    vals = np.vstack(groups) @ H.T  # (sum k_i, m)
+    vals = row_products(np.vstack(groups), H)  # (sum k_i, m)
     h = np.zeros(len(H))
     start = 0
     for G, fi in zip(groups, f, strict=True):
