@@ -80,3 +80,19 @@ def standing_q(robot: Robot, arm: np.ndarray | None = None) -> np.ndarray:
     if arm is not None:
         q[robot.arm_q_idx] = arm
     return q
+
+
+def g1_on_two_points() -> Robot:
+    """The G1 standing on one point under each ankle instead of its soles: no support polygon."""
+    from steadyarm.robot.builtin import builtin_paths
+
+    description, _ = builtin_paths("g1")
+    raw = {
+        "feet": [
+            {"frame": "left_ankle_roll_link", "offset": [0.035, 0, -0.035]},
+            {"frame": "right_ankle_roll_link", "offset": [0.035, 0, -0.035]},
+        ],
+        "arm_joints": ["right_shoulder_pitch_joint"],
+        "end_effector": {"frame": "right_rubber_hand"},
+    }
+    return load_robot(description, RobotConfig.from_dict(raw))

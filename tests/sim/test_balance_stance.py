@@ -11,13 +11,12 @@ import pytest
 
 from steadyarm import load_robot
 from steadyarm.errors import ConfigError
-from steadyarm.robot.builtin import builtin_paths
-from steadyarm.robot.config import RobotConfig
 from steadyarm.sim import SceneOptions, build_scene, settle
 from steadyarm.sim.balance_stance import BalanceGains, BalanceStance, stance_controller
 from steadyarm.sim.physics import PhysicsStep
 from steadyarm.sim.scenario import scenario_from_dict
 from steadyarm.sim.scene import Scene
+from tests.fixtures import g1_on_two_points
 
 
 def test_it_stands_and_gives_way_to_a_push_by_its_stiffness() -> None:
@@ -148,16 +147,7 @@ def test_corner_jacobians_match_the_robots_point_jacobians(
 
 def test_two_point_feet_are_refused() -> None:
     """Two points are a line, not a support polygon: the stance says what it needs."""
-    description, _ = builtin_paths("g1")
-    raw = {
-        "feet": [
-            {"frame": "left_ankle_roll_link", "offset": [0.035, 0, -0.035]},
-            {"frame": "right_ankle_roll_link", "offset": [0.035, 0, -0.035]},
-        ],
-        "arm_joints": ["right_shoulder_pitch_joint"],
-        "end_effector": {"frame": "right_rubber_hand"},
-    }
-    robot = load_robot(description, RobotConfig.from_dict(raw))
+    robot = g1_on_two_points()
     scene = build_scene(robot, SceneOptions())
     damping = scene.model.dof_damping.copy()
     with pytest.raises(ConfigError, match="at least 3 point feet or a sole") as info:

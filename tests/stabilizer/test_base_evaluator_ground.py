@@ -18,6 +18,7 @@ from steadyarm.robot.robot import Robot, RobotState
 from steadyarm.spatial import gravity_wrench, shift_matrix
 from steadyarm.stabilizer.base_evaluator import AllowableBaseWrenchSet, BaseEvaluator
 from steadyarm.stabilizer.contact_surfaces import ContactSurface, PointContact, SoleContact
+from tests.fixtures import g1_on_two_points
 from tests.stabilizer.contact_lp import ray_limit
 
 MU, FMIN = 0.6, 15.0
@@ -286,20 +287,7 @@ def test_bad_ground_names_the_field(raw: object, field: str) -> None:
 
 def test_two_point_feet_are_refused_with_the_reason(tmp_path: object) -> None:
     """Two point feet cannot stand; the message says why (a sole alone can)."""
-    from steadyarm.robot.builtin import builtin_paths
-
-    description, _ = builtin_paths("g1")
-    from steadyarm.robot.config import RobotConfig
-
-    raw = {
-        "feet": [
-            {"frame": "left_ankle_roll_link", "offset": [0.035, 0, -0.035]},
-            {"frame": "right_ankle_roll_link", "offset": [0.035, 0, -0.035]},
-        ],
-        "arm_joints": ["right_shoulder_pitch_joint"],
-        "end_effector": {"frame": "right_rubber_hand"},
-    }
-    robot = load_robot(description, RobotConfig.from_dict(raw))
+    robot = g1_on_two_points()
     with pytest.raises(ConfigError, match="at least 3 contact points"):
         BaseEvaluator(robot, friction=MU, min_normal_force=FMIN)
 

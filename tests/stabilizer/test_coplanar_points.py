@@ -98,29 +98,33 @@ def test_compiled_matches_numpy_on_random_stances(feet: int, sides: int) -> None
         assert (fast @ G.T).max() <= 1e-9
 
 
-@needs_kernels
-@pytest.mark.parametrize("offset", [1e-3, 1e-6, 0.0, 1e-8])
-def test_compiled_matches_numpy_with_three_feet_nearly_on_a_line(offset: float) -> None:
-    rng = np.random.default_rng(7)
-    for feet, sides in ((3, 8), (4, 4), (3, 3), (4, 6)):
-        xy = np.array([[-0.3, 0.0], [0.3, 0.0], [0.05, offset], [0.0, -0.25]])[:feet]
-        contacts = feet_on_plane(rng, xy, float(rng.uniform(0.0, 0.4)))
-        fast, ref = both(contacts, sides)
-        if offset == 0.0 or offset >= 1e-6:
-            assert_same_rows(fast, ref)
-        else:
-            assert hausdorff(fast, ref) <= 1e-7
+NEAR_DEGENERATE = {
+    # the third foot `d` off the line through the first two
+    "three feet nearly on a line": (
+        lambda d: np.array([[-0.3, 0.0], [0.3, 0.0], [0.05, d], [0.0, -0.25]]),
+        ((3, 8), (4, 4), (3, 3), (4, 6)),
+        7,
+    ),
+    # the second foot `d` from the first
+    "two feet very close": (
+        lambda d: np.array([[0.3, 0.2], [0.3 + d, 0.2 + d / 2], [-0.3, 0.15], [-0.25, -0.2]]),
+        ((3, 8), (4, 8), (3, 3), (4, 5)),
+        8,
+    ),
+}
 
 
 @needs_kernels
-@pytest.mark.parametrize("gap", [1e-3, 1e-6, 0.0, 1e-8])
-def test_compiled_matches_numpy_with_two_feet_very_close(gap: float) -> None:
-    rng = np.random.default_rng(8)
-    for feet, sides in ((3, 8), (4, 8), (3, 3), (4, 5)):
-        xy = np.array([[0.3, 0.2], [0.3 + gap, 0.2 + gap / 2], [-0.3, 0.15], [-0.25, -0.2]])
-        contacts = feet_on_plane(rng, xy[:feet], float(rng.uniform(0.0, 0.4)))
+@pytest.mark.parametrize("d", [1e-3, 1e-6, 0.0, 1e-8])
+@pytest.mark.parametrize("layout", sorted(NEAR_DEGENERATE))
+def test_compiled_matches_numpy_near_degenerate_feet(layout: str, d: float) -> None:
+    """The same rows from 1e-6 m up and exactly 0; below, within 1e-7 (near-duplicates)."""
+    positions, cases, seed = NEAR_DEGENERATE[layout]
+    rng = np.random.default_rng(seed)
+    for feet, sides in cases:
+        contacts = feet_on_plane(rng, positions(d)[:feet], float(rng.uniform(0.0, 0.4)))
         fast, ref = both(contacts, sides)
-        if gap == 0.0 or gap >= 1e-6:
+        if d == 0.0 or d >= 1e-6:
             assert_same_rows(fast, ref)
         else:
             assert hausdorff(fast, ref) <= 1e-7
