@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from steadyarm.errors import ConfigError
-from steadyarm.sim.runner import run_scenario
+from steadyarm.sim.runner import load_scenario_robot, run_scenario
 from steadyarm.sim.scenario import TASK_PARAMETERS, scenario_dir, scenario_from_dict
 from steadyarm.sim.stance import STANCE_GAIN_PRESETS, stance_gains
 from steadyarm.yaml_file import read_yaml
@@ -155,6 +155,14 @@ class SweepSpec:
         if self.robot is not None:
             raw["robot"] = self.robot
         scenario = scenario_from_dict(raw, base_dir=path.parent, source=path)
+        if self.told == "gains" and any(
+            f.sole is not None for f in load_scenario_robot(scenario).feet
+        ):
+            raise ConfigError(
+                "told",
+                self.told,
+                "rigid for a robot on soles (the stance compliance models point or sphere feet)",
+            )
         object.__setattr__(self, "_raw", raw)
         object.__setattr__(self, "_friction", scenario.friction)
 

@@ -84,6 +84,9 @@ def test_told_gains_tell_a_pd_stance_its_kp_and_leave_the_balance_stance_rigid(
     with pytest.raises(ConfigError) as info:
         SweepSpec(spec.scenario, None, 2, 7, (), "soft")
     assert info.value.field == "told"
+    with pytest.raises(ConfigError, match="soles") as info:  # no compliance model for soles
+        SweepSpec(spec.scenario, "g1", 2, 7, (), "gains")
+    assert info.value.field == "told"
 
 
 def test_draws_depend_only_on_seed_and_index(tmp_path: Path) -> None:
