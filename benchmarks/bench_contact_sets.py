@@ -22,6 +22,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+# this checkout's package and the LP beside its tests, whatever is installed
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
 import numpy as np
 from scipy.spatial import ConvexHull
 from tqdm import tqdm
@@ -34,8 +37,6 @@ from steadyarm.stabilizer.contact_surfaces import (
     slope_normal,
 )
 from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the LP lives beside the tests
 from tests.stabilizer.contact_lp import ray_limit
 
 SLOPE = np.radians(15.0)
