@@ -594,7 +594,7 @@ class BaseEvaluator:
             rows += [r[:k] for r in own]
             offsets += [b[:k] for b in base]
         alone: list[np.ndarray] = []
-        for feet in _slip_sets(n) if slip > 0.0 else ():
+        for feet in _slip_sets(n, MAX_SLIP_SET) if slip > 0.0 else ():
             # the feet slide together by `slip` along a face's direction u and shed
             # a . (K_slip u) each (the normal part too: a sliding foot unloads); the sum of their
             # face rows may exceed the sum of their offsets by what they shed together
@@ -745,11 +745,9 @@ together each sheds less than alone; sets are counted from one foot up, singles 
 
 
 @lru_cache(maxsize=16)
-def _slip_sets(n: int) -> tuple[tuple[int, ...], ...]:
-    """Every set of up to :data:`MAX_SLIP_SET` of ``n`` feet, the single feet first, in order."""
-    return tuple(
-        feet for r in range(1, min(n, MAX_SLIP_SET) + 1) for feet in combinations(range(n), r)
-    )
+def _slip_sets(n: int, largest: int) -> tuple[tuple[int, ...], ...]:
+    """Every set of up to ``largest`` of ``n`` feet, the single feet first, in order."""
+    return tuple(feet for r in range(1, min(n, largest) + 1) for feet in combinations(range(n), r))
 
 
 def least_norm_weight_sharing(foot_points: np.ndarray, com: np.ndarray, mass: float) -> np.ndarray:

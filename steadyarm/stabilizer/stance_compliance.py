@@ -208,10 +208,7 @@ class StanceCompliance:
         summed over :math:`S`, shape (3, 3).
         """
         feet = (i, *together)
-        idx = np.concatenate([np.arange(3 * j, 3 * j + 3) for j in feet])
-        K_S = self.foot_stiffness[np.ix_(idx, idx)]
-        shed = K_S - K_S @ self._coupling[np.ix_(idx, idx)] @ K_S
-        return np.asarray(shed[:3].reshape(3, len(feet), 3).sum(axis=1))
+        return np.asarray(self._shed(feet)[:3].reshape(3, len(feet), 3).sum(axis=1))
 
     def set_slip_stiffness(self, feet: tuple[int, ...]) -> np.ndarray:
         r"""What the feet ``feet`` shed together per metre they all slip, summed over them [N/m].
@@ -220,11 +217,14 @@ class StanceCompliance:
         added: every row and column block of :math:`K_S - K_S \Phi_S^\top K^{-1} \Phi_S K_S`
         summed, shape (3, 3), in one product for the set.
         """
+        p = len(feet)
+        return np.asarray(self._shed(feet).reshape(p, 3, p, 3).sum(axis=(0, 2)))
+
+    def _shed(self, feet: tuple[int, ...]) -> np.ndarray:
+        r""":math:`K_S - K_S \Phi_S^\top K^{-1} \Phi_S K_S` for the feet ``feet``, (3 p, 3 p)."""
         idx = self._foot_index[list(feet)].ravel()
         K_S = self.foot_stiffness[np.ix_(idx, idx)]
-        shed = K_S - K_S @ self._coupling[np.ix_(idx, idx)] @ K_S
-        p = len(feet)
-        return np.asarray(shed.reshape(p, 3, p, 3).sum(axis=(0, 2)))
+        return np.asarray(K_S - K_S @ self._coupling[np.ix_(idx, idx)] @ K_S)
 
     @cached_property
     def _foot_index(self) -> np.ndarray:

@@ -448,9 +448,7 @@ def test_feet_sliding_together_shed_less_than_each_alone(monkeypatch: pytest.Mon
     model = torque_limit_model(spot, q, **params)  # type: ignore[arg-type]
     F = float(model.ee_force_limits()["+x"]["base_limit_N"])
     monkeypatch.setattr(be, "MAX_SLIP_SET", 1)
-    be._slip_sets.cache_clear()
     singles = torque_limit_model(spot, q, **params)  # type: ignore[arg-type]
-    be._slip_sets.cache_clear()
     assert F < 0.9 * float(singles.ee_force_limits()["+x"]["base_limit_N"])
     c = model.base_set.compliance
     assert c is not None
