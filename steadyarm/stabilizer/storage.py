@@ -44,29 +44,28 @@ class TorqueStorage:
     def __init__(self, capacity: int = 8) -> None:
         """Keep at most ``capacity`` entries (>= 1)."""
         self.capacity = max(1, int(capacity))
-        self._entries: tuple[StoredModel, ...] = ()
-        # stored requests stacked for a one-product nearest search, published with the entries
-        self._index: tuple[np.ndarray, tuple[OptimizedTorque, ...], np.ndarray] | None = None
-        # the same per stance (id of its contact set), for the 1 kHz lookup of one stance
-        self._by_stance: dict[int, tuple[np.ndarray, np.ndarray, tuple[OptimizedTorque, ...]]] = {}
+        self._published = _Published((), (), {})
 
     def put(self, entry: StoredModel) -> None:
-        """Publish a new entry (one atomic reference swap each for entries and index)."""
-        entries = (entry, *self._entries[: self.capacity - 1])
-        kept = [e for e in entries if e.optimized is not None and not e.optimized.inside]
-        optima = tuple(e.optimized for e in kept if e.optimized is not None)
+        """Publish a new entry (one atomic reference swap: entries and lookup together).
+
+        Only tuples are built here: a publication runs in the arm loop's thread between two
+        ticks, and NumPy work here (the lookup arrays, about 30 us) left the next tick 8-10 us
+        slower on a cold cache. The arrays the NumPy lookups need are built by the first of
+        them, once per publication.
+        """
+        entries = (entry, *self._published.entries[: self.capacity - 1])
+        optima: list[OptimizedTorque] = []
         # a stance is its contact set (cached per stance, alive while stored): same rows
-        stances = np.array([id(e.base_set.contact_set) for e in kept], dtype=np.uint64)
-        index = (np.array([o.request for o in optima]), optima, stances) if optima else None
-        by_stance: dict[int, tuple[np.ndarray, np.ndarray, tuple[OptimizedTorque, ...]]] = {}
-        for key in dict.fromkeys(int(k) for k in stances):
-            mine = tuple(o for o, k in zip(optima, stances, strict=True) if int(k) == key)
-            requests = np.array([o.request for o in mine])
-            # |r - x|^2 = |r|^2 - 2 r.x + |x|^2: one product per lookup, |x|^2 is common
-            by_stance[key] = (requests, np.einsum("ij,ij->i", requests, requests), mine)
-        self._entries = entries
-        self._index = index
-        self._by_stance = by_stance
+        by_stance: dict[int, tuple[OptimizedTorque, ...]] = {}
+        for e in entries:
+            opt = e.optimized
+            if opt is None or opt.inside:
+                continue
+            optima.append(opt)
+            key = id(e.base_set.contact_set)
+            by_stance[key] = (*by_stance.get(key, ()), opt)
+        self._published = _Published(entries, tuple(optima), by_stance)
 
     def stance_optima(self, contact_set: object) -> tuple[OptimizedTorque, ...]:
         """The stored optima computed for the stance ``contact_set``, newest first.
@@ -74,16 +73,15 @@ class TorqueStorage:
         Those :meth:`nearest_optimum` chooses from with a ``base_set`` of that contact set (not
         inside): gathered when an entry is published, so the 1 kHz lookup is one dict read.
         """
-        found = self._by_stance.get(id(contact_set))
-        return () if found is None else found[2]
+        return self._published.by_stance.get(id(contact_set), ())
 
     def snapshot(self) -> tuple[StoredModel, ...]:
         """All entries, newest first: an immutable snapshot."""
-        return self._entries
+        return self._published.entries
 
     def latest(self) -> StoredModel | None:
         """The newest entry, or None."""
-        entries = self._entries
+        entries = self._published.entries
         return entries[0] if entries else None
 
     def nearest_optimum(
@@ -106,17 +104,48 @@ class TorqueStorage:
                 if d < best_d:
                     best, best_d = opt, d
             return best
+        published = self._published
         if base_set is not None:
-            found = self._by_stance.get(id(base_set.contact_set))
-            if found is None:
-                return None
-            requests, squares, optima = found
-            if len(optima) == 1:
-                return optima[0]
+            key = id(base_set.contact_set)
+            optima = published.by_stance.get(key, ())
+            if len(optima) <= 1:
+                return optima[0] if optima else None
+            requests, squares = published.arrays(key)
             return optima[int((squares - 2.0 * (requests @ request)).argmin())]
-        index = self._index
-        if index is None:
+        if not published.optima:
             return None
-        requests, optima, _ = index
-        diff = requests - request
-        return optima[int(np.einsum("ij,ij->i", diff, diff).argmin())]
+        requests, squares = published.arrays(None)
+        return published.optima[int((squares - 2.0 * (requests @ request)).argmin())]
+
+
+class _Published:
+    r"""What one :meth:`TorqueStorage.put` published: entries, optima, and their lookup arrays.
+
+    Immutable but for :attr:`_arrays`, a cache the readers fill: the stacked requests and
+    their squared norms per stance (None: every stance), for one-product nearest searches
+    (:math:`|r - x|^2 = |r|^2 - 2 r \cdot x + |x|^2`, with :math:`|x|^2` common). Two readers
+    racing build the same arrays.
+    """
+
+    __slots__ = ("_arrays", "by_stance", "entries", "optima")
+
+    def __init__(
+        self,
+        entries: tuple[StoredModel, ...],
+        optima: tuple[OptimizedTorque, ...],
+        by_stance: dict[int, tuple[OptimizedTorque, ...]],
+    ) -> None:
+        self.entries = entries
+        self.optima = optima
+        self.by_stance = by_stance
+        self._arrays: dict[int | None, tuple[np.ndarray, np.ndarray]] = {}
+
+    def arrays(self, stance: int | None) -> tuple[np.ndarray, np.ndarray]:
+        """Requests (k, n) [N m] and their squared norms (k,) of one stance's optima (None: all)."""
+        found = self._arrays.get(stance)
+        if found is None:
+            optima = self.optima if stance is None else self.by_stance[stance]
+            requests = np.array([o.request for o in optima])
+            found = (requests, np.einsum("ij,ij->i", requests, requests))
+            self._arrays[stance] = found
+        return found
