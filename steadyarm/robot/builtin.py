@@ -61,7 +61,7 @@ BUILTIN_ROBOTS: dict[str, BuiltinRobot] = {
             "example-robot-data",
             "g1_description/urdf/g1_29dof_rev_1_0.urdf",
             "g1.yaml",
-            "Unitree G1 humanoid, right arm, soles as heel and toe points (example-robot-data)",
+            "Unitree G1 humanoid, right arm, on two rectangular soles (example-robot-data)",
         ),
     )
 }
