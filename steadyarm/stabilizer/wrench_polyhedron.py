@@ -294,6 +294,7 @@ def dual_facets(
     scales: np.ndarray,
     options: str | None = None,
     order_seed: int | None = None,
+    perturbed: bool = False,
 ) -> PolyhedronFacets:
     r"""The exact facets from the extreme rays of the dual cone, by one Qhull in :math:`5 + n`-D.
 
@@ -311,6 +312,11 @@ def dual_facets(
         scales: Minimum normal force of each contact, shape (n,) [N].
         options: Qhull options (None: scipy's defaults, which merge coplanar facets).
         order_seed: Seed of a shuffle of the points given to Qhull (None: as built).
+        perturbed: The cone's facets from one unmerged Qhull of its rows pushed apart, each
+            refitted through the original rows and checked
+            (:func:`steadyarm.stabilizer.perturbed_hull.cone_facets`; ``options`` and
+            ``order_seed`` unused): on four feet on a step at k 8, 44 ms where the merging
+            Qhull takes 250 ms and the unmerged one fails.
 
     Raises:
         scipy.spatial.QhullError: Qhull failed (the caller falls back to the primal hull).
@@ -330,9 +336,14 @@ def dual_facets(
     B = np.vstack(rows)
     c = np.r_[c_w, -0.5 * np.array(slack)]
     c /= np.linalg.norm(c)
-    if order_seed is not None:
-        B = B[np.random.default_rng(order_seed).permutation(len(B))]
-    nu = _hull_normals(B, c, options)
+    if perturbed:
+        from steadyarm.stabilizer import perturbed_hull
+
+        nu = perturbed_hull.cone_facets(B, c).normals
+    else:
+        if order_seed is not None:
+            B = B[np.random.default_rng(order_seed).permutation(len(B))]
+        nu = _hull_normals(B, c, options)
     a, y = nu[:, :DIM], nu[:, DIM:]
     norm = np.linalg.norm(a, axis=1)
     keep = norm > 1e-9 * np.linalg.norm(nu, axis=1)
@@ -394,6 +405,10 @@ def polyhedron_facets(
         # (skipped for an input shape on which it failed before: a slow failure costs 24 ms of
         # a 250 ms build for four feet on a step at k 8)
         shape = ("dual", *(len(g) for g in groups), *(scales > 0.0))
+        try:
+            return dual_facets(groups, scales, perturbed=True)
+        except QhullError as e:
+            errors.append(str(e))
         started = time.perf_counter()
         for order_seed in () if _UNMERGED_FAILED.get(shape, False) else (None, 1, 2, 3):
             try:
