@@ -18,6 +18,7 @@ MATHS = [
     "free_motion",
     "euclidean",
     "coplanar",
+    "rigid_body",
 ]
 
 setup(

@@ -17,6 +17,7 @@
 #include <Python.h>
 #include <numpy/arrayobject.h>
 #include <math.h>
+#include <limits.h>
 #include <string.h>
 
 #include "csrc/coplanar.h"
@@ -24,6 +25,7 @@
 #include "csrc/free_motion.h"
 #include "csrc/observer.h"
 #include "csrc/ray.h"
+#include "csrc/rigid_body.h"
 #include "csrc/torque_rows.h"
 #include "csrc/view.h"
 
@@ -826,6 +828,217 @@ static PyObject *coplanar_facets(PyObject *self, PyObject *const *args, Py_ssize
 
 /* ---------------------------------------------------------------------------------------- */
 
+#define RB_CAPSULE "steadyarm._kernels.rigid_body_model"
+
+static void rb_free(sa_rb_model *m)
+{
+    if (m != NULL) {
+        PyMem_Free(m->arm_joint);
+        PyMem_Free(m->joint);
+        PyMem_Free(m->armature);
+        PyMem_Free(m->work);
+        PyMem_Free(m);
+    }
+}
+
+static void rb_capsule_free(PyObject *capsule)
+{
+    rb_free(PyCapsule_GetPointer(capsule, RB_CAPSULE));
+}
+
+/* The ints of a sequence into out[0..*len), *len its length (at most cap). */
+static int get_ints(PyObject *obj, const char *name, int *out, Py_ssize_t cap, Py_ssize_t *len)
+{
+    PyObject *seq = PySequence_Fast(obj, "expected a sequence of ints");
+    if (seq == NULL) {
+        return -1;
+    }
+    const Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
+    if (n > cap) {
+        Py_DECREF(seq);
+        PyErr_Format(PyExc_ValueError, "%s: expected at most %zd entries, got %zd", name, cap, n);
+        return -1;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        Py_ssize_t x;
+        if (get_index(PySequence_Fast_GET_ITEM(seq, i), &x, name) < 0 || x < INT_MIN ||
+            x > INT_MAX) {
+            Py_DECREF(seq);
+            if (!PyErr_Occurred()) {
+                PyErr_Format(PyExc_ValueError, "%s: an entry out of range", name);
+            }
+            return -1;
+        }
+        out[i] = (int)x;
+    }
+    Py_DECREF(seq);
+    *len = n;
+    return 0;
+}
+
+PyDoc_STRVAR(rigid_body_model_doc,
+"rigid_body_model(joints, values, gravity, armature, arm, ee_joint, ee_placement) -> capsule\n\n"
+"The description of a Pinocchio model the rigid_body_* kernels read, built once. joints: 4 ints\n"
+"per joint 1..nj-1 (parent, kind: 0 free-flyer, 1 RX, 2 RY, 3 RZ, 4 revolute about values'\n"
+"axis, idx_q, idx_v); joint 1 the free-flyer root, the others revolute. values (nj-1, 25): the\n"
+"joint's placement in its parent's frame (R row-major, p [m]), axis (3), body mass [kg], centre\n"
+"of mass in the joint frame (3) [m], inertia about it (xx, xy, xz, yy, yz, zz) [kg m^2].\n"
+"gravity (3,) world [m/s^2]; armature (nv,) [kg m^2]; arm: the arm joints' ids (revolute), in\n"
+"the order of the outputs' arm columns; ee_joint: the end-effector frame's joint (0: none),\n"
+"ee_placement (12,) the frame in it (R row-major, p [m]). Reference: TickDynamics.build.");
+
+static PyObject *rigid_body_model(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("rigid_body_model", 7);
+    Arr a[4] = {0}; /* values, gravity, armature, ee_placement */
+    Py_ssize_t ee_joint, len;
+    if (bind(args[1], &a[0], "values", 2, -1, SA_RB_VALUES, 0, 'd') < 0 ||
+        bind(args[2], &a[1], "gravity", 1, 3, -1, 0, 'd') < 0 ||
+        bind(args[3], &a[2], "armature", 1, -1, -1, 0, 'd') < 0 ||
+        get_index(args[5], &ee_joint, "ee_joint") < 0 ||
+        bind(args[6], &a[3], "ee_placement", 1, 12, -1, 0, 'd') < 0) {
+        return NULL;
+    }
+    const Py_ssize_t nj = a[0].n0 + 1;
+    if (nj < 2 || nj > 100000 || ee_joint < 0 || ee_joint >= nj) {
+        PyErr_SetString(PyExc_ValueError, "values: 1 to 99999 joints; ee_joint one of them or 0");
+        return NULL;
+    }
+    sa_rb_model *m = PyMem_Calloc(1, sizeof(sa_rb_model));
+    int *topo = PyMem_Calloc((size_t)(4 * (nj - 1)), sizeof(int));
+    if (m == NULL || topo == NULL ||
+        (m->joint = PyMem_Calloc((size_t)nj, sizeof(sa_rb_joint))) == NULL ||
+        (m->work = PyMem_Calloc((size_t)nj, sizeof(sa_rb_state))) == NULL ||
+        (m->arm_joint = PyMem_Calloc((size_t)nj, sizeof(int))) == NULL ||
+        (m->armature = PyMem_Calloc((size_t)a[2].n0 + 1, sizeof(double))) == NULL) {
+        PyMem_Free(topo);
+        rb_free(m);
+        return PyErr_NoMemory();
+    }
+    m->nj = (int)nj;
+    m->ee_joint = (int)ee_joint;
+    if (get_ints(args[0], "joints", topo, 4 * (nj - 1), &len) < 0 ||
+        (len != 4 * (nj - 1) &&
+         (PyErr_SetString(PyExc_ValueError, "joints: expected 4 ints per row of values"), 1)) ||
+        get_ints(args[4], "arm", m->arm_joint, nj, &len) < 0) {
+        PyMem_Free(topo);
+        rb_free(m);
+        return NULL;
+    }
+    m->n_arm = (int)len;
+    const sa_cmat values = cmat(&a[0]);
+    const sa_cvec gravity = cvec(&a[1]), armature = cvec(&a[2]), ee = cvec(&a[3]);
+    for (Py_ssize_t j = 1; j < nj; j++) {
+        sa_rb_joint *jt = &m->joint[j];
+        const int *t = &topo[4 * (j - 1)];
+        jt->parent = t[0];
+        jt->kind = t[1];
+        jt->iq = t[2];
+        jt->iv = t[3];
+        double *dst[6] = {jt->R, jt->p, jt->axis, &jt->mass, jt->lever, jt->Ic};
+        const int size[6] = {9, 3, 3, 1, 3, 6};
+        for (int k = 0, c = 0; k < 6; k++) {
+            for (int i = 0; i < size[k]; i++, c++) {
+                dst[k][i] = SA_AT2(values, j - 1, c);
+            }
+        }
+    }
+    PyMem_Free(topo);
+    for (int i = 0; i < 3; i++) {
+        m->gravity[i] = SA_AT(gravity, i);
+    }
+    for (int i = 0; i < 9; i++) {
+        m->ee_R[i] = SA_AT(ee, i);
+    }
+    for (int i = 0; i < 3; i++) {
+        m->ee_p[i] = SA_AT(ee, 9 + i);
+    }
+    const char *error = sa_rb_setup(m);
+    if (error == NULL && m->nv != armature.n) {
+        error = "armature: expected nv entries";
+    }
+    if (error != NULL) {
+        rb_free(m);
+        PyErr_Format(PyExc_ValueError, "rigid_body_model: %s", error);
+        return NULL;
+    }
+    for (Py_ssize_t i = 0; i < armature.n; i++) {
+        m->armature[i] = SA_AT(armature, i);
+    }
+    PyObject *capsule = PyCapsule_New(m, RB_CAPSULE, rb_capsule_free);
+    if (capsule == NULL) {
+        rb_free(m);
+    }
+    return capsule;
+}
+
+static sa_rb_model *rb_model(PyObject *obj)
+{
+    return PyCapsule_CheckExact(obj) ? PyCapsule_GetPointer(obj, RB_CAPSULE)
+                                     : (PyErr_SetString(PyExc_TypeError,
+                                                        "model: expected a rigid_body_model"),
+                                        NULL);
+}
+
+PyDoc_STRVAR(rigid_body_arm_terms_doc,
+"rigid_body_arm_terms(model, q, ee_point, com, J, g) -> None\n\n"
+"At q (nq,), in place: ee_point (3,) the end-effector frame's origin and com (3,) the centre of\n"
+"gravity, world [m]; J (6, n_arm) the frame's Jacobian, world axes (linear [m/rad] then\n"
+"angular, arm columns); g (n_arm,) the arm's gravity torques [N m]. References:\n"
+"pin.updateFramePlacement, pin.centerOfMass, pin.computeFrameJacobian (LOCAL_WORLD_ALIGNED),\n"
+"pin.computeGeneralizedGravity.");
+
+static PyObject *rigid_body_arm_terms(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("rigid_body_arm_terms", 6);
+    sa_rb_model *m = rb_model(args[0]);
+    if (m == NULL) {
+        return NULL;
+    }
+    if (m->ee_joint == 0) {
+        PyErr_SetString(PyExc_ValueError, "model: built without an end-effector frame");
+        return NULL;
+    }
+    Arr a[5] = {0}; /* q, ee_point, com, J, g */
+    if (bind(args[1], &a[0], "q", 1, m->nq, -1, 0, 'd') < 0 ||
+        bind(args[2], &a[1], "ee_point", 1, 3, -1, 1, 'd') < 0 ||
+        bind(args[3], &a[2], "com", 1, 3, -1, 1, 'd') < 0 ||
+        bind(args[4], &a[3], "J", 2, 6, m->n_arm, 1, 'd') < 0 ||
+        bind(args[5], &a[4], "g", 1, m->n_arm, -1, 1, 'd') < 0) {
+        return NULL;
+    }
+    sa_rb_arm_terms(m, cvec(&a[0]), vec(&a[1]), vec(&a[2]), mat(&a[3]), vec(&a[4]));
+    Py_RETURN_NONE;
+}
+
+PyDoc_STRVAR(rigid_body_arm_dynamics_doc,
+"rigid_body_arm_dynamics(model, q, dq, M, n) -> None\n\n"
+"At (q (nq,), dq (nv,)), in place: the arm rows and columns of M (nv, nv) [kg m^2, kg m, kg]\n"
+"with the armature, both triangles (and the rows and columns of the joints the arm carries;\n"
+"the other entries left as they are); n (nv,) = C dq + g [N, N m]. References: pin.crba,\n"
+"pin.nonLinearEffects.");
+
+static PyObject *rigid_body_arm_dynamics(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("rigid_body_arm_dynamics", 5);
+    sa_rb_model *m = rb_model(args[0]);
+    if (m == NULL) {
+        return NULL;
+    }
+    Arr a[4] = {0}; /* q, dq, M, n */
+    if (bind(args[1], &a[0], "q", 1, m->nq, -1, 0, 'd') < 0 ||
+        bind(args[2], &a[1], "dq", 1, m->nv, -1, 0, 'd') < 0 ||
+        bind(args[3], &a[2], "M", 2, m->nv, m->nv, 1, 'd') < 0 ||
+        bind(args[4], &a[3], "n", 1, m->nv, -1, 1, 'd') < 0) {
+        return NULL;
+    }
+    sa_rb_arm_dynamics(m, cvec(&a[0]), cvec(&a[1]), mat(&a[2]), vec(&a[3]));
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"tick_input_check", (PyCFunction)(void (*)(void))tick_input_check, METH_FASTCALL,
      tick_input_check_doc},
@@ -849,6 +1062,12 @@ static PyMethodDef methods[] = {
      euclidean_limit_doc},
     {"coplanar_facets", (PyCFunction)(void (*)(void))coplanar_facets, METH_FASTCALL,
      coplanar_facets_doc},
+    {"rigid_body_model", (PyCFunction)(void (*)(void))rigid_body_model, METH_FASTCALL,
+     rigid_body_model_doc},
+    {"rigid_body_arm_terms", (PyCFunction)(void (*)(void))rigid_body_arm_terms, METH_FASTCALL,
+     rigid_body_arm_terms_doc},
+    {"rigid_body_arm_dynamics", (PyCFunction)(void (*)(void))rigid_body_arm_dynamics,
+     METH_FASTCALL, rigid_body_arm_dynamics_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -137,3 +137,23 @@ def euclidean_limit(
 def coplanar_facets(
     R: np.ndarray, points: np.ndarray, friction: np.ndarray, G: np.ndarray, sides: int
 ) -> np.ndarray | None: ...
+def rigid_body_model(
+    joints: tuple[int, ...],
+    values: np.ndarray,
+    gravity: np.ndarray,
+    armature: np.ndarray,
+    arm: tuple[int, ...],
+    ee_joint: int,
+    ee_placement: np.ndarray,
+) -> object: ...
+def rigid_body_arm_terms(
+    model: object,
+    q: np.ndarray,
+    ee_point: np.ndarray,
+    com: np.ndarray,
+    J: np.ndarray,
+    g: np.ndarray,
+) -> None: ...
+def rigid_body_arm_dynamics(
+    model: object, q: np.ndarray, dq: np.ndarray, M: np.ndarray, n: np.ndarray
+) -> None: ...
