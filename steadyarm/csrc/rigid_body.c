@@ -10,33 +10,33 @@
 
 /* 3-vectors and row-major 3x3 matrices */
 
-static void cross(const double *a, const double *b, double *out)
+SA_INLINE void cross(const double *a, const double *b, double *out)
 {
     out[0] = a[1] * b[2] - a[2] * b[1];
     out[1] = a[2] * b[0] - a[0] * b[2];
     out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-static double dot(const double *a, const double *b)
+SA_INLINE double dot(const double *a, const double *b)
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-static void mat_vec(const double *R, const double *x, double *out)
+SA_INLINE void mat_vec(const double *R, const double *x, double *out)
 {
     for (int i = 0; i < 3; i++) {
         out[i] = R[3 * i] * x[0] + R[3 * i + 1] * x[1] + R[3 * i + 2] * x[2];
     }
 }
 
-static void mat_t_vec(const double *R, const double *x, double *out)
+SA_INLINE void mat_t_vec(const double *R, const double *x, double *out)
 {
     for (int i = 0; i < 3; i++) {
         out[i] = R[i] * x[0] + R[3 + i] * x[1] + R[6 + i] * x[2];
     }
 }
 
-static void mat_mul(const double *A, const double *B, double *out)
+SA_INLINE void mat_mul(const double *A, const double *B, double *out)
 {
     for (int i = 0; i < 3; i++) {
         for (int j = 0; j < 3; j++) {
@@ -46,7 +46,7 @@ static void mat_mul(const double *A, const double *B, double *out)
 }
 
 /* Symmetric 3x3 as (xx, xy, xz, yy, yz, zz). */
-static void sym_vec(const double *S, const double *x, double *out)
+SA_INLINE void sym_vec(const double *S, const double *x, double *out)
 {
     out[0] = S[0] * x[0] + S[1] * x[1] + S[2] * x[2];
     out[1] = S[1] * x[0] + S[3] * x[1] + S[4] * x[2];
@@ -54,7 +54,7 @@ static void sym_vec(const double *S, const double *x, double *out)
 }
 
 /* out += R S R^T (symmetric) */
-static void sym_rotate_add(const double *R, const double *S, double *out)
+SA_INLINE void sym_rotate_add(const double *R, const double *S, double *out)
 {
     double RS[9]; /* R S */
     for (int i = 0; i < 3; i++) {
@@ -68,8 +68,20 @@ static void sym_rotate_add(const double *R, const double *S, double *out)
 
 /* ---------------------------------------------------------------------------------------- */
 
+/* out = A times the rotation by the angle (cos c, sin s) about axis a (0 x, 1 y, 2 z): column a
+ * stays, columns b and d turn (a, b, d cyclic). */
+SA_INLINE void turn(const double *A, int a, double c, double s, double *out)
+{
+    const int b = (a + 1) % 3, d = (a + 2) % 3;
+    for (int i = 0; i < 3; i++) {
+        out[3 * i + a] = A[3 * i + a];
+        out[3 * i + b] = c * A[3 * i + b] + s * A[3 * i + d];
+        out[3 * i + d] = c * A[3 * i + d] - s * A[3 * i + b];
+    }
+}
+
 /* The joint's placement in its parent's frame at q: placement times the joint's motion. */
-static void local_placement(const sa_rb_joint *jt, sa_cvec q, double *R, double *p)
+SA_INLINE void local_placement(const sa_rb_joint *jt, sa_cvec q, double *R, double *p)
 {
     const double *P = jt->R;
     if (jt->kind == SA_RB_FREE_FLYER) {
@@ -105,17 +117,11 @@ static void local_placement(const sa_rb_joint *jt, sa_cvec q, double *R, double 
         mat_mul(P, Q, R);
         return;
     }
-    /* about axis a: column a stays, columns b and d turn (a, b, d cyclic) */
-    const int a = jt->kind - SA_RB_RX, b = (a + 1) % 3, d = (a + 2) % 3;
-    for (int i = 0; i < 3; i++) {
-        R[3 * i + a] = P[3 * i + a];
-        R[3 * i + b] = c * P[3 * i + b] + s * P[3 * i + d];
-        R[3 * i + d] = c * P[3 * i + d] - s * P[3 * i + b];
-    }
+    turn(P, jt->kind - SA_RB_RX, c, s, R);
 }
 
 /* A motion of the parent's frame in the child's: w' = R^T w, v' = R^T (v - p x w). */
-static void motion_to_child(const double *R, const double *p, const double *m, double *out)
+SA_INLINE void motion_to_child(const double *R, const double *p, const double *m, double *out)
 {
     double pw[3], d[3];
     cross(p, &m[3], pw);
@@ -127,7 +133,8 @@ static void motion_to_child(const double *R, const double *p, const double *m, d
 }
 
 /* out += the child's force in the parent's frame: f' = R f, n' = R n + p x f'. */
-static void force_to_parent_add(const double *R, const double *p, const double *f, double *out)
+SA_INLINE void force_to_parent_add(const double *R, const double *p, const double *f,
+                                    double *out)
 {
     double fp[3], np[3], pf[3];
     mat_vec(R, f, fp);
@@ -140,7 +147,7 @@ static void force_to_parent_add(const double *R, const double *p, const double *
 }
 
 /* (m, h, Io) times the motion (v, w): [m v - h x w; Io w + h x v]. */
-static void inertia_motion(double m, const double *h, const double *Io, const double *x,
+SA_INLINE void inertia_motion(double m, const double *h, const double *Io, const double *x,
                            double *out)
 {
     double hw[3], hv[3], Iw[3];
@@ -195,6 +202,11 @@ const char *sa_rb_setup(sa_rb_model *m)
         jt->arm = -1;
         jt->carried = 0;
         jt->to_ee = 0;
+        jt->needed = 0;
+        jt->plain = 1;
+        for (int i = 0; i < 9; i++) {
+            jt->plain &= jt->R[i] == (i % 4 == 0 ? 1.0 : 0.0);
+        }
     }
     m->nq = nq;
     m->nv = nv;
@@ -211,6 +223,15 @@ const char *sa_rb_setup(sa_rb_model *m)
     for (int j = 2; j < m->nj; j++) { /* parents first: a joint is carried with its parent */
         sa_rb_joint *jt = &m->joint[j];
         jt->carried = jt->arm >= 0 || m->joint[jt->parent].carried;
+    }
+    m->all_needed = 1;
+    for (int j = m->nj - 1; j > 0; j--) { /* children first: a joint is needed for its child */
+        sa_rb_joint *jt = &m->joint[j];
+        jt->needed |= jt->carried;
+        if (jt->needed && jt->parent > 0) {
+            m->joint[jt->parent].needed = 1;
+        }
+        m->all_needed &= jt->needed;
     }
     if (m->ee_joint < 0 || m->ee_joint >= m->nj) {
         return "the end-effector frame's joint is not a joint of the model";
@@ -235,9 +256,18 @@ void sa_rb_arm_terms(sa_rb_model *m, sa_cvec q, sa_vec ee, sa_vec com, sa_mat J,
             local_placement(jt, q, s->oR, s->op);
         } else {
             const sa_rb_state *sp = &w[jt->parent];
-            local_placement(jt, q, s->liR, s->lip);
-            mat_mul(sp->oR, s->liR, s->oR);
-            mat_vec(sp->oR, s->lip, s->op);
+            if (jt->kind == SA_RB_REVOLUTE) {
+                local_placement(jt, q, s->liR, s->lip);
+                mat_mul(sp->oR, s->liR, s->oR);
+            } else { /* oR = (oR_parent P) R_axis: the axis rotation turns two columns */
+                const double angle = SA_AT(q, jt->iq), c = cos(angle), sn = sin(angle);
+                double A[9];
+                if (!jt->plain) {
+                    mat_mul(sp->oR, jt->R, A);
+                }
+                turn(jt->plain ? sp->oR : A, jt->kind - SA_RB_RX, c, sn, s->oR);
+            }
+            mat_vec(sp->oR, jt->p, s->op);
             for (int i = 0; i < 3; i++) {
                 s->op[i] += sp->op[i];
             }
@@ -303,7 +333,7 @@ void sa_rb_arm_terms(sa_rb_model *m, sa_cvec q, sa_vec ee, sa_vec com, sa_mat J,
 
 /* The composite inertia (m, h, Io) of a child, in its parent's frame, added to out (the
  * parallel axis theorem about the parent's origin: x' = R x + p). */
-static void composite_to_parent_add(const double *R, const double *p, const sa_rb_state *c,
+SA_INLINE void composite_to_parent_add(const double *R, const double *p, const sa_rb_state *c,
                                     sa_rb_state *out)
 {
     double hr[3];
@@ -332,6 +362,9 @@ void sa_rb_arm_dynamics(sa_rb_model *m, sa_cvec q, sa_cvec dq, sa_mat M, sa_vec 
     for (int j = 1; j < nj; j++) {
         const sa_rb_joint *jt = &m->joint[j];
         sa_rb_state *s = &w[j];
+        if (!jt->needed) {
+            continue;
+        }
         const int parent = jt->parent;
         local_placement(jt, q, s->liR, s->lip);
         motion_to_child(s->liR, s->lip, parent > 0 ? w[parent].v : zero, s->v);
@@ -374,12 +407,17 @@ void sa_rb_arm_dynamics(sa_rb_model *m, sa_cvec q, sa_cvec dq, sa_mat M, sa_vec 
     for (int j = nj - 1; j > 0; j--) {
         const sa_rb_joint *jt = &m->joint[j];
         const sa_rb_state *s = &w[j];
-        if (jt->kind == SA_RB_FREE_FLYER) {
-            for (int i = 0; i < 6; i++) {
-                SA_AT(n, jt->iv + i) = s->f[i];
+        if (!jt->needed) {
+            continue;
+        }
+        if (jt->carried || m->all_needed) { /* else f misses the skipped subtrees */
+            if (jt->kind == SA_RB_FREE_FLYER) {
+                for (int i = 0; i < 6; i++) {
+                    SA_AT(n, jt->iv + i) = s->f[i];
+                }
+            } else {
+                SA_AT(n, jt->iv) = dot(jt->axis, &s->f[3]);
             }
-        } else {
-            SA_AT(n, jt->iv) = dot(jt->axis, &s->f[3]);
         }
         if (jt->parent > 0) {
             force_to_parent_add(s->liR, s->lip, s->f, w[jt->parent].f);

@@ -32,6 +32,8 @@ typedef struct {
     int arm;     /* position among the arm joints, or -1 */
     int carried; /* an arm joint or a joint an arm joint carries */
     int to_ee;   /* on the chain from the root to the end-effector frame's joint */
+    int needed;  /* carried, or on the chain from the root to a carried joint */
+    int plain;   /* the placement's rotation is the identity */
     double R[9], p[3], axis[3];
     double mass, lever[3], Ic[6];
     double h[3], Io[6]; /* mass lever [kg m], inertia about the joint's origin [kg m^2] */
@@ -48,6 +50,7 @@ typedef struct {
 typedef struct {
     int nj, nq, nv, n_arm; /* joints counting the universe (joint 0, never read) */
     int ee_joint;          /* the end-effector frame's joint; 0: none */
+    int all_needed;        /* every joint is needed (the model is an arm's branch) */
     double ee_R[9], ee_p[3];
     double gravity[3]; /* world [m/s^2]; the angular part is 0 */
     int *arm_joint;    /* (n_arm,) joint ids, in the order of the outputs' arm columns */
@@ -70,7 +73,9 @@ void sa_rb_arm_terms(sa_rb_model *m, sa_cvec q, sa_vec ee, sa_vec com, sa_mat J,
 /* At (q (nq,), dq (nv,)): the arm rows and columns of M (nv, nv) [kg m^2, kg m, kg], armature
  * on the diagonal, both triangles (0 where an arm joint and a joint do not couple), and the
  * rows and columns of the joints the arm carries; every other entry left as it was. n (nv,)
- * = C dq + g [N, N m], every entry. */
+ * = C dq + g [N, N m]: every entry when every joint is needed (the model is an arm's branch),
+ * else the entries of the joints the arm carries, the others left as they were (the joints
+ * that carry no arm joint are skipped: they enter neither). */
 void sa_rb_arm_dynamics(sa_rb_model *m, sa_cvec q, sa_cvec dq, sa_mat M, sa_vec n);
 
 #endif

@@ -134,13 +134,16 @@ class TickDynamics:
         self._terms(self._handle, q, ee_point, com, J, g)
 
     def arm_dynamics(self, q: np.ndarray, dq: np.ndarray, M: np.ndarray, n: np.ndarray) -> None:
-        """The arm rows and columns of ``M`` and all of ``n = C dq + g`` at ``(q, dq)``, in place.
+        """The arm rows and columns of ``M`` and ``n = C dq + g`` at ``(q, dq)``, in place.
 
         Equal to roundoff to ``pin.crba`` (armature included, both triangles) on every entry
         ``M[i, k]`` and ``M[k, i]`` with ``i`` an arm velocity index (0 where the joints do not
-        couple), and to ``pin.nonLinearEffects``. The rows and columns of joints the arm
-        carries (a gripper's) are written too; the other entries of ``M`` are left as they were
-        (allocate it with zeros).
+        couple), and to ``pin.nonLinearEffects``: on an arm's branch
+        (:func:`~steadyarm.robot.arm_branch.arm_branch`) every entry of ``n``; on a model with
+        other branches (the legs) the entries of the arm and of the joints it carries (a
+        gripper's), the joints that carry no arm joint skipped (they enter none of these). The
+        rows and columns of ``M`` of the joints the arm carries are written too; every other
+        entry of ``M`` and ``n`` is left as it was (allocate ``M`` with zeros).
 
         Args:
             q: Configuration (nq,), assumed valid (unit quaternion).

@@ -61,12 +61,41 @@ def _check_terms(
             np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10 * (1 + np.abs(ref).max()))
 
 
+def _carried(model: pin.Model, arm_joints: tuple[str, ...]) -> list[int]:
+    """The arm joints and every joint they carry (ids)."""
+    arm = {model.getJointId(j) for j in arm_joints}
+    out = []
+    for j in range(1, model.njoints):
+        k = j
+        while k > 0 and k not in arm:
+            k = model.parents[k]
+        if k > 0:
+            out.append(j)
+    return out
+
+
+def _is_branch(model: pin.Model, arm_joints: tuple[str, ...]) -> bool:
+    """Every joint is carried by the arm or carries an arm joint."""
+    joints = set(_carried(model, arm_joints))
+    for j in list(joints):
+        while j > 0:
+            joints.add(j)
+            j = model.parents[j]
+    return len(joints) == model.njoints - 1
+
+
 def _check_dynamics(model: pin.Model, arm_joints: tuple[str, ...], states: list[State]) -> None:
-    """arm_dynamics against pin.crba's arm rows and columns and pin.nonLinearEffects, 1e-9."""
+    """arm_dynamics against pin.crba's arm rows and columns and pin.nonLinearEffects, 1e-9.
+
+    On an arm's branch every entry of n; on a model with other branches (legs) the entries of
+    the joints the arm carries, the others left as they were.
+    """
     tick = TickDynamics.build(model, arm_joints, backend="compiled")
     assert tick is not None
     data = model.createData()
     arm = tick.arm_v
+    whole = _is_branch(model, arm_joints)
+    carried = [model.joints[j].idx_v for j in _carried(model, arm_joints)]
     M, n = np.zeros((model.nv, model.nv)), np.full(model.nv, np.nan)
     for q, dq in states:
         tick.arm_dynamics(q, dq, M, n)
@@ -76,7 +105,12 @@ def _check_dynamics(model: pin.Model, arm_joints: tuple[str, ...], states: list[
         atol = 1e-9 * np.abs(M_ref).max()
         np.testing.assert_allclose(M[arm], M_ref[arm], rtol=0, atol=atol)
         np.testing.assert_allclose(M[:, arm], M_ref[:, arm], rtol=0, atol=atol)
-        np.testing.assert_allclose(n, n_ref, rtol=0, atol=1e-9 * (1 + np.abs(n_ref).max()))
+        atol = 1e-9 * (1 + np.abs(n_ref).max())
+        if whole:
+            np.testing.assert_allclose(n, n_ref, rtol=0, atol=atol)
+        else:
+            np.testing.assert_allclose(n[carried], n_ref[carried], rtol=0, atol=atol)
+            assert np.isnan(np.delete(n, carried)).all()
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -98,7 +132,7 @@ def test_arm_dynamics_on_the_branch_equal_pinocchios(name: str) -> None:
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_arm_dynamics_on_the_whole_model_equal_pinocchios(name: str) -> None:
-    robot = _robot(name)  # legs and all: n's every entry, M's arm rows with the legs' zeros
+    robot = _robot(name)  # legs and all: M's arm rows with the legs' zeros, n's arm entries
     _check_dynamics(
         robot.model, robot.arm_joints, _states(robot.model, np.random.default_rng(3), 20)
     )
@@ -161,6 +195,10 @@ def test_revolute_unaligned_joints_tilted_gravity_and_armature() -> None:
     arm = ("a3", "a1", "a2")  # columns in this order, not the model's
     _check_terms(model, arm, model.getFrameId("ee"), states)
     _check_dynamics(model, arm, states)
+    branch = arm_branch(model, ("a1", "a2", "a3"))
+    assert branch is not None
+    branch_states = [(q[branch.q_index], dq[branch.v_index]) for q, dq in states]
+    _check_dynamics(branch.model, arm, branch_states)
 
 
 def test_a_joint_off_the_end_effector_chain_has_a_zero_column() -> None:
