@@ -54,7 +54,7 @@ class TickDynamics:
     """
 
     def __init__(
-        self, kernels: ModuleType, handle: Any, nq: int, nv: int, arm_v: np.ndarray
+        self, kernels: ModuleType, handle: object, nq: int, nv: int, arm_v: np.ndarray
     ) -> None:
         """Use :meth:`build`."""
         self._terms = kernels.rigid_body_arm_terms
