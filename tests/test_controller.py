@@ -167,7 +167,9 @@ def test_anything_raised_in_a_tick_gives_safe_torque_and_fault(case: str, backen
         ctrl.detector.update = broken  # type: ignore[method-assign, assignment]
         cmd = ctrl.arm_tick(Q0, DQ0, g + 5.0, g, contact=True, t=0.002)
     assert cmd.fault == "internal_error" and cmd.mode == "safe"
-    np.testing.assert_allclose(cmd.tau, np.clip(g, -ROBOT.torque_limits, ROBOT.torque_limits))
+    np.testing.assert_allclose(
+        cmd.tau, np.clip(g, -ROBOT.torque_limits, ROBOT.torque_limits), atol=1e-12
+    )
     assert ctrl.diagnostics.faults["internal_error"] == 1
 
 
@@ -177,7 +179,9 @@ def test_no_base_tick_gives_gravity_hold(backend: str) -> None:
     g = ROBOT.evaluate(Q0).gravity_torques
     cmd = ctrl.arm_tick(Q0, DQ0, g + 50, g, contact=True, t=0.0)
     assert cmd.fault == "no_model"
-    np.testing.assert_allclose(cmd.tau, np.clip(g, -ROBOT.torque_limits, ROBOT.torque_limits))
+    np.testing.assert_allclose(
+        cmd.tau, np.clip(g, -ROBOT.torque_limits, ROBOT.torque_limits), atol=1e-12
+    )
 
 
 def test_stale_model_is_conservative_and_recovers(backend: str) -> None:

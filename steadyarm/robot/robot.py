@@ -16,6 +16,7 @@ import pinocchio as pin
 
 from steadyarm.errors import ConfigError, InvalidFrame, InvalidJoint, RobotDescriptionError
 from steadyarm.robot.config import RobotConfig
+from steadyarm.robot.tick_dynamics import TickDynamics
 from steadyarm.spatial import GRAVITY, sole_corners
 from steadyarm.validation import finite_float
 
@@ -141,6 +142,8 @@ class Robot:
         self.torque_limits = _readonly(_torque_limits(model, config, self.arm_v_idx))
         self.mass = float(pin.computeTotalMass(model))
         self._poses = {k: self._pose_q(k) for k in config.poses}
+        # the 1 kHz pass in one compiled call where the kernels take this model (else Pinocchio)
+        self._tick = TickDynamics.build(model, self.arm_joints, self.ee_point_frame_id)
 
     @property
     def n_arm(self) -> int:
@@ -238,9 +241,24 @@ class Robot:
     def arm_terms(self, q: np.ndarray) -> ArmTerms:
         """End-effector point and Jacobian, centre of gravity and g(q): the lean 1 kHz pass.
 
+        One compiled call (:class:`~steadyarm.robot.tick_dynamics.TickDynamics`, equal to
+        Pinocchio's to roundoff) where the kernels are built and take the model's joints; else
+        four Pinocchio calls. Either way the arrays are new ones (a value, not a view of a
+        workspace), and ``self.data`` is not left at ``q`` by the compiled call.
+
         Args:
             q: Configuration, shape (nq,), assumed valid.
         """
+        tick = self._tick
+        if tick is not None:
+            ee_point, com, J, g = (
+                np.empty(3),
+                np.empty(3),
+                np.empty((6, tick.n_arm)),
+                np.empty(tick.n_arm),
+            )
+            tick.arm_terms(q, ee_point, com, J, g)
+            return ArmTerms(ee_point, com, J, g)
         model, data = self.model, self.data
         frame = self.ee_point_frame_id
         J = pin.computeFrameJacobian(model, data, q, frame, LWA)[:, self.arm_v]

@@ -35,6 +35,7 @@ from steadyarm.limiter.observers.torque_observer import (
 )
 from steadyarm.robot import Robot
 from steadyarm.robot.arm_branch import arm_branch
+from steadyarm.robot.tick_dynamics import TickDynamics
 
 
 @register_observer("momentum")
@@ -107,6 +108,9 @@ class MomentumObserver(TorqueObserver):
         kernel = kernels.resolve(backend)
         self._kernel = kernel if isinstance(self._arm_v, slice) else None
         self._lo = self._arm_v.start if isinstance(self._arm_v, slice) else 0
+        # crba and nonLinearEffects in one compiled call (arm rows and columns only), where the
+        # kernels take the model's joints; with the NumPy backend, Pinocchio's
+        self._tick = TickDynamics.build(self._model, robot.arm_joints, backend=backend)
 
     def _dynamics(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``M`` (upper triangle at least), ``n = C dq + g`` and dq, on the branch's coordinates.
@@ -116,7 +120,12 @@ class MomentumObserver(TorqueObserver):
         model, data, arm = self._model, self._data, self._arm_v
         if self._branch is not None:  # indexing: a fifth of np.take(..., out=) here
             q, dq = q[self._branch.q_index], dq[self._branch.v_index]
-        M, n = pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)
+        tick = self._tick
+        if tick is not None:  # new arrays, as Pinocchio's: last_dynamics stays this sample's
+            M, n = np.zeros((tick.nv, tick.nv)), np.zeros(tick.nv)
+            tick.arm_dynamics(q, dq, M, n)
+        else:
+            M, n = pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)
         block = M[arm, arm] if isinstance(arm, slice) else M[np.ix_(arm, arm)]
         self.last_dynamics = block, n[arm]
         return M, n, dq
