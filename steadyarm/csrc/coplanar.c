@@ -5,6 +5,7 @@
  * length, deduplication (hash of the rounded entries), polar cone, rank 5.
  */
 #include "coplanar.h"
+#include "spatial.h"
 
 #include <float.h>
 #include <math.h>
@@ -74,23 +75,11 @@ size_t sa_coplanar_work(int n, int sides)
     return plan(n, sides).total;
 }
 
-/* ---- small dense algebra --------------------------------------------------------------- */
-
-static void cross3(const double *a, const double *b, double *out)
-{
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static double dot3(const double *a, const double *b)
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
+/* ---- small dense algebra (cross and dot products: spatial.h) -------------------------- */
 
 static double norm3(const double *a)
 {
-    return sqrt(dot3(a, a));
+    return sqrt(sa_dot3(a, a));
 }
 
 /* NumPy's float mod: the result has the sign of b (in [0, b) for b > 0). */
@@ -523,7 +512,7 @@ static void tipping(const stance *st, sink *s)
         for (int a = 0; a < st->n; a++) {
             for (int b = a + 1; b < st->n; b++) {
                 double tip[3];
-                cross3(st->L[a], st->L[b], tip);
+                sa_cross3(st->L[a], st->L[b], tip);
                 if (sign) {
                     tip[0] = -tip[0], tip[1] = -tip[1], tip[2] = -tip[2];
                 }
@@ -545,12 +534,12 @@ static void two_ties(const stance *st, sink *s, double *xis, double *Ss)
                     continue;
                 }
                 double *xi = xis + 3 * m;
-                cross3(st->N + 3 * a, st->N + 3 * b, xi);
+                sa_cross3(st->N + 3 * a, st->N + 3 * b, xi);
                 if (sign) {
                     xi[0] = -xi[0], xi[1] = -xi[1], xi[2] = -xi[2];
                 }
-                if (norm3(xi) > TOL && dot3(st->pos + 3 * a, xi) > TOL &&
-                    dot3(st->pos + 3 * b, xi) > TOL) {
+                if (norm3(xi) > TOL && sa_dot3(st->pos + 3 * a, xi) > TOL &&
+                    sa_dot3(st->pos + 3 * b, xi) > TOL) {
                     m++;
                 }
             }
@@ -592,7 +581,7 @@ static void two_ties(const stance *st, sink *s, double *xis, double *Ss)
                     g[0] = -g[0], g[1] = -g[1], g[2] = -g[2];
                     int ok = 1;
                     for (int i = 0; i < n && ok; i++) {
-                        ok = dot3(g, st->L[i]) + S[i] <= 1e-9;
+                        ok = sa_dot3(g, st->L[i]) + S[i] <= 1e-9;
                     }
                     if (ok) {
                         consider(s, xis + 3 * r, g);
@@ -711,10 +700,10 @@ static void circle_basis(const double *Np, double e1[3], double e2[3])
     static const double helpers[2][3] = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}};
     const double nN = norm3(Np);
     const double Nu[3] = {Np[0] / nN, Np[1] / nN, Np[2] / nN};
-    cross3(Nu, helpers[fabs(Nu[0]) < 0.9 ? 0 : 1], e1);
+    sa_cross3(Nu, helpers[fabs(Nu[0]) < 0.9 ? 0 : 1], e1);
     const double n1 = norm3(e1);
     e1[0] /= n1, e1[1] /= n1, e1[2] /= n1;
-    cross3(Nu, e1, e2);
+    sa_cross3(Nu, e1, e2);
 }
 
 /* One tie, four tight feet, on the arcs of each tie plane's great circle. The breaks of plane
@@ -734,13 +723,13 @@ static void arcs(const stance *st, sink *s, double *rec, double *breaks)
                 continue;
             }
             /* N_r . xi(f) = c1 cos f + c2 sin f: zero at f and f + pi */
-            const double c1 = dot3(e1, st->N + 3 * r), c2 = dot3(e2, st->N + 3 * r);
+            const double c1 = sa_dot3(e1, st->N + 3 * r), c2 = sa_dot3(e2, st->N + 3 * r);
             const double h = sqrt(c1 * c1 + c2 * c2);
             if (!(h > 0.0)) {
                 continue;
             }
             const double f = atan2(-c1, c2); /* cos f = c2 / h, sin f = -c1 / h */
-            const double p1 = dot3(e1, st->pos + 3 * r), p2 = dot3(e2, st->pos + 3 * r);
+            const double p1 = sa_dot3(e1, st->pos + 3 * r), p2 = sa_dot3(e2, st->pos + 3 * r);
             const double side = p1 * (c2 / h) + p2 * (-c1 / h);
             if (side > 0.0) {
                 breaks[count++] = mod_2pi(f);
@@ -750,12 +739,12 @@ static void arcs(const stance *st, sink *s, double *rec, double *breaks)
         }
         for (int i = 0; i < n; i++) {
             const double piv[3] = {st->L[i][1], st->L[i][2], 1.0};
-            const double turn = atan2(dot3(e2, piv), dot3(e1, piv));
+            const double turn = atan2(sa_dot3(e2, piv), sa_dot3(e1, piv));
             breaks[count++] = mod_2pi(turn);
             breaks[count++] = mod_2pi(turn + PI);
         }
         sort_doubles(breaks, count);
-        const double own1 = dot3(e1, st->pos + 3 * p), own2 = dot3(e2, st->pos + 3 * p);
+        const double own1 = sa_dot3(e1, st->pos + 3 * p), own2 = sa_dot3(e2, st->pos + 3 * p);
         double AE1[SA_COPLANAR_MAX_FEET][2], AE2[SA_COPLANAR_MAX_FEET][2];
         for (int i = 0; i < n; i++) {
             AE1[i][0] = e1[0] - st->y[i] * e1[2];
@@ -868,7 +857,7 @@ ptrdiff_t sa_coplanar_facets(int n, int sides, sa_cmat R, sa_cmat points, sa_cve
         for (int c = 0; c < 3; c++) {
             t[c] = Gc[6 * (i * k) + c] - t[c] / k;
         }
-        st.phi[i] = atan2(dot3(s.R[1], t), dot3(s.R[0], t));
+        st.phi[i] = atan2(sa_dot3(s.R[1], t), sa_dot3(s.R[0], t));
         for (int j = 0; j < k; j++) {
             const double theta = st.phi[i] + TWO_PI * j / k, psi = theta + PI / k;
             const double D0 = cos(psi), D1 = sin(psi);

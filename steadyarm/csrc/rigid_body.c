@@ -5,22 +5,11 @@
  * computes them. References: Robot.arm_terms, MomentumObserver._dynamics.
  */
 #include "rigid_body.h"
+#include "spatial.h"
 
 #include <math.h>
 
-/* 3-vectors and row-major 3x3 matrices */
-
-SA_INLINE void cross(const double *a, const double *b, double *out)
-{
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-SA_INLINE double dot(const double *a, const double *b)
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
+/* row-major 3x3 matrices (3-vectors: spatial.h) */
 
 SA_INLINE void mat_vec(const double *R, const double *x, double *out)
 {
@@ -62,7 +51,7 @@ SA_INLINE void sym_rotate_add(const double *R, const double *S, double *out)
     }
     static const int row[6] = {0, 0, 0, 1, 1, 2}, col[6] = {0, 1, 2, 1, 2, 2};
     for (int k = 0; k < 6; k++) {
-        out[k] += dot(&RS[3 * row[k]], &R[3 * col[k]]);
+        out[k] += sa_dot3(&RS[3 * row[k]], &R[3 * col[k]]);
     }
 }
 
@@ -124,7 +113,7 @@ SA_INLINE void local_placement(const sa_rb_joint *jt, sa_cvec q, double *R, doub
 SA_INLINE void motion_to_child(const double *R, const double *p, const double *m, double *out)
 {
     double pw[3], d[3];
-    cross(p, &m[3], pw);
+    sa_cross3(p, &m[3], pw);
     for (int i = 0; i < 3; i++) {
         d[i] = m[i] - pw[i];
     }
@@ -139,7 +128,7 @@ SA_INLINE void force_to_parent_add(const double *R, const double *p, const doubl
     double fp[3], np[3], pf[3];
     mat_vec(R, f, fp);
     mat_vec(R, &f[3], np);
-    cross(p, fp, pf);
+    sa_cross3(p, fp, pf);
     for (int i = 0; i < 3; i++) {
         out[i] += fp[i];
         out[3 + i] += np[i] + pf[i];
@@ -151,8 +140,8 @@ SA_INLINE void inertia_motion(double m, const double *h, const double *Io, const
                            double *out)
 {
     double hw[3], hv[3], Iw[3];
-    cross(h, &x[3], hw);
-    cross(h, x, hv);
+    sa_cross3(h, &x[3], hw);
+    sa_cross3(h, x, hv);
     sym_vec(Io, &x[3], Iw);
     for (int i = 0; i < 3; i++) {
         out[i] = m * x[i] - hw[i];
@@ -191,7 +180,7 @@ const char *sa_rb_setup(sa_rb_model *m)
             }
         }
         /* h = m c, Io = Ic + m (|c|^2 1 - c c^T) */
-        const double *c = jt->lever, mass = jt->mass, c2 = dot(c, c);
+        const double *c = jt->lever, mass = jt->mass, c2 = sa_dot3(c, c);
         static const int row[6] = {0, 0, 0, 1, 1, 2}, col[6] = {0, 1, 2, 1, 2, 2};
         for (int k = 0; k < 6; k++) {
             jt->Io[k] = jt->Ic[k] + mass * ((row[k] == col[k] ? c2 : 0.0) - c[row[k]] * c[col[k]]);
@@ -310,8 +299,8 @@ void sa_rb_arm_terms(sa_rb_model *m, sa_cvec q, sa_vec ee, sa_vec com, sa_mat J,
         for (int i = 0; i < 3; i++) {
             r[i] = s->h[i] - s->m * s->op[i];
         }
-        cross(r, up, moment);
-        SA_AT(g, k) = dot(axis, moment);
+        sa_cross3(r, up, moment);
+        SA_AT(g, k) = sa_dot3(axis, moment);
         if (!jt->to_ee) {
             for (int i = 0; i < 6; i++) {
                 SA_AT2(J, i, k) = 0.0;
@@ -321,7 +310,7 @@ void sa_rb_arm_terms(sa_rb_model *m, sa_cvec q, sa_vec ee, sa_vec com, sa_mat J,
         for (int i = 0; i < 3; i++) {
             r[i] = pe[i] - s->op[i];
         }
-        cross(axis, r, lin);
+        sa_cross3(axis, r, lin);
         for (int i = 0; i < 3; i++) {
             SA_AT2(J, i, k) = lin[i];
             SA_AT2(J, 3 + i, k) = axis[i];
@@ -339,7 +328,7 @@ SA_INLINE void composite_to_parent_add(const double *R, const double *p, const s
     double hr[3];
     mat_vec(R, c->h, hr);
     sym_rotate_add(R, c->Io, out->Io);
-    const double hp = dot(hr, p), pp = dot(p, p);
+    const double hp = sa_dot3(hr, p), pp = sa_dot3(p, p);
     static const int row[6] = {0, 0, 0, 1, 1, 2}, col[6] = {0, 1, 2, 1, 2, 2};
     for (int k = 0; k < 6; k++) {
         const int a = row[k], b = col[k];
@@ -385,9 +374,9 @@ void sa_rb_arm_dynamics(sa_rb_model *m, sa_cvec q, sa_cvec dq, sa_mat M, sa_vec 
         }
         /* a += v x S dq: [w x v_s + v x w_s; w x w_s] */
         double t0[3], t1[3], t2[3];
-        cross(&s->v[3], sd, t0);
-        cross(s->v, &sd[3], t1);
-        cross(&s->v[3], &sd[3], t2);
+        sa_cross3(&s->v[3], sd, t0);
+        sa_cross3(s->v, &sd[3], t1);
+        sa_cross3(&s->v[3], &sd[3], t2);
         for (int i = 0; i < 3; i++) {
             s->a[i] += t0[i] + t1[i];
             s->a[3 + i] += t2[i];
@@ -396,9 +385,9 @@ void sa_rb_arm_dynamics(sa_rb_model *m, sa_cvec q, sa_cvec dq, sa_mat M, sa_vec 
         double Iv[6];
         inertia_motion(jt->mass, jt->h, jt->Io, s->a, s->f);
         inertia_motion(jt->mass, jt->h, jt->Io, s->v, Iv);
-        cross(&s->v[3], Iv, t0);
-        cross(&s->v[3], &Iv[3], t1);
-        cross(s->v, Iv, t2);
+        sa_cross3(&s->v[3], Iv, t0);
+        sa_cross3(&s->v[3], &Iv[3], t1);
+        sa_cross3(s->v, Iv, t2);
         for (int i = 0; i < 3; i++) {
             s->f[i] += t0[i];
             s->f[3 + i] += t1[i] + t2[i];
@@ -416,7 +405,7 @@ void sa_rb_arm_dynamics(sa_rb_model *m, sa_cvec q, sa_cvec dq, sa_mat M, sa_vec 
                     SA_AT(n, jt->iv + i) = s->f[i];
                 }
             } else {
-                SA_AT(n, jt->iv) = dot(jt->axis, &s->f[3]);
+                SA_AT(n, jt->iv) = sa_dot3(jt->axis, &s->f[3]);
             }
         }
         if (jt->parent > 0) {
@@ -456,9 +445,9 @@ void sa_rb_arm_dynamics(sa_rb_model *m, sa_cvec q, sa_cvec dq, sa_mat M, sa_vec 
         for (int i = 0; i < 3; i++) {
             u[i] = jt->axis[i];
         }
-        cross(u, s->h, F);
+        sa_cross3(u, s->h, F);
         sym_vec(s->Io, u, &F[3]);
-        SA_AT2(M, col, col) = dot(u, &F[3]) + m->armature[col];
+        SA_AT2(M, col, col) = sa_dot3(u, &F[3]) + m->armature[col];
         for (int k = j; m->joint[k].parent > 0; k = m->joint[k].parent) {
             double G[6] = {0, 0, 0, 0, 0, 0};
             force_to_parent_add(w[k].liR, w[k].lip, F, G);
@@ -472,7 +461,7 @@ void sa_rb_arm_dynamics(sa_rb_model *m, sa_cvec q, sa_cvec dq, sa_mat M, sa_vec 
                     SA_AT2(M, col, jp->iv + i) = F[i];
                 }
             } else {
-                const double x = dot(jp->axis, &F[3]);
+                const double x = sa_dot3(jp->axis, &F[3]);
                 SA_AT2(M, jp->iv, col) = x;
                 SA_AT2(M, col, jp->iv) = x;
             }

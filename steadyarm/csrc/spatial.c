@@ -5,13 +5,6 @@
  */
 #include "spatial.h"
 
-void sa_cross(const double *a, const double *b, double *out)
-{
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-}
-
 void sa_shift_wrench(const double *r, const double *w, ptrdiff_t ws, double *out, ptrdiff_t os)
 {
     const double f0 = w[0], f1 = w[ws], f2 = w[2 * ws];
@@ -29,7 +22,7 @@ void sa_unshift_wrench(const double *r, const double *w, ptrdiff_t ws, double *o
 {
     const double f[3] = {w[0], w[ws], w[2 * ws]};
     double rf[3];
-    sa_cross(r, f, rf);
+    sa_cross3(r, f, rf);
     out[0] = f[0];
     out[os] = f[1];
     out[2 * os] = f[2];
@@ -43,5 +36,5 @@ void sa_gravity_wrench(const double *c, const double *mg, double *out)
     out[0] = mg[0];
     out[1] = mg[1];
     out[2] = mg[2];
-    sa_cross(c, mg, out + 3);
+    sa_cross3(c, mg, out + 3);
 }

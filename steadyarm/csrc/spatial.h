@@ -10,8 +10,21 @@
 
 #include <stddef.h>
 
+#include "view.h"
+
 /* out = a x b ([a]x b); out may not alias a or b. */
-void sa_cross(const double *a, const double *b, double *out);
+SA_INLINE void sa_cross3(const double *a, const double *b, double *out)
+{
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* a . b of 3-vectors. */
+SA_INLINE double sa_dot3(const double *a, const double *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 
 /* out = S(r) w = [f; n + r x f]: the wrench w about the reference point, r from the reference
  * to w's point. w and out are 6-vectors with element strides ws and os (columns of a matrix). */
