@@ -18,6 +18,7 @@ MATHS = [
     "free_motion",
     "euclidean",
     "coplanar",
+    "hull_refit",
     "rigid_body",
 ]
 

@@ -23,6 +23,7 @@
 #include "csrc/coplanar.h"
 #include "csrc/euclidean.h"
 #include "csrc/free_motion.h"
+#include "csrc/hull_refit.h"
 #include "csrc/observer.h"
 #include "csrc/ray.h"
 #include "csrc/rigid_body.h"
@@ -1039,6 +1040,113 @@ static PyObject *rigid_body_arm_dynamics(PyObject *self, PyObject *const *args, 
     Py_RETURN_NONE;
 }
 
+/* ---------------------------------------------------------------------------------------- */
+
+/* Bind `obj` as a C-contiguous array of `ndim` dims (as bind), for the base-rate kernels that
+ * read rows of bytes or doubles in place. */
+static int bind_contiguous(PyObject *obj, Arr *a, const char *name, int ndim, Py_ssize_t n0,
+                           Py_ssize_t n1, char fmt)
+{
+    if (bind(obj, a, name, ndim, n0, n1, 0, fmt) < 0) {
+        return -1;
+    }
+    if (!PyArray_IS_C_CONTIGUOUS((PyArrayObject *)obj)) {
+        PyErr_Format(PyExc_ValueError, "%s: expected a C-contiguous array", name);
+        return -1;
+    }
+    return 0;
+}
+
+PyDoc_STRVAR(null_directions_doc,
+"null_directions(guess, gram) -> (x, pivots)\n\n"
+"For each set of points: the unit direction from two steps of inverse iteration on its Gram\n"
+"matrix (gram (m, d d), row-major, shifted by 1e-13 of its trace), from guess (m, d); and the\n"
+"Cholesky pivots relative to the trace. New (m, d) arrays; 1 <= d <= 7; C-contiguous inputs.\n"
+"Base rate: releases the GIL. Reference: steadyarm.stabilizer.perturbed_hull.null_directions'\n"
+"NumPy code (the same operations in the same order: the same digits).");
+
+static PyObject *null_directions(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("null_directions", 2);
+    Arr a[2] = {0}; /* guess, gram */
+    if (bind_contiguous(args[0], &a[0], "guess", 2, -1, -1, 'd') < 0) {
+        return NULL;
+    }
+    const Py_ssize_t m = a[0].n0, d = a[0].n1;
+    if (d < 1 || d > SA_REFIT_MAXD) {
+        PyErr_Format(PyExc_ValueError, "guess: 1 to %d columns, got %zd", SA_REFIT_MAXD, d);
+        return NULL;
+    }
+    if (bind_contiguous(args[1], &a[1], "gram", 2, m, d * d, 'd') < 0) {
+        return NULL;
+    }
+    npy_intp shape[2] = {m, d};
+    PyObject *x = PyArray_SimpleNew(2, shape, NPY_DOUBLE);
+    PyObject *pivots = PyArray_SimpleNew(2, shape, NPY_DOUBLE);
+    if (x == NULL || pivots == NULL) {
+        Py_XDECREF(x);
+        Py_XDECREF(pivots);
+        return NULL;
+    }
+    double *xp = PyArray_DATA((PyArrayObject *)x), *pp = PyArray_DATA((PyArrayObject *)pivots);
+    Py_BEGIN_ALLOW_THREADS
+    sa_null_directions(m, (int)d, (const double *)a[0].buf, (const double *)a[1].buf, xp, pp);
+    Py_END_ALLOW_THREADS
+    return Py_BuildValue("(NN)", x, pivots);
+}
+
+#define RANK_MAX_GROUPS 16
+
+PyDoc_STRVAR(face_rank_doc,
+"face_rank(H, G, sizes, loaded, tol, rel) -> ndarray\n\n"
+"For each unit row of H (m, 6): whether its face of sum_s f_s conv(G_s) + cone(union G_s) has\n"
+"rank 5 (second smallest Gram eigenvalue above rel times the largest). G (sum sizes, 6): the\n"
+"groups' generators in order; sizes, loaded: ints per group (up to 16; loaded: f_s > 0);\n"
+"tol: how close to the maximum counts as maximising. A new (m,) int8 array: 1 rank 5, 0 not,\n"
+"-1 within 1e-3 of the threshold (the caller decides those). C-contiguous inputs; releases the\n"
+"GIL. Reference: steadyarm.stabilizer.wrench_polyhedron.face_rank_filter's NumPy code.");
+
+static PyObject *face_rank(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("face_rank", 6);
+    Arr a[2] = {0}; /* H, G */
+    int sizes[RANK_MAX_GROUPS], loaded[RANK_MAX_GROUPS];
+    Py_ssize_t ns, nl;
+    double tol, rel;
+    if (bind_contiguous(args[0], &a[0], "H", 2, -1, SA_RANK_DIM, 'd') < 0 ||
+        bind_contiguous(args[1], &a[1], "G", 2, -1, SA_RANK_DIM, 'd') < 0 ||
+        get_ints(args[2], "sizes", sizes, RANK_MAX_GROUPS, &ns) < 0 ||
+        get_ints(args[3], "loaded", loaded, RANK_MAX_GROUPS, &nl) < 0 ||
+        get_double(args[4], &tol, "tol") < 0 || get_double(args[5], &rel, "rel") < 0) {
+        return NULL;
+    }
+    Py_ssize_t total = 0;
+    for (Py_ssize_t s = 0; s < ns; s++) {
+        if (sizes[s] < 1) {
+            PyErr_SetString(PyExc_ValueError, "sizes: every group needs a generator");
+            return NULL;
+        }
+        total += sizes[s];
+    }
+    if (nl != ns || total != a[1].n0) {
+        PyErr_SetString(PyExc_ValueError, "sizes, loaded: one each per group, sizes summing to G's rows");
+        return NULL;
+    }
+    npy_intp shape[1] = {a[0].n0};
+    PyObject *keep = PyArray_SimpleNew(1, shape, NPY_INT8);
+    if (keep == NULL) {
+        return NULL;
+    }
+    signed char *kp = PyArray_DATA((PyArrayObject *)keep);
+    Py_BEGIN_ALLOW_THREADS
+    sa_face_rank(a[0].n0, (const double *)a[0].buf, (int)ns, sizes, loaded,
+                 (const double *)a[1].buf, tol, rel, kp);
+    Py_END_ALLOW_THREADS
+    return keep;
+}
+
 static PyMethodDef methods[] = {
     {"tick_input_check", (PyCFunction)(void (*)(void))tick_input_check, METH_FASTCALL,
      tick_input_check_doc},
@@ -1062,6 +1170,9 @@ static PyMethodDef methods[] = {
      euclidean_limit_doc},
     {"coplanar_facets", (PyCFunction)(void (*)(void))coplanar_facets, METH_FASTCALL,
      coplanar_facets_doc},
+    {"null_directions", (PyCFunction)(void (*)(void))null_directions, METH_FASTCALL,
+     null_directions_doc},
+    {"face_rank", (PyCFunction)(void (*)(void))face_rank, METH_FASTCALL, face_rank_doc},
     {"rigid_body_model", (PyCFunction)(void (*)(void))rigid_body_model, METH_FASTCALL,
      rigid_body_model_doc},
     {"rigid_body_arm_terms", (PyCFunction)(void (*)(void))rigid_body_arm_terms, METH_FASTCALL,

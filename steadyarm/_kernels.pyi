@@ -137,6 +137,15 @@ def euclidean_limit(
 def coplanar_facets(
     R: np.ndarray, points: np.ndarray, friction: np.ndarray, G: np.ndarray, sides: int
 ) -> np.ndarray | None: ...
+def null_directions(guess: np.ndarray, gram: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+def face_rank(
+    H: np.ndarray,
+    G: np.ndarray,
+    sizes: Sequence[int],
+    loaded: Sequence[int],
+    tol: float,
+    rel: float,
+) -> np.ndarray: ...
 def rigid_body_model(
     joints: tuple[int, ...],
     values: np.ndarray,

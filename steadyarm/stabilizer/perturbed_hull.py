@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from steadyarm import kernels
 from steadyarm.stabilizer.wrench_polyhedron import _closed
 
 PUSH = 1e-7
@@ -258,7 +259,7 @@ def closed(simplices: np.ndarray, n_points: int) -> bool:
 
 
 def null_directions(
-    guess: np.ndarray, member: np.ndarray, outer: np.ndarray
+    guess: np.ndarray, member: np.ndarray, outer: np.ndarray, backend: str = "auto"
 ) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors orthogonal to given sets of points, refined from a guess each.
 
@@ -266,17 +267,30 @@ def null_directions(
     (positive definite), from the guess: the eigenvector of the smallest eigenvalue, which
     is the set's normal when the points span all other directions.
 
+    The code here is the reference; where the kernels are built (``backend`` as
+    :func:`steadyarm.kernels.resolve` takes it) the kernel ``null_directions`` factors and
+    solves in one call, the same operations in the same order (the same digits: the refits of
+    near-parallel facets depend on the last ones); the Gram matrices are NumPy's product in
+    either case.
+
     Args:
         guess: A starting direction per set, shape (m, d).
         member: Which points are in each set, shape (m, n) bool.
         outer: Each point's outer product ``p p^T``, flattened, shape (n, d * d).
+        backend: ``"auto"``, ``"compiled"`` or ``"numpy"``.
 
     Returns:
         The unit directions, shape (m, d), and the Cholesky pivots of each shifted Gram
         matrix relative to its trace, shape (m, d) (squared diagonal of the factor).
     """
     d = guess.shape[1]
-    gram = row_products(member.astype(float), outer.T).reshape(-1, d, d)
+    gram = row_products(member.astype(float), outer.T)  # (m, d * d)
+    kernel = kernels.resolve(backend)
+    if kernel is not None and 1 <= d <= _KERNEL_MAX_DIM:
+        return kernel.null_directions(
+            np.ascontiguousarray(guess, dtype=float), np.ascontiguousarray(gram)
+        )
+    gram = gram.reshape(-1, d, d)
     trace = np.einsum("gii->g", gram)
     gram += (1e-13 * trace)[:, None, None] * np.eye(d)
     # not np.linalg.cholesky (0.1 ms faster for 500 groups): its last-digit differences moved
@@ -303,6 +317,10 @@ def row_products(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 
 _SINGLE_THREAD_MNK = 400_000
+
+_KERNEL_MAX_DIM = 7
+"""Largest point dimension the kernel ``null_directions`` takes [-]: it sums runs below 8 long in
+NumPy's orders (from 8 on, NumPy's norm sums pairwise in 8 lanes)."""
 
 
 def _row_keys(rows: np.ndarray) -> np.ndarray:

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from steadyarm import kernels
 from steadyarm.errors import InfeasibleBaseError, NoSolutionFound
 
 DIM = 6
@@ -205,7 +206,11 @@ def unique_rows(A: np.ndarray) -> np.ndarray:
 
 
 def face_rank_filter(
-    H: np.ndarray, groups: list[np.ndarray], scales: np.ndarray, rel_tol: float = 1e-6
+    H: np.ndarray,
+    groups: list[np.ndarray],
+    scales: np.ndarray,
+    rel_tol: float = 1e-6,
+    backend: str = "auto",
 ) -> np.ndarray:
     r"""The rows of ``H`` (polar-cone directions) whose face of the set has rank 5: its facets.
 
@@ -215,6 +220,12 @@ def face_rank_filter(
     themselves (the cone's face). Rank 5 (one zero Gram eigenvalue: :math:`a` itself) makes it a
     facet; lower ranks are redundant support planes.
 
+    :func:`_face_rank_keep` is the reference; where the kernels are built (``backend`` as
+    :func:`steadyarm.kernels.resolve` takes it) the kernel ``face_rank`` forms the same Gram
+    matrices and decides the rank by Sturm counts of their tridiagonal form; rows whose second
+    eigenvalue lies within 1e-3 (relative) of the threshold, where roundoff could tip it, are
+    decided by the reference, so the kept rows are the reference's.
+
     Args:
         H: Candidate directions, unit rows, shape (m, 6), each with :math:`a^\top g \le 0`.
         groups: Each contact's generators, shape (k_i, 6).
@@ -223,10 +234,45 @@ def face_rank_filter(
             relative to the generators' size [-]. Loose on purpose (hull normals carry
             roundoff): a generator counted in wrongly can only raise the rank, so a true facet
             is never dropped; at worst a redundant row stays.
+        backend: ``"auto"``, ``"compiled"`` or ``"numpy"``.
     """
-    m = len(H)
-    if m == 0:
+    if len(H) == 0:
         return H
+    kernel = kernels.resolve(backend)
+    if (
+        kernel is not None
+        and 1 <= len(groups) <= _KERNEL_MAX_GROUPS
+        and all(len(g) for g in groups)
+    ):
+        scale = max(1.0, max(float(np.abs(g).max()) for g in groups))
+        verdict = kernel.face_rank(
+            np.ascontiguousarray(H, dtype=float),
+            np.ascontiguousarray(np.vstack(groups), dtype=float),
+            tuple(len(g) for g in groups),
+            tuple(int(f > 0.0) for f in scales),
+            rel_tol * scale,
+            _RANK_REL,
+        )
+        keep = verdict > 0
+        undecided = np.flatnonzero(verdict < 0)
+        if len(undecided):
+            keep[undecided] = _face_rank_keep(H[undecided], groups, scales, rel_tol)
+        return np.asarray(H[keep])
+    return np.asarray(H[_face_rank_keep(H, groups, scales, rel_tol)])
+
+
+_RANK_REL = 1e-9
+"""A face has rank 5 when its Gram matrix's second smallest eigenvalue is above this many times
+its largest [-]."""
+_KERNEL_MAX_GROUPS = 16
+"""Most contacts the kernel ``face_rank`` takes [-]."""
+
+
+def _face_rank_keep(
+    H: np.ndarray, groups: list[np.ndarray], scales: np.ndarray, rel_tol: float
+) -> np.ndarray:
+    """Whether each row of ``H`` has a face of rank 5, (m,): the reference of face_rank_filter."""
+    m = len(H)
     scale = max(1.0, max(float(np.abs(g).max()) for g in groups))
     gram = np.zeros((m, DIM, DIM))
     for G, f in zip(groups, scales, strict=True):
@@ -250,7 +296,7 @@ def face_rank_filter(
         # busy 2-core machine made this line 50-100 times slower (5-16 ms against 0.1 ms)
         gram += np.einsum("mk,kq->mq", weight, GG).reshape(m, DIM, DIM)
     eig = np.linalg.eigvalsh(gram)  # ascending
-    return np.asarray(H[eig[:, 1] > 1e-9 * np.maximum(eig[:, -1], 1e-300)])
+    return np.asarray(eig[:, 1] > _RANK_REL * np.maximum(eig[:, -1], 1e-300))
 
 
 def _hull_any(X: np.ndarray, c: np.ndarray) -> np.ndarray:

@@ -1,0 +1,374 @@
+/* See hull_refit.h. References: perturbed_hull.null_directions and
+ * wrench_polyhedron.face_rank_filter (NumPy). */
+#include "hull_refit.h"
+
+#include <float.h>
+#include <math.h>
+#include <string.h>
+
+/* ---- null directions: shifted Cholesky, two inverse-iteration steps ------------------- */
+
+/* The reference sums with np.einsum: a product of two contiguous runs (length < 8) as the sum of
+ * its even terms plus the sum of its odd ones (two lanes), any other run in order. The same
+ * order here gives the same last digits, which the pushed hull's refits of near-parallel facets
+ * depend on (a different order moved a facet of two soles at k 16 by 5e-7). */
+/* The groups are refitted LANES at a time, each operation across the block in an inner
+ * loop: one group's factor and solves are a chain of dependent divisions and square roots; a
+ * block keeps several in flight (and vectorises). Each group's operations are its own, in the
+ * reference's order. */
+#define LANES 4
+
+void sa_null_directions(ptrdiff_t m, int d, const double *guess, const double *gram, double *x,
+                        double *pivots)
+{
+    enum { D = SA_REFIT_MAXD, B = LANES };
+    const int dd = d * d;
+    for (ptrdiff_t g0 = 0; g0 < m; g0 += B) {
+        const int nb = m - g0 < B ? (int)(m - g0) : B;
+        double A[D][D][B], L[D][D][B], y[D][B], v[D][B], trace[B], shift[B];
+        for (int b = 0; b < B; b++) { /* a short block repeats its first group */
+            const double *Ag = gram + (g0 + (b < nb ? b : 0)) * dd;
+            const double *vg = guess + (g0 + (b < nb ? b : 0)) * d;
+            for (int i = 0; i < d; i++) {
+                for (int j = 0; j <= i; j++) {
+                    A[i][j][b] = Ag[i * d + j];
+                }
+                v[i][b] = vg[i];
+            }
+        }
+        for (int b = 0; b < B; b++) {
+            trace[b] = 0.0;
+        }
+        for (int i = 0; i < d; i++) {
+            for (int b = 0; b < B; b++) {
+                trace[b] += A[i][i][b];
+            }
+        }
+        for (int b = 0; b < B; b++) {
+            shift[b] = 1e-13 * trace[b];
+        }
+        for (int j = 0; j < d; j++) {
+            /* L[i][j] for i >= j: (A[i][j] - <L[i][:j], L[j][:j]>) in two lanes, as einsum */
+            for (int i = j; i < d; i++) {
+                double even[B] = {0.0}, odd[B] = {0.0}, t[B];
+                for (int k = 0; k + 1 < j; k += 2) {
+                    for (int b = 0; b < B; b++) {
+                        even[b] += L[i][k][b] * L[j][k][b];
+                        odd[b] += L[i][k + 1][b] * L[j][k + 1][b];
+                    }
+                }
+                if (j % 2) {
+                    for (int b = 0; b < B; b++) {
+                        even[b] += L[i][j - 1][b] * L[j][j - 1][b];
+                    }
+                }
+                for (int b = 0; b < B; b++) {
+                    t[b] = even[b] + odd[b];
+                }
+                if (i == j) {
+                    for (int b = 0; b < B; b++) {
+                        const double diag = (A[j][j][b] + shift[b]) - t[b];
+                        L[j][j][b] = sqrt(diag > 1e-300 ? diag : 1e-300);
+                    }
+                } else {
+                    for (int b = 0; b < B; b++) {
+                        L[i][j][b] = (A[i][j][b] - t[b]) / L[j][j][b];
+                    }
+                }
+            }
+        }
+        for (int step = 0; step < 2; step++) {
+            for (int i = 0; i < d; i++) {
+                double even[B] = {0.0}, odd[B] = {0.0};
+                for (int k = 0; k + 1 < i; k += 2) {
+                    for (int b = 0; b < B; b++) {
+                        even[b] += L[i][k][b] * y[k][b];
+                        odd[b] += L[i][k + 1][b] * y[k + 1][b];
+                    }
+                }
+                if (i % 2) {
+                    for (int b = 0; b < B; b++) {
+                        even[b] += L[i][i - 1][b] * y[i - 1][b];
+                    }
+                }
+                for (int b = 0; b < B; b++) {
+                    y[i][b] = (v[i][b] - (even[b] + odd[b])) / L[i][i][b];
+                }
+            }
+            for (int i = d - 1; i >= 0; i--) {
+                double t[B] = {0.0}; /* a strided run in the reference: in order */
+                for (int k = i + 1; k < d; k++) {
+                    for (int b = 0; b < B; b++) {
+                        t[b] += L[k][i][b] * v[k][b];
+                    }
+                }
+                for (int b = 0; b < B; b++) {
+                    v[i][b] = (y[i][b] - t[b]) / L[i][i][b];
+                }
+            }
+            double norm[B] = {0.0};
+            for (int i = 0; i < d; i++) {
+                for (int b = 0; b < B; b++) {
+                    norm[b] += v[i][b] * v[i][b];
+                }
+            }
+            for (int b = 0; b < B; b++) {
+                norm[b] = sqrt(norm[b]);
+            }
+            for (int i = 0; i < d; i++) {
+                for (int b = 0; b < B; b++) {
+                    v[i][b] /= norm[b];
+                }
+            }
+        }
+        for (int b = 0; b < nb; b++) {
+            const double tr = trace[b] > 1e-300 ? trace[b] : 1e-300;
+            for (int i = 0; i < d; i++) {
+                x[(g0 + b) * d + i] = v[i][b];
+                pivots[(g0 + b) * d + i] = L[i][i][b] * L[i][i][b] / tr;
+            }
+        }
+    }
+}
+
+/* ---- rank 5 of a face: Gram matrix, tridiagonal form, Sturm counts --------------------- */
+
+/* The symmetric 6 x 6 z (lower triangle read and overwritten) to tridiagonal form by
+ * Householder reflections: diagonal d, off-diagonal e[1..5] (e[i] couples i - 1 and i; e[0] =
+ * 0). The same routine as coplanar.c's (static there). */
+static void tridiagonal6(double z[6][6], double d[6], double e[6])
+{
+    enum { n = 6 };
+    for (int i = n - 1; i > 0; i--) {
+        const int l = i - 1;
+        double h = 0.0, scale = 0.0;
+        if (l > 0) {
+            for (int k = 0; k < i; k++) {
+                scale += fabs(z[i][k]);
+            }
+            if (scale == 0.0) {
+                e[i] = z[i][l];
+            } else {
+                for (int k = 0; k < i; k++) {
+                    z[i][k] /= scale;
+                    h += z[i][k] * z[i][k];
+                }
+                double f = z[i][l];
+                double g = f >= 0.0 ? -sqrt(h) : sqrt(h);
+                e[i] = scale * g;
+                h -= f * g;
+                z[i][l] = f - g;
+                f = 0.0;
+                for (int j = 0; j < i; j++) {
+                    g = 0.0;
+                    for (int k = 0; k <= j; k++) {
+                        g += z[j][k] * z[i][k];
+                    }
+                    for (int k = j + 1; k < i; k++) {
+                        g += z[k][j] * z[i][k];
+                    }
+                    e[j] = g / h;
+                    f += e[j] * z[i][j];
+                }
+                const double hh = f / (h + h);
+                for (int j = 0; j < i; j++) {
+                    f = z[i][j];
+                    e[j] = g = e[j] - hh * f;
+                    for (int k = 0; k <= j; k++) {
+                        z[j][k] -= f * e[k] + g * z[i][k];
+                    }
+                }
+            }
+        } else {
+            e[i] = z[i][l];
+        }
+        d[i] = h;
+    }
+    e[0] = 0.0;
+    for (int i = 0; i < n; i++) {
+        d[i] = z[i][i];
+    }
+}
+
+/* The eigenvalues (unordered, into d) of the tridiagonal (d, e) from tridiagonal6, by implicit
+ * QL; e is overwritten. Returns 0, or -1 when QL took over 30 steps for an eigenvalue. */
+static int tridiagonal_eigvals6(double d[6], double e[6])
+{
+    enum { n = 6 };
+    for (int i = 1; i < n; i++) {
+        e[i - 1] = e[i];
+    }
+    e[n - 1] = 0.0;
+    for (int l = 0; l < n; l++) {
+        int iter = 0, m;
+        do {
+            for (m = l; m < n - 1; m++) {
+                const double dd = fabs(d[m]) + fabs(d[m + 1]);
+                if (fabs(e[m]) <= DBL_EPSILON * dd) {
+                    break;
+                }
+            }
+            if (m != l) {
+                if (iter++ == 30) {
+                    return -1;
+                }
+                double g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+                double r = sqrt(g * g + 1.0);
+                g = d[m] - d[l] + e[l] / (g + (g >= 0.0 ? r : -r));
+                double s = 1.0, c = 1.0, p = 0.0;
+                int i;
+                for (i = m - 1; i >= l; i--) {
+                    const double f = s * e[i], b = c * e[i];
+                    e[i + 1] = r = sqrt(f * f + g * g);
+                    if (r == 0.0) {
+                        d[i + 1] -= p;
+                        e[m] = 0.0;
+                        break;
+                    }
+                    s = f / r;
+                    c = g / r;
+                    g = d[i + 1] - p;
+                    r = (d[i] - g) * s + 2.0 * c * b;
+                    d[i + 1] = g + (p = s * r);
+                    g = c * r - b;
+                }
+                if (r == 0.0 && i >= l) {
+                    continue;
+                }
+                d[l] -= p;
+                e[l] = g;
+                e[m] = 0.0;
+            }
+        } while (m != l);
+    }
+    return 0;
+}
+
+/* How many eigenvalues of the tridiagonal (d, e) from tridiagonal6 are below x: the negative
+ * pivots of its LDL^T shifted by x (Sturm count; backward stable, as LAPACK's dstebz). */
+static int count_below(const double d[6], const double e[6], double x)
+{
+    double e2max = 1.0;
+    for (int i = 1; i < 6; i++) {
+        e2max = e[i] * e[i] > e2max ? e[i] * e[i] : e2max;
+    }
+    const double pivmin = DBL_MIN * e2max;
+    int count = 0;
+    double q = d[0] - x;
+    for (int i = 0;; i++) {
+        if (fabs(q) < pivmin) {
+            q = -pivmin;
+        }
+        count += q < 0.0;
+        if (i == 5) {
+            break;
+        }
+        q = d[i + 1] - x - e[i + 1] * e[i + 1] / q;
+    }
+    return count;
+}
+
+/* The band about the threshold (relative) where the decision is left to the reference: the
+ * eigenvalues here and eigvalsh's differ by a few roundoffs of the largest, ~1e-15 of it, far
+ * inside 1e-3 of a 1e-9 threshold. */
+#define UNDECIDED_BAND 1e-3
+
+/* 1 when the second smallest eigenvalue of the PSD 6 x 6 z (lower triangle; overwritten) is
+ * clearly above rel times its largest, 0 clearly below, -1 within the band or no convergence.
+ * The largest lies between the tridiagonal form's largest diagonal entry and its Gershgorin
+ * bound: Sturm counts at the threshold from either end decide most; QL the rest. */
+static int second_above(double z[6][6], double rel)
+{
+    double d[6], e[6];
+    tridiagonal6(z, d, e);
+    double lo = d[0], hi = 0.0;
+    for (int i = 0; i < 6; i++) {
+        const double reach = d[i] + (i > 0 ? fabs(e[i]) : 0.0) + (i < 5 ? fabs(e[i + 1]) : 0.0);
+        lo = d[i] > lo ? d[i] : lo;
+        hi = reach > hi ? reach : hi;
+    }
+    const double up = 1.0 + UNDECIDED_BAND, down = 1.0 - UNDECIDED_BAND;
+    if (count_below(d, e, up * rel * (hi > 1e-300 ? hi : 1e-300)) <= 1) {
+        return 1; /* lambda_2 >= up rel hi >= up rel lambda_max */
+    }
+    if (count_below(d, e, down * rel * (lo > 1e-300 ? lo : 1e-300)) >= 2) {
+        return 0; /* lambda_2 < down rel lo <= down rel lambda_max */
+    }
+    if (tridiagonal_eigvals6(d, e) < 0) {
+        return -1;
+    }
+    double lo0 = INFINITY, lo1 = INFINITY, top = -INFINITY;
+    for (int c = 0; c < 6; c++) {
+        const double x = d[c];
+        if (x < lo0) {
+            lo1 = lo0;
+            lo0 = x;
+        } else if (x < lo1) {
+            lo1 = x;
+        }
+        top = x > top ? x : top;
+    }
+    const double bar = rel * (top > 1e-300 ? top : 1e-300);
+    return lo1 > up * bar ? 1 : lo1 < down * bar ? 0 : -1;
+}
+
+void sa_face_rank(ptrdiff_t m, const double *H, int ngroups, const int *sizes,
+                  const int *loaded, const double *G, double tol, double rel, signed char *keep)
+{
+    enum { D = SA_RANK_DIM };
+    for (ptrdiff_t r = 0; r < m; r++) {
+        const double *a = H + r * D;
+        double z[D][D] = {{0.0}};
+        const double *Gs = G;
+        for (int s = 0; s < ngroups; Gs += (ptrdiff_t)sizes[s] * D, s++) {
+            const int k = sizes[s];
+            double top = -INFINITY;
+            int best = 0;
+            for (int j = 0; j < k; j++) {
+                const double *g = Gs + j * D;
+                double v = 0.0;
+                for (int i = 0; i < D; i++) {
+                    v += a[i] * g[i];
+                }
+                if (v > top) {
+                    top = v;
+                    best = j;
+                }
+            }
+            const double bar = top - tol;
+            const int cone = top >= -tol;
+            double S[D] = {0.0}, count = 0.0;
+            for (int j = 0; j < k; j++) {
+                const double *g = Gs + j * D;
+                double v = 0.0;
+                for (int i = 0; i < D; i++) {
+                    v += a[i] * g[i];
+                }
+                const int mask = v >= bar;
+                const double w = (double)(cone && mask) + (loaded[s] ? (double)mask : 0.0);
+                if (loaded[s] && mask) {
+                    count += 1.0;
+                    for (int i = 0; i < D; i++) {
+                        S[i] += g[i];
+                    }
+                }
+                if (w != 0.0) {
+                    for (int i = 0; i < D; i++) {
+                        for (int c = 0; c <= i; c++) {
+                            z[i][c] += w * (g[i] * g[c]);
+                        }
+                    }
+                }
+            }
+            if (loaded[s]) {
+                const double *b = Gs + best * D;
+                for (int i = 0; i < D; i++) {
+                    for (int c = 0; c <= i; c++) {
+                        z[i][c] += count * (b[i] * b[c]) - (S[i] * b[c] + S[c] * b[i]);
+                    }
+                }
+            }
+        }
+        keep[r] = (signed char)second_above(z, rel);
+    }
+}

@@ -1,0 +1,45 @@
+/*
+ * The vectorised linear algebra of the two-sole cold build (the base rate, not the 1 kHz path):
+ * the refit of each group of points' hyperplane in steadyarm/stabilizer/perturbed_hull.py
+ * (null_directions: shifted Cholesky of the group's Gram matrix, two inverse-iteration solves)
+ * and the rank-5 test of each candidate facet in steadyarm/stabilizer/wrench_polyhedron.py
+ * (face_rank_filter: the face's Gram matrix, its second smallest eigenvalue against 1e-9 of its
+ * largest). The NumPy code there is the reference; these do the same arithmetic, row by row,
+ * on contiguous row-major arrays, without allocating.
+ */
+#ifndef STEADYARM_HULL_REFIT_H
+#define STEADYARM_HULL_REFIT_H
+
+#include <stddef.h>
+
+#define SA_REFIT_MAXD 7 /* dimension of the points null directions are refitted for: runs
+                           * below 8 long, which NumPy sums in the orders of hull_refit.c */
+#define SA_RANK_DIM 6   /* wrench space: the rank test's Gram matrices are 6 x 6 */
+
+/* For each of m sets of points: the unit direction nearest the null space of the set's Gram
+ * matrix, from a guess, and the Cholesky pivots. As the reference, in its order of operations:
+ * the Gram matrix shifted by 1e-13 of its trace on the diagonal, factored L L^T (each
+ * diagonal clipped below at 1e-300 before its square root), then twice x <- (L L^T)^-1 x,
+ * x <- x / |x|, from x = guess.
+ *
+ * guess (m, d); gram (m, d, d): each set's sum of p p^T (lower triangle read); x (m, d) out:
+ * the unit directions; pivots (m, d) out: L_ii^2 / max(trace, 1e-300). 1 <= d <= SA_REFIT_MAXD. */
+void sa_null_directions(ptrdiff_t m, int d, const double *guess, const double *gram, double *x,
+                        double *pivots);
+
+/* For each of m unit directions a (rows of H (m, 6)): whether the face of
+ * sum_s f_s conv(G_s) + cone(union G_s) in direction a has rank 5, as the reference decides it
+ * (second smallest eigenvalue of the face's Gram matrix above rel times its largest, from
+ * np.linalg.eigvalsh). G (sum of sizes, 6): the groups' generators, group after group;
+ * sizes[s] >= 1 of them in group s (of ngroups); loaded[s]: f_s > 0; tol: how close to a row's
+ * maximum a generator counts as maximising (absolute). The Gram matrix is formed as the
+ * reference forms it (tight generators' g g^T; for a loaded group the maximisers' g g^T less
+ * the cross terms with the first maximiser).
+ *
+ * keep (m,) out: 1 rank 5, 0 lower, -1 undecided: the second smallest eigenvalue within 1e-3
+ * (relative) of the threshold, or the eigenvalue iteration did not converge (the caller runs
+ * the reference for those rows). */
+void sa_face_rank(ptrdiff_t m, const double *H, int ngroups, const int *sizes,
+                  const int *loaded, const double *G, double tol, double rel, signed char *keep);
+
+#endif
