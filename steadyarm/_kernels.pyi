@@ -146,6 +146,9 @@ def face_rank(
     tol: float,
     rel: float,
 ) -> np.ndarray: ...
+def shared_pairs(
+    incidence: np.ndarray, upper: np.ndarray, lower: np.ndarray, at_least: int
+) -> tuple[np.ndarray, np.ndarray]: ...
 def rigid_body_model(
     joints: tuple[int, ...],
     values: np.ndarray,

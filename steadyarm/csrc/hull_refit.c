@@ -2,6 +2,8 @@
  * wrench_polyhedron.face_rank_filter (NumPy). */
 #include "hull_refit.h"
 
+#include "view.h"
+
 #include <float.h>
 #include <math.h>
 #include <string.h>
@@ -371,4 +373,116 @@ void sa_face_rank(ptrdiff_t m, const double *H, int ngroups, const int *sizes,
         }
         keep[r] = (signed char)second_above(z, rel);
     }
+}
+
+/* ---- facets of the lifted cone sharing a ridge's generators ----------------------------- */
+
+#if defined(__GNUC__)
+#define POPCOUNT64(x) __builtin_popcountll(x)
+#else
+static int popcount64(uint64_t x)
+{
+    x = x - ((x >> 1) & 0x5555555555555555ULL);
+    x = (x & 0x3333333333333333ULL) + ((x >> 2) & 0x3333333333333333ULL);
+    x = (x + (x >> 4)) & 0x0F0F0F0F0F0F0F0FULL;
+    return (int)((x * 0x0101010101010101ULL) >> 56);
+}
+#define POPCOUNT64(x) popcount64(x)
+#endif
+
+/* The pair loop over packed rows: U upper rows then L lower rows of W words each. */
+SA_INLINE ptrdiff_t pairs_loop(const uint64_t *words, ptrdiff_t U, ptrdiff_t L, ptrdiff_t W,
+                               int at_least, ptrdiff_t cap, int64_t *iu, int64_t *il)
+{
+    const uint64_t *low = words + U * W;
+    ptrdiff_t count = 0;
+    if (W == 1) { /* up to 64 generators (two soles at k 8): one word a row */
+        for (ptrdiff_t i = 0; i < U; i++) {
+            const uint64_t a = words[i];
+            for (ptrdiff_t j = 0; j < L; j++) {
+                if (POPCOUNT64(a & low[j]) >= at_least) {
+                    if (count < cap) {
+                        iu[count] = i;
+                        il[count] = j;
+                    }
+                    count++;
+                }
+            }
+        }
+        return count;
+    }
+    for (ptrdiff_t i = 0; i < U; i++) {
+        const uint64_t *a = words + i * W;
+        for (ptrdiff_t j = 0; j < L; j++) {
+            const uint64_t *b = low + j * W;
+            int shared = 0;
+            for (ptrdiff_t w = 0; w < W; w++) {
+                shared += POPCOUNT64(a[w] & b[w]);
+            }
+            if (shared >= at_least) {
+                if (count < cap) {
+                    iu[count] = i;
+                    il[count] = j;
+                }
+                count++;
+            }
+        }
+    }
+    return count;
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+/* The same loop with the popcnt instruction (the baseline x86-64 target has none: the builtin
+ * is then a library call), taken where the processor has it. */
+__attribute__((target("popcnt"))) static ptrdiff_t pairs_popcnt(const uint64_t *words,
+                                                                ptrdiff_t U, ptrdiff_t L,
+                                                                ptrdiff_t W, int at_least,
+                                                                ptrdiff_t cap, int64_t *iu,
+                                                                int64_t *il)
+{
+    return pairs_loop(words, U, L, W, at_least, cap, iu, il);
+}
+#endif
+
+static ptrdiff_t pairs_plain(const uint64_t *words, ptrdiff_t U, ptrdiff_t L, ptrdiff_t W,
+                             int at_least, ptrdiff_t cap, int64_t *iu, int64_t *il)
+{
+    return pairs_loop(words, U, L, W, at_least, cap, iu, il);
+}
+
+ptrdiff_t sa_shared_pairs(ptrdiff_t m, ptrdiff_t n, const unsigned char *incidence,
+                          const unsigned char *upper, const unsigned char *lower, int at_least,
+                          uint64_t *words, ptrdiff_t cap, int64_t *iu, int64_t *il)
+{
+    const ptrdiff_t W = (n + 63) / 64;
+    ptrdiff_t U = 0, L = 0;
+    for (ptrdiff_t f = 0; f < m; f++) {
+        U += upper[f] != 0;
+        L += lower[f] != 0;
+    }
+    ptrdiff_t ui = 0, li = U;
+    for (ptrdiff_t f = 0; f < m; f++) {
+        if (!upper[f] && !lower[f]) {
+            continue;
+        }
+        uint64_t row[SA_PAIRS_MAXN / 64];
+        const ptrdiff_t nw = W;
+        memset(row, 0, sizeof(uint64_t) * (size_t)nw);
+        const unsigned char *in = incidence + f * n;
+        for (ptrdiff_t g = 0; g < n; g++) {
+            row[g / 64] |= (uint64_t)(in[g] != 0) << (g % 64);
+        }
+        if (upper[f]) {
+            memcpy(words + ui++ * W, row, sizeof(uint64_t) * (size_t)nw);
+        }
+        if (lower[f]) {
+            memcpy(words + li++ * W, row, sizeof(uint64_t) * (size_t)nw);
+        }
+    }
+#if defined(__GNUC__) && defined(__x86_64__)
+    if (__builtin_cpu_supports("popcnt")) {
+        return pairs_popcnt(words, U, L, W, at_least, cap, iu, il);
+    }
+#endif
+    return pairs_plain(words, U, L, W, at_least, cap, iu, il);
 }

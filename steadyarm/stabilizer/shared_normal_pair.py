@@ -47,6 +47,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from steadyarm import kernels
 from steadyarm.stabilizer import perturbed_hull
 from steadyarm.stabilizer.contact_surfaces import ContactSurface
 from steadyarm.stabilizer.perturbed_hull import row_products
@@ -170,7 +171,9 @@ def _unit_polar_rows(A: np.ndarray, G: np.ndarray, tol: float) -> np.ndarray:
     return A[row_products(A, G).max(axis=1) <= tol]  # in the polar cone: a bounded support
 
 
-def _projected_facets(nu: np.ndarray, incidence: np.ndarray) -> np.ndarray | None:
+def _projected_facets(
+    nu: np.ndarray, incidence: np.ndarray, backend: str = "auto"
+) -> np.ndarray | None:
     r"""Candidates for the facets of :math:`C`, the projection of :math:`K` along :math:`s`.
 
     A facet of the projection comes from a face of :math:`K` of dimension 6 containing the
@@ -179,28 +182,44 @@ def _projected_facets(nu: np.ndarray, incidence: np.ndarray) -> np.ndarray | Non
     :math:`-c_l b_u + c_u b_l`. A ridge of the 7-D cone holds at least 5 generators, so only
     pairs sharing 5 are combined (the others cannot be adjacent). Redundant rows go in the
     rank filter. None: too many pairs to count cheaply (then :math:`C`'s own 5-D hull is cheaper).
+    Where the kernels are built (``backend`` as :func:`steadyarm.kernels.resolve` takes it),
+    the kernel ``shared_pairs`` counts the shared generators (the same pairs, in the same order,
+    without the U x L temporaries).
 
     Args:
         nu: The facets of :math:`K`, rows :math:`(b, c)`, shape (m, 7).
         incidence: Which generators lie on each facet, shape (m, n) bool.
+        backend: ``"auto"``, ``"compiled"`` or ``"numpy"``.
     """
     b, c = nu[:, :DIM], nu[:, DIM]
     scale = np.linalg.norm(nu, axis=1)
-    upper = np.flatnonzero(c > 1e-12 * scale)
-    lower = np.flatnonzero(c < -1e-12 * scale)
+    is_upper, is_lower = c > 1e-12 * scale, c < -1e-12 * scale
+    upper, lower = np.flatnonzero(is_upper), np.flatnonzero(is_lower)
     zero = np.abs(c) <= 1e-12 * scale
     if len(upper) * len(lower) > _MAX_PAIRS:
         return None
-    words = _bit_words(incidence)
-    if words.shape[1] == 1:  # up to 64 generators (two soles at k 8): no sum over words
-        shared = np.bitwise_count(words[upper, 0][:, None] & words[lower, 0][None, :])
+    kernel = kernels.resolve(backend)
+    if kernel is not None and incidence.shape[1] <= _KERNEL_MAX_GENERATORS:
+        iu, il = kernel.shared_pairs(
+            np.ascontiguousarray(incidence, dtype=bool), is_upper, is_lower, DIM + 1 - 2
+        )
     else:
-        shared = np.bitwise_count(words[upper][:, None, :] & words[lower][None, :, :]).sum(axis=2)
-    iu, il = np.nonzero(shared >= DIM + 1 - 2)
+        words = _bit_words(incidence)
+        if words.shape[1] == 1:  # up to 64 generators (two soles at k 8): no sum over words
+            shared = np.bitwise_count(words[upper, 0][:, None] & words[lower, 0][None, :])
+        else:
+            shared = np.bitwise_count(words[upper][:, None, :] & words[lower][None, :, :])
+            shared = shared.sum(axis=2)
+        # the pairs in row-major order, as np.nonzero gives them (which costs 10 times this on
+        # the 2-D mask: 0.8 ms for one sole higher at k 8)
+        iu, il = np.divmod(np.flatnonzero(shared >= DIM + 1 - 2), len(lower))
     u, low = upper[iu], lower[il]
     pairs = -c[low, None] * b[u] + c[u, None] * b[low]
     return np.vstack([b[zero], pairs])
 
+
+_KERNEL_MAX_GENERATORS = 4096
+"""Most generators the kernel ``shared_pairs`` takes (a facet's bits on its stack) [-]."""
 
 _MAX_PAIRS = 400_000
 """Most upper x lower facet pairs of :math:`K` counted for the projection (two soles: 50,000 at
