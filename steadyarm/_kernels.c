@@ -1218,6 +1218,44 @@ static PyObject *shared_pairs(PyObject *self, PyObject *const *args, Py_ssize_t 
     return Py_BuildValue("(NN)", iu, il);
 }
 
+PyDoc_STRVAR(first_rows_doc,
+"first_rows(R) -> ndarray\n\n"
+"The index of the first occurrence of each distinct row of R (m, k) float64 (C-contiguous;\n"
+"rows compared byte for byte), ascending: a new int64 array, np.sort of the indices\n"
+"np.unique(R viewed as void rows, return_index=True) returns. Releases the GIL.");
+
+static PyObject *first_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("first_rows", 1);
+    Arr a = {0};
+    if (bind_contiguous(args[0], &a, "R", 2, -1, -1, 'd') < 0) {
+        return NULL;
+    }
+    const Py_ssize_t m = a.n0, k = a.n1;
+    if (k < 1 || k > INT_MAX) {
+        PyErr_SetString(PyExc_ValueError, "R: expected at least one column");
+        return NULL;
+    }
+    const size_t words = sa_first_rows_table(m) + (size_t)m;
+    int64_t *work = PyMem_RawMalloc(words * sizeof(int64_t));
+    if (work == NULL) {
+        return PyErr_NoMemory();
+    }
+    int64_t *first = work + sa_first_rows_table(m);
+    Py_ssize_t count;
+    Py_BEGIN_ALLOW_THREADS
+    count = sa_first_rows(m, (int)k, (const double *)a.buf, work, first);
+    Py_END_ALLOW_THREADS
+    npy_intp shape[1] = {count};
+    PyObject *out = PyArray_SimpleNew(1, shape, NPY_INT64);
+    if (out != NULL) {
+        memcpy(PyArray_DATA((PyArrayObject *)out), first, (size_t)count * sizeof(int64_t));
+    }
+    PyMem_RawFree(work);
+    return out;
+}
+
 static PyMethodDef methods[] = {
     {"tick_input_check", (PyCFunction)(void (*)(void))tick_input_check, METH_FASTCALL,
      tick_input_check_doc},
@@ -1245,6 +1283,7 @@ static PyMethodDef methods[] = {
      null_directions_doc},
     {"face_rank", (PyCFunction)(void (*)(void))face_rank, METH_FASTCALL, face_rank_doc},
     {"shared_pairs", (PyCFunction)(void (*)(void))shared_pairs, METH_FASTCALL, shared_pairs_doc},
+    {"first_rows", (PyCFunction)(void (*)(void))first_rows, METH_FASTCALL, first_rows_doc},
     {"rigid_body_model", (PyCFunction)(void (*)(void))rigid_body_model, METH_FASTCALL,
      rigid_body_model_doc},
     {"rigid_body_arm_terms", (PyCFunction)(void (*)(void))rigid_body_arm_terms, METH_FASTCALL,

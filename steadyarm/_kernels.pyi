@@ -149,6 +149,7 @@ def face_rank(
 def shared_pairs(
     incidence: np.ndarray, upper: np.ndarray, lower: np.ndarray, at_least: int
 ) -> tuple[np.ndarray, np.ndarray]: ...
+def first_rows(R: np.ndarray) -> np.ndarray: ...
 def rigid_body_model(
     joints: tuple[int, ...],
     values: np.ndarray,

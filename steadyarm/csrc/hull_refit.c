@@ -486,3 +486,47 @@ ptrdiff_t sa_shared_pairs(ptrdiff_t m, ptrdiff_t n, const unsigned char *inciden
 #endif
     return pairs_plain(words, U, L, W, at_least, cap, iu, il);
 }
+
+/* ---- distinct rows: an open-addressing hash table of row indices ------------------------- */
+
+size_t sa_first_rows_table(ptrdiff_t m)
+{
+    size_t size = 16;
+    while (size < 2 * (size_t)m) {
+        size *= 2;
+    }
+    return size;
+}
+
+ptrdiff_t sa_first_rows(ptrdiff_t m, int k, const double *R, int64_t *table, int64_t *first)
+{
+    const size_t size = sa_first_rows_table(m), mask = size - 1;
+    for (size_t t = 0; t < size; t++) {
+        table[t] = -1;
+    }
+    ptrdiff_t count = 0;
+    for (ptrdiff_t i = 0; i < m; i++) {
+        const double *row = R + i * k;
+        uint64_t h = 0x9E3779B97F4A7C15ULL;
+        for (int c = 0; c < k; c++) {
+            uint64_t bits;
+            memcpy(&bits, row + c, sizeof bits);
+            h = (h ^ bits) * 0xFF51AFD7ED558CCDULL;
+            h ^= h >> 32;
+        }
+        size_t t = (size_t)h & mask;
+        for (;;) {
+            const int64_t j = table[t];
+            if (j < 0) {
+                table[t] = i;
+                first[count++] = i;
+                break;
+            }
+            if (memcmp(R + j * k, row, sizeof(double) * (size_t)k) == 0) {
+                break;
+            }
+            t = (t + 1) & mask;
+        }
+    }
+    return count; /* first-seen order: ascending already */
+}

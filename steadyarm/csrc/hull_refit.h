@@ -55,4 +55,11 @@ ptrdiff_t sa_shared_pairs(ptrdiff_t m, ptrdiff_t n, const unsigned char *inciden
                           const unsigned char *upper, const unsigned char *lower, int at_least,
                           uint64_t *words, ptrdiff_t cap, int64_t *iu, int64_t *il);
 
+/* The first occurrence of each distinct row of R (m, k), rows compared byte for byte (as NumPy
+ * compares a void view), ascending: np.sort of np.unique(R as void rows, return_index=True)'s
+ * indices. first (m,) out; table: scratch of sa_first_rows_table(m) 64-bit words. Returns how
+ * many distinct rows. */
+size_t sa_first_rows_table(ptrdiff_t m);
+ptrdiff_t sa_first_rows(ptrdiff_t m, int k, const double *R, int64_t *table, int64_t *first);
+
 #endif

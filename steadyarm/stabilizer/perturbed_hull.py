@@ -140,9 +140,7 @@ def cone_facets(X: np.ndarray, c: np.ndarray, seed: int = 0) -> ConeFacets:
     moved = float(np.max(push * np.linalg.norm(Y - o, axis=1)))
     if -float(np.max(nu[:, :-1] @ o + nu[:, -1])) <= 10.0 * moved:
         raise QhullError("the points' mean is too near the hull for the pushed hull's argument")
-    R = np.ascontiguousarray(np.round(nu, 9) + 0.0)  # + 0.0 folds -0.0 into 0.0
-    _, first = np.unique(R.view(np.dtype((np.void, R.dtype.itemsize * d))), return_index=True)
-    first = np.sort(first)
+    first = first_rows(np.round(nu, 9) + 0.0)  # + 0.0 folds -0.0 into 0.0
     nu, on, spans = nu[first], on[first], spans[first]
     # the rest (a few): their generators' rank; a supporting plane through fewer than d-1
     # independent ones is a lower face's (a collapsed simplex's refit), not a facet: dropped
@@ -321,6 +319,25 @@ _SINGLE_THREAD_MNK = 400_000
 _KERNEL_MAX_DIM = 7
 """Largest point dimension the kernel ``null_directions`` takes [-]: it sums runs below 8 long in
 NumPy's orders (from 8 on, NumPy's norm sums pairwise in 8 lanes)."""
+
+
+def first_rows(R: np.ndarray, backend: str = "auto") -> np.ndarray:
+    """The first occurrence of each distinct row of ``R`` (m, k), ascending, shape (distinct,).
+
+    Rows are compared bit for bit, as ``np.unique`` compares a void view of them (callers round
+    first, and add 0.0 to fold -0.0 into 0.0): ``np.sort`` of ``np.unique``'s ``return_index``.
+    Where the kernels are built (``backend`` as :func:`steadyarm.kernels.resolve` takes it) the
+    kernel ``first_rows`` finds them with a hash table instead of sorting the void rows (about
+    0.2 ms for 1,500 rows of 7).
+    """
+    R = np.ascontiguousarray(R, dtype=float)
+    kernel = kernels.resolve(backend)
+    if kernel is not None and R.ndim == 2 and R.shape[1] > 0:
+        return np.asarray(kernel.first_rows(R))
+    _, first = np.unique(
+        R.view(np.dtype((np.void, R.dtype.itemsize * R.shape[1]))), return_index=True
+    )
+    return np.sort(first)
 
 
 def _row_keys(rows: np.ndarray) -> np.ndarray:

@@ -50,14 +50,14 @@ import numpy as np
 from steadyarm import kernels
 from steadyarm.stabilizer import perturbed_hull
 from steadyarm.stabilizer.contact_surfaces import ContactSurface
-from steadyarm.stabilizer.perturbed_hull import row_products
+from steadyarm.stabilizer.perturbed_hull import first_rows, row_products
 from steadyarm.stabilizer.wrench_polyhedron import (
+    _ROUND,
     DIM,
     cone_facets,
     face_rank_filter,
     hull_normals_checked,
     slicing_direction,
-    unique_rows,
 )
 
 _NORMAL_TOL = 1e-9
@@ -157,9 +157,7 @@ def _merge_close(A: np.ndarray, decimals: int = 7) -> np.ndarray:
     """
     keep = np.arange(len(A))
     for shift in (0.0, 0.5):
-        R = np.ascontiguousarray(np.round(A[keep] * 10.0**decimals + shift) + 0.0)
-        _, first = np.unique(R.view(np.dtype((np.void, R.dtype.itemsize * DIM))), return_index=True)
-        keep = keep[np.sort(first)]
+        keep = keep[first_rows(np.round(A[keep] * 10.0**decimals + shift) + 0.0)]
     return A[keep]
 
 
@@ -167,7 +165,7 @@ def _unit_polar_rows(A: np.ndarray, G: np.ndarray, tol: float) -> np.ndarray:
     """The rows of ``A`` made unit, without repeats, that lie in the polar cone of ``G``."""
     norm = np.linalg.norm(A, axis=1)
     A = A[norm > 1e-12] / norm[norm > 1e-12, None]
-    A = unique_rows(A)
+    A = A[first_rows(np.round(A, _ROUND) + 0.0)]  # unique_rows(A), by the kernel where built
     return A[row_products(A, G).max(axis=1) <= tol]  # in the polar cone: a bounded support
 
 

@@ -207,3 +207,19 @@ def test_shared_pairs_kernel_grows_its_room_and_checks_arguments() -> None:
         K.shared_pairs(np.zeros((2, 5000), dtype=bool), np.ones(2, bool), np.ones(2, bool), 5)
     with pytest.raises(TypeError, match="bool"):
         K.shared_pairs(np.zeros((2, 5)), np.ones(2, bool), np.ones(2, bool), 5)
+
+
+@needs_kernels
+@pytest.mark.parametrize("k", [1, 6, 7])
+def test_first_rows_are_np_unique_s(k: int) -> None:
+    """Each distinct row's first index, ascending, rows compared bit for bit as np.unique does."""
+    rng = np.random.default_rng(k)
+    R = np.round(rng.normal(size=(3000, k)), 1)  # many repeats
+    R[::7] = -0.0  # -0.0 and 0.0 differ bit for bit (callers fold them first)
+    R[1::7] = 0.0
+    R[2::11] = np.nan
+    for rows in (R, R[:1], R[:0]):
+        got = perturbed_hull.first_rows(rows, backend="compiled")
+        want = perturbed_hull.first_rows(rows, backend="numpy")
+        assert got.dtype == np.int64 and np.array_equal(got, want)
+    assert 10 < len(perturbed_hull.first_rows(R)) < 3000
