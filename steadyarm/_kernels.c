@@ -1256,6 +1256,47 @@ static PyObject *first_rows(PyObject *self, PyObject *const *args, Py_ssize_t na
     return out;
 }
 
+PyDoc_STRVAR(ridges_paired_doc,
+"ridges_paired(simplices) -> bool\n\n"
+"Whether every ridge (a simplex's vertices less one) of the triangulated hull simplices (m, d)\n"
+"int32, C-contiguous, vertex indices 0..63 (Qhull's) lies in an even number of simplices.\n"
+"Releases the GIL. Reference: steadyarm.stabilizer.perturbed_hull.closed's NumPy code.");
+
+static PyObject *ridges_paired(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("ridges_paired", 1);
+    if (!PyArray_Check(args[0])) {
+        PyErr_SetString(PyExc_TypeError, "simplices: expected an array");
+        return NULL;
+    }
+    PyArrayObject *arr = (PyArrayObject *)args[0];
+    if (PyArray_TYPE(arr) != NPY_INT32 || !PyArray_ISNOTSWAPPED(arr) ||
+        !PyArray_IS_C_CONTIGUOUS(arr) || PyArray_NDIM(arr) != 2) {
+        PyErr_SetString(PyExc_TypeError, "simplices: expected a C-contiguous 2-D int32 array");
+        return NULL;
+    }
+    const Py_ssize_t m = PyArray_DIM(arr, 0), d = PyArray_DIM(arr, 1);
+    if (d < 1 || d > 64) {
+        PyErr_SetString(PyExc_ValueError, "simplices: 1 to 64 vertices a simplex");
+        return NULL;
+    }
+    uint64_t *table = PyMem_RawMalloc(sa_first_rows_table(m * d) * sizeof(uint64_t));
+    if (table == NULL) {
+        return PyErr_NoMemory();
+    }
+    int paired;
+    Py_BEGIN_ALLOW_THREADS
+    paired = sa_ridges_paired(m, (int)d, (const int32_t *)PyArray_DATA(arr), table);
+    Py_END_ALLOW_THREADS
+    PyMem_RawFree(table);
+    if (paired < 0) {
+        PyErr_SetString(PyExc_ValueError, "simplices: vertex indices 0 to 63");
+        return NULL;
+    }
+    return PyBool_FromLong(paired);
+}
+
 static PyMethodDef methods[] = {
     {"tick_input_check", (PyCFunction)(void (*)(void))tick_input_check, METH_FASTCALL,
      tick_input_check_doc},
@@ -1284,6 +1325,8 @@ static PyMethodDef methods[] = {
     {"face_rank", (PyCFunction)(void (*)(void))face_rank, METH_FASTCALL, face_rank_doc},
     {"shared_pairs", (PyCFunction)(void (*)(void))shared_pairs, METH_FASTCALL, shared_pairs_doc},
     {"first_rows", (PyCFunction)(void (*)(void))first_rows, METH_FASTCALL, first_rows_doc},
+    {"ridges_paired", (PyCFunction)(void (*)(void))ridges_paired, METH_FASTCALL,
+     ridges_paired_doc},
     {"rigid_body_model", (PyCFunction)(void (*)(void))rigid_body_model, METH_FASTCALL,
      rigid_body_model_doc},
     {"rigid_body_arm_terms", (PyCFunction)(void (*)(void))rigid_body_arm_terms, METH_FASTCALL,

@@ -530,3 +530,69 @@ ptrdiff_t sa_first_rows(ptrdiff_t m, int k, const double *R, int64_t *table, int
     }
     return count; /* first-seen order: ascending already */
 }
+
+/* ---- closure of a triangulated hull: ridge parity in a hash table ------------------------ */
+
+/* MurmurHash3's finaliser: every bit of the key reaches the low bits (a ridge's bits may all be
+ * high ones). */
+static size_t ridge_home(uint64_t key, size_t mask)
+{
+    key ^= key >> 33;
+    key *= 0xFF51AFD7ED558CCDULL;
+    key ^= key >> 33;
+    key *= 0xC4CEB9FE1A85EC53ULL;
+    key ^= key >> 33;
+    return (size_t)key & mask;
+}
+
+int sa_ridges_paired(ptrdiff_t m, int d, const int32_t *simplices, uint64_t *table)
+{
+    /* each slot: a ridge's bit set, or 0 (empty: a ridge of d - 1 >= 1 vertices is never 0);
+     * a ridge seen an odd number of times so far is stored, an even one removed by backward
+     * shift deletion, so the hull is closed when the table ends empty */
+    const size_t size = sa_first_rows_table(m * d), mask = size - 1;
+    memset(table, 0, sizeof(uint64_t) * size);
+    ptrdiff_t stored = 0;
+    int zero_odd = 0; /* the empty ridge (d = 1), counted apart from the table's */
+    for (ptrdiff_t f = 0; f < m; f++) {
+        const int32_t *v = simplices + f * d;
+        uint64_t full = 0;
+        for (int c = 0; c < d; c++) {
+            if (v[c] < 0 || v[c] > 63) {
+                return -1;
+            }
+            full |= (uint64_t)1 << v[c];
+        }
+        for (int c = 0; c < d; c++) {
+            const uint64_t key = full ^ ((uint64_t)1 << v[c]);
+            if (key == 0) {
+                zero_odd ^= 1;
+                continue;
+            }
+            size_t t = ridge_home(key, mask);
+            while (table[t] != 0 && table[t] != key) {
+                t = (t + 1) & mask;
+            }
+            if (table[t] == 0) {
+                table[t] = key;
+                stored++;
+                continue;
+            }
+            /* remove it: shift later entries of its run back where their home allows */
+            size_t hole = t;
+            for (size_t j = (hole + 1) & mask; table[j] != 0; j = (j + 1) & mask) {
+                const size_t home = ridge_home(table[j], mask);
+                /* j's entry may move to the hole when home is not cyclically in (hole, j] */
+                const int between = hole <= j ? (home > hole && home <= j)
+                                              : (home > hole || home <= j);
+                if (!between) {
+                    table[hole] = table[j];
+                    hole = j;
+                }
+            }
+            table[hole] = 0;
+            stored--;
+        }
+    }
+    return stored == 0 && !zero_odd;
+}

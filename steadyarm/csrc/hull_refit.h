@@ -62,4 +62,10 @@ ptrdiff_t sa_shared_pairs(ptrdiff_t m, ptrdiff_t n, const unsigned char *inciden
 size_t sa_first_rows_table(ptrdiff_t m);
 ptrdiff_t sa_first_rows(ptrdiff_t m, int k, const double *R, int64_t *table, int64_t *first);
 
+/* Whether every ridge of a triangulated hull lies in an even number of its simplices: simplices
+ * (m, d) vertex indices in 0..63 (int32, as Qhull's), each ridge the bit set of a simplex's
+ * vertices less one. table: scratch of sa_first_rows_table(m * d) 64-bit words. 1: closed,
+ * 0: not, -1: a vertex index out of range. */
+int sa_ridges_paired(ptrdiff_t m, int d, const int32_t *simplices, uint64_t *table);
+
 #endif

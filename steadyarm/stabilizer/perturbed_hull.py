@@ -237,16 +237,22 @@ def _distances(
     return outside, near
 
 
-def closed(simplices: np.ndarray, n_points: int) -> bool:
+def closed(simplices: np.ndarray, n_points: int, backend: str = "auto") -> bool:
     """:func:`~steadyarm.stabilizer.wrench_polyhedron._closed`, cheaper for up to 64 points.
 
     Every ridge of the triangulated hull in an even number of its simplices: each ridge as the
     bit set of its vertices (one 64-bit word), all sorted; every value occurs an even number of
-    times exactly when the sorted list pairs up (entries 2i and 2i+1 equal).
+    times exactly when the sorted list pairs up (entries 2i and 2i+1 equal). Where the kernels
+    are built (``backend`` as :func:`steadyarm.kernels.resolve` takes it) the kernel
+    ``ridges_paired`` keeps the ridges seen an odd number of times in a hash table instead
+    (closed when it ends empty).
     """
     m, d = simplices.shape
     if n_points > 64 or m == 0:
         return _closed(simplices, n_points)
+    kernel = kernels.resolve(backend)
+    if kernel is not None:
+        return bool(kernel.ridges_paired(np.ascontiguousarray(simplices, dtype=np.int32)))
     bit = np.left_shift(np.uint64(1), simplices.astype(np.uint64))  # (m, d)
     full = bit[:, 0].copy()
     for col in range(1, d):

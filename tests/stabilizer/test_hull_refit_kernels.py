@@ -223,3 +223,31 @@ def test_first_rows_are_np_unique_s(k: int) -> None:
         want = perturbed_hull.first_rows(rows, backend="numpy")
         assert got.dtype == np.int64 and np.array_equal(got, want)
     assert 10 < len(perturbed_hull.first_rows(R)) < 3000
+
+
+@needs_kernels
+def test_ridges_paired_is_the_sorted_check_s() -> None:
+    """Closed exactly when the NumPy check says so: real hulls, simplices dropped or doubled."""
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng(5)
+    for n, d in ((64, 6), (20, 3), (40, 2), (8, 4)):
+        S = np.asarray(ConvexHull(rng.normal(size=(n, d))).simplices, dtype=np.int32)
+        cases = [S, S[1:], np.vstack([S, S]), np.vstack([S, S[:3]]), S[rng.permutation(len(S))]]
+        cases += [np.vstack([S, S[[0, 0]]]), S[:0].reshape(0, d), S[:, :1].copy()]
+        for sub in cases:
+            sub = np.ascontiguousarray(sub)
+            want = perturbed_hull.closed(sub, n, backend="numpy")
+            assert perturbed_hull.closed(sub, n, backend="compiled") == want
+        assert perturbed_hull.closed(S, n, backend="compiled")
+        assert not perturbed_hull.closed(S[1:], n, backend="compiled")
+    # many repeats of few ridges: the table's deletions
+    T = np.asarray(ConvexHull(rng.normal(size=(6, 3))).simplices, dtype=np.int32)
+    for reps in (1, 2, 3, 50, 51):
+        sub = np.vstack([T] * reps + [T[:1]] * (reps % 2))
+        assert perturbed_hull.closed(sub, 6, backend="compiled") == perturbed_hull.closed(
+            sub, 6, backend="numpy"
+        )
+    with pytest.raises(ValueError, match="0 to 63"):
+        assert K is not None
+        K.ridges_paired(np.array([[0, 64, 1]], dtype=np.int32))
