@@ -1297,6 +1297,41 @@ static PyObject *ridges_paired(PyObject *self, PyObject *const *args, Py_ssize_t
     return PyBool_FromLong(paired);
 }
 
+PyDoc_STRVAR(row_max_doc,
+"row_max(A, B) -> ndarray\n\n"
+"The largest entry of each row of A @ B.T: A (m, k), B (n >= 1, k) float64, C-contiguous; a new\n"
+"(m,) array. Sums in order of k (not BLAS's: equal to roundoff). Releases the GIL.");
+
+static PyObject *row_max(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    CHECK_NARGS("row_max", 2);
+    Arr a[2] = {0};
+    if (bind_contiguous(args[0], &a[0], "A", 2, -1, -1, 'd') < 0 ||
+        bind_contiguous(args[1], &a[1], "B", 2, -1, a[0].n1, 'd') < 0) {
+        return NULL;
+    }
+    const Py_ssize_t m = a[0].n0, n = a[1].n0, k = a[0].n1;
+    if (n < 1 || k < 1 || k > INT_MAX) {
+        PyErr_SetString(PyExc_ValueError, "B: expected at least one row and one column");
+        return NULL;
+    }
+    double *BT = PyMem_RawMalloc((size_t)(n * k) * sizeof(double));
+    if (BT == NULL) {
+        return PyErr_NoMemory();
+    }
+    npy_intp shape[1] = {m};
+    PyObject *out = PyArray_SimpleNew(1, shape, NPY_DOUBLE);
+    if (out != NULL) {
+        double *op = PyArray_DATA((PyArrayObject *)out);
+        Py_BEGIN_ALLOW_THREADS
+        sa_row_max(m, n, (int)k, (const double *)a[0].buf, (const double *)a[1].buf, BT, op);
+        Py_END_ALLOW_THREADS
+    }
+    PyMem_RawFree(BT);
+    return out;
+}
+
 static PyMethodDef methods[] = {
     {"tick_input_check", (PyCFunction)(void (*)(void))tick_input_check, METH_FASTCALL,
      tick_input_check_doc},
@@ -1325,6 +1360,7 @@ static PyMethodDef methods[] = {
     {"face_rank", (PyCFunction)(void (*)(void))face_rank, METH_FASTCALL, face_rank_doc},
     {"shared_pairs", (PyCFunction)(void (*)(void))shared_pairs, METH_FASTCALL, shared_pairs_doc},
     {"first_rows", (PyCFunction)(void (*)(void))first_rows, METH_FASTCALL, first_rows_doc},
+    {"row_max", (PyCFunction)(void (*)(void))row_max, METH_FASTCALL, row_max_doc},
     {"ridges_paired", (PyCFunction)(void (*)(void))ridges_paired, METH_FASTCALL,
      ridges_paired_doc},
     {"rigid_body_model", (PyCFunction)(void (*)(void))rigid_body_model, METH_FASTCALL,

@@ -596,3 +596,37 @@ int sa_ridges_paired(ptrdiff_t m, int d, const int32_t *simplices, uint64_t *tab
     }
     return stored == 0 && !zero_odd;
 }
+
+/* ---- row maxima of a product ------------------------------------------------------------- */
+
+void sa_row_max(ptrdiff_t m, ptrdiff_t n, int k, const double *A, const double *B, double *BT,
+                double *out)
+{
+    enum { CHUNK = 64 };
+    for (ptrdiff_t j = 0; j < n; j++) {
+        for (int c = 0; c < k; c++) {
+            BT[c * n + j] = B[j * k + c];
+        }
+    }
+    for (ptrdiff_t i = 0; i < m; i++) {
+        const double *a = A + i * k;
+        double best = -INFINITY;
+        for (ptrdiff_t j0 = 0; j0 < n; j0 += CHUNK) {
+            const ptrdiff_t len = n - j0 < CHUNK ? n - j0 : CHUNK;
+            double acc[CHUNK];
+            for (ptrdiff_t j = 0; j < len; j++) {
+                acc[j] = a[0] * BT[j0 + j];
+            }
+            for (int c = 1; c < k; c++) {
+                const double ac = a[c], *col = BT + c * n + j0;
+                for (ptrdiff_t j = 0; j < len; j++) {
+                    acc[j] += ac * col[j];
+                }
+            }
+            for (ptrdiff_t j = 0; j < len; j++) {
+                best = acc[j] > best ? acc[j] : best;
+            }
+        }
+        out[i] = best;
+    }
+}

@@ -62,6 +62,12 @@ ptrdiff_t sa_shared_pairs(ptrdiff_t m, ptrdiff_t n, const unsigned char *inciden
 size_t sa_first_rows_table(ptrdiff_t m);
 ptrdiff_t sa_first_rows(ptrdiff_t m, int k, const double *R, int64_t *table, int64_t *first);
 
+/* The largest entry of each row of A B^T: out[i] = max_j A_i . B_j, A (m, k), B (n, k), n >= 1.
+ * BT: scratch of k n doubles (B transposed, so that the products run along B's rows). The sums
+ * are in order of k, not BLAS's: callers decide thresholds only outside a roundoff band. */
+void sa_row_max(ptrdiff_t m, ptrdiff_t n, int k, const double *A, const double *B, double *BT,
+                double *out);
+
 /* Whether every ridge of a triangulated hull lies in an even number of its simplices: simplices
  * (m, d) vertex indices in 0..63 (int32, as Qhull's), each ridge the bit set of a simplex's
  * vertices less one. table: scratch of sa_first_rows_table(m * d) 64-bit words. 1: closed,

@@ -322,6 +322,27 @@ def row_products(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 _SINGLE_THREAD_MNK = 400_000
 
+
+def row_maxima(A: np.ndarray, B: np.ndarray, tol: float, backend: str = "auto") -> np.ndarray:
+    """``row_products(A, B).max(axis=1)``, for comparing with ``tol``: shape (m,).
+
+    Where the kernels are built (``backend`` as :func:`steadyarm.kernels.resolve` takes it) the
+    kernel ``row_max`` computes them without the (m, n) product, its sums in another order than
+    BLAS's (equal to roundoff, a few 1e-16 of ``|a| |b|``); if any is within 1e-12 of that scale
+    of ``tol`` (or not finite), the product decides, so a comparison with ``tol`` is always the
+    product's.
+    """
+    kernel = kernels.resolve(backend)
+    if kernel is not None and len(A) and len(B):
+        top = np.asarray(
+            kernel.row_max(np.ascontiguousarray(A, float), np.ascontiguousarray(B, float))
+        )
+        band = 1e-12 * A.shape[1] * float(np.abs(A).max()) * float(np.abs(B).max())
+        if np.all(np.isfinite(top)) and not np.any(np.abs(top - tol) <= band):
+            return top
+    return row_products(A, B).max(axis=1)
+
+
 _KERNEL_MAX_DIM = 7
 """Largest point dimension the kernel ``null_directions`` takes [-]: it sums runs below 8 long in
 NumPy's orders (from 8 on, NumPy's norm sums pairwise in 8 lanes)."""

@@ -50,7 +50,7 @@ import numpy as np
 from steadyarm import kernels
 from steadyarm.stabilizer import perturbed_hull
 from steadyarm.stabilizer.contact_surfaces import ContactSurface
-from steadyarm.stabilizer.perturbed_hull import first_rows, row_products
+from steadyarm.stabilizer.perturbed_hull import first_rows, row_maxima, row_products
 from steadyarm.stabilizer.wrench_polyhedron import (
     _ROUND,
     DIM,
@@ -143,7 +143,7 @@ def _polished(A: np.ndarray, G: np.ndarray, tol: float) -> np.ndarray:
     a = perturbed_hull.null_directions(A, member, outer)[0]
     a *= np.sign(np.einsum("mk,mk->m", a, A))[:, None]
     # kept as they were: rows that moved (their generators do not fix them) or left the polar cone
-    keep = (np.abs(a - A).max(axis=1) > 1e-7) | (row_products(a, G).max(axis=1) > tol)
+    keep = (np.abs(a - A).max(axis=1) > 1e-7) | (row_maxima(a, G, tol) > tol)
     a[keep] = A[keep]
     return a
 
@@ -166,7 +166,7 @@ def _unit_polar_rows(A: np.ndarray, G: np.ndarray, tol: float) -> np.ndarray:
     norm = np.linalg.norm(A, axis=1)
     A = A[norm > 1e-12] / norm[norm > 1e-12, None]
     A = A[first_rows(np.round(A, _ROUND) + 0.0)]  # unique_rows(A), by the kernel where built
-    return A[row_products(A, G).max(axis=1) <= tol]  # in the polar cone: a bounded support
+    return A[row_maxima(A, G, tol) <= tol]  # in the polar cone: a bounded support
 
 
 def _projected_facets(

@@ -251,3 +251,23 @@ def test_ridges_paired_is_the_sorted_check_s() -> None:
     with pytest.raises(ValueError, match="0 to 63"):
         assert K is not None
         K.ridges_paired(np.array([[0, 64, 1]], dtype=np.int32))
+
+
+@needs_kernels
+def test_row_maxima_compare_with_tol_as_the_product_does() -> None:
+    """Equal to the product's maxima to roundoff; on the tolerance (within roundoff), exactly."""
+    rng = np.random.default_rng(8)
+    A, G = rng.normal(size=(500, 6)), rng.normal(size=(130, 6))
+    A /= np.linalg.norm(A, axis=1, keepdims=True)
+    want = perturbed_hull.row_products(A, G).max(axis=1)
+    got = perturbed_hull.row_maxima(A, G, 0.0, backend="compiled")
+    assert np.allclose(got, want, rtol=0.0, atol=1e-14) and not np.array_equal(got, want)
+    tol = float(want[17])  # one row exactly on the tolerance: the product decides
+    assert np.array_equal(perturbed_hull.row_maxima(A, G, tol, backend="compiled"), want)
+    A[3] = np.nan
+    assert np.array_equal(
+        perturbed_hull.row_maxima(A, G, 0.0),
+        perturbed_hull.row_products(A, G).max(axis=1),
+        equal_nan=True,
+    )
+    assert len(perturbed_hull.row_maxima(A[:0], G, 0.0, backend="compiled")) == 0
