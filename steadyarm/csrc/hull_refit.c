@@ -317,7 +317,8 @@ static int second_above(double z[6][6], double rel)
 void sa_face_rank(ptrdiff_t m, const double *H, int ngroups, const int *sizes,
                   const int *loaded, const double *G, double tol, double rel, signed char *keep)
 {
-    enum { D = SA_RANK_DIM };
+    enum { D = SA_RANK_DIM, KEPT = 256 }; /* a group's first KEPT values are kept, not redone */
+    double vals[KEPT];
     for (ptrdiff_t r = 0; r < m; r++) {
         const double *a = H + r * D;
         double z[D][D] = {{0.0}};
@@ -332,6 +333,9 @@ void sa_face_rank(ptrdiff_t m, const double *H, int ngroups, const int *sizes,
                 for (int i = 0; i < D; i++) {
                     v += a[i] * g[i];
                 }
+                if (j < KEPT) {
+                    vals[j] = v;
+                }
                 if (v > top) {
                     top = v;
                     best = j;
@@ -343,8 +347,12 @@ void sa_face_rank(ptrdiff_t m, const double *H, int ngroups, const int *sizes,
             for (int j = 0; j < k; j++) {
                 const double *g = Gs + j * D;
                 double v = 0.0;
-                for (int i = 0; i < D; i++) {
-                    v += a[i] * g[i];
+                if (j < KEPT) {
+                    v = vals[j];
+                } else {
+                    for (int i = 0; i < D; i++) {
+                        v += a[i] * g[i];
+                    }
                 }
                 const int mask = v >= bar;
                 const double w = (double)(cone && mask) + (loaded[s] ? (double)mask : 0.0);

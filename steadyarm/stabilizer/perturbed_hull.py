@@ -317,7 +317,11 @@ def row_products(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     block = max(1, _SINGLE_THREAD_MNK // max(1, B.shape[0] * B.shape[1]))
     if len(A) <= block:
         return np.asarray(A @ B.T)
-    return np.vstack([A[i : i + block] @ B.T for i in range(0, len(A), block)])
+    # each block's product into its rows of one array (the same products as stacking blocks)
+    out = np.empty((len(A), B.shape[0]), dtype=np.result_type(A, B))
+    for i in range(0, len(A), block):
+        np.matmul(A[i : i + block], B.T, out=out[i : i + block])
+    return out
 
 
 _SINGLE_THREAD_MNK = 400_000

@@ -271,3 +271,19 @@ def test_row_maxima_compare_with_tol_as_the_product_does() -> None:
         equal_nan=True,
     )
     assert len(perturbed_hull.row_maxima(A[:0], G, 0.0, backend="compiled")) == 0
+
+
+@needs_kernels
+def test_face_rank_of_large_groups_is_the_reference_s() -> None:
+    """Groups beyond the kernel's 256 kept values a row (recomputed): the reference's rows."""
+    rng = np.random.default_rng(9)
+    flat = np.hstack([rng.normal(size=(300, 5)), np.zeros((300, 1))])  # a . g = 0 for a = e6
+    G = np.vstack([flat, flat[:20] - np.eye(6)[5]])  # 320 generators
+    H = rng.normal(size=(300, 6))
+    H /= np.linalg.norm(H, axis=1, keepdims=True)
+    H = np.vstack([H, np.eye(6)[5], np.eye(6)[5] + 1e-12 * rng.normal(size=(5, 6))])
+    for scales in (np.ones(2), np.zeros(2)):
+        groups = [G, G[:30]]
+        keep = _face_rank_keep(H, groups, scales, 1e-6)
+        assert keep[300:].all() and not keep[:300].all()
+        assert np.array_equal(face_rank_filter(H, groups, scales, backend="compiled"), H[keep])
