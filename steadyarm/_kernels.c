@@ -1099,24 +1099,25 @@ static PyObject *null_directions(PyObject *self, PyObject *const *args, Py_ssize
 #define RANK_MAX_GROUPS 16
 
 PyDoc_STRVAR(face_rank_doc,
-"face_rank(H, G, sizes, loaded, tol, rel) -> ndarray\n\n"
-"For each unit row of H (m, 6): whether its face of sum_s f_s conv(G_s) + cone(union G_s) has\n"
-"rank 5 (second smallest Gram eigenvalue above rel times the largest). G (sum sizes, 6): the\n"
-"groups' generators in order; sizes, loaded: ints per group (up to 16; loaded: f_s > 0);\n"
-"tol: how close to the maximum counts as maximising. A new (m,) int8 array: 1 rank 5, 0 not,\n"
-"-1 within 1e-3 of the threshold (the caller decides those). C-contiguous inputs; releases the\n"
-"GIL. Reference: steadyarm.stabilizer.wrench_polyhedron.face_rank_filter's NumPy code.");
+"face_rank(G, V, sizes, loaded, tol, rel) -> ndarray\n\n"
+"For each row a of H: whether its face of sum_s f_s conv(G_s) + cone(union G_s) has rank 5\n"
+"(second smallest Gram eigenvalue above rel times the largest). G (sum sizes, 6): the groups'\n"
+"generators in order; V (m, sum sizes): the values H @ G_s.T side by side; sizes, loaded: ints\n"
+"per group (up to 16; loaded: f_s > 0); tol: how close to the maximum counts as maximising.\n"
+"A new (m,) int8 array: 1 rank 5, 0 not, -1 undecided (within 1e-3 of the threshold, or not\n"
+"finite: the caller decides those). C-contiguous inputs; releases the GIL. Reference:\n"
+"steadyarm.stabilizer.wrench_polyhedron.face_rank_filter's NumPy code.");
 
 static PyObject *face_rank(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
     CHECK_NARGS("face_rank", 6);
-    Arr a[2] = {0}; /* H, G */
+    Arr a[2] = {0}; /* G, V */
     int sizes[RANK_MAX_GROUPS], loaded[RANK_MAX_GROUPS];
     Py_ssize_t ns, nl;
     double tol, rel;
-    if (bind_contiguous(args[0], &a[0], "H", 2, -1, SA_RANK_DIM, 'd') < 0 ||
-        bind_contiguous(args[1], &a[1], "G", 2, -1, SA_RANK_DIM, 'd') < 0 ||
+    if (bind_contiguous(args[0], &a[0], "G", 2, -1, SA_RANK_DIM, 'd') < 0 ||
+        bind_contiguous(args[1], &a[1], "V", 2, -1, a[0].n0, 'd') < 0 ||
         get_ints(args[2], "sizes", sizes, RANK_MAX_GROUPS, &ns) < 0 ||
         get_ints(args[3], "loaded", loaded, RANK_MAX_GROUPS, &nl) < 0 ||
         get_double(args[4], &tol, "tol") < 0 || get_double(args[5], &rel, "rel") < 0) {
@@ -1130,18 +1131,19 @@ static PyObject *face_rank(PyObject *self, PyObject *const *args, Py_ssize_t nar
         }
         total += sizes[s];
     }
-    if (nl != ns || total != a[1].n0) {
-        PyErr_SetString(PyExc_ValueError, "sizes, loaded: one each per group, sizes summing to G's rows");
+    if (nl != ns || total != a[0].n0) {
+        PyErr_SetString(PyExc_ValueError,
+                        "sizes, loaded: one each per group, sizes summing to G's rows");
         return NULL;
     }
-    npy_intp shape[1] = {a[0].n0};
+    npy_intp shape[1] = {a[1].n0};
     PyObject *keep = PyArray_SimpleNew(1, shape, NPY_INT8);
     if (keep == NULL) {
         return NULL;
     }
     signed char *kp = PyArray_DATA((PyArrayObject *)keep);
     Py_BEGIN_ALLOW_THREADS
-    sa_face_rank(a[0].n0, (const double *)a[0].buf, (int)ns, sizes, loaded,
+    sa_face_rank(a[1].n0, (int)ns, sizes, loaded, (const double *)a[0].buf,
                  (const double *)a[1].buf, tol, rel, kp);
     Py_END_ALLOW_THREADS
     return keep;

@@ -139,8 +139,8 @@ def coplanar_facets(
 ) -> np.ndarray | None: ...
 def null_directions(guess: np.ndarray, gram: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 def face_rank(
-    H: np.ndarray,
     G: np.ndarray,
+    V: np.ndarray,
     sizes: Sequence[int],
     loaded: Sequence[int],
     tol: float,

@@ -314,30 +314,26 @@ static int second_above(double z[6][6], double rel)
     return lo1 > up * bar ? 1 : lo1 < down * bar ? 0 : -1;
 }
 
-void sa_face_rank(ptrdiff_t m, const double *H, int ngroups, const int *sizes,
-                  const int *loaded, const double *G, double tol, double rel, signed char *keep)
+void sa_face_rank(ptrdiff_t m, int ngroups, const int *sizes, const int *loaded,
+                  const double *G, const double *V, double tol, double rel, signed char *keep)
 {
-    enum { D = SA_RANK_DIM, KEPT = 256 }; /* a group's first KEPT values are kept, not redone */
-    double vals[KEPT];
+    enum { D = SA_RANK_DIM };
+    ptrdiff_t total = 0;
+    for (int s = 0; s < ngroups; s++) {
+        total += sizes[s];
+    }
     for (ptrdiff_t r = 0; r < m; r++) {
-        const double *a = H + r * D;
         double z[D][D] = {{0.0}};
-        const double *Gs = G;
-        for (int s = 0; s < ngroups; Gs += (ptrdiff_t)sizes[s] * D, s++) {
+        const double *Gs = G, *vals = V + r * total;
+        int finite = 1;
+        for (int s = 0; s < ngroups; Gs += (ptrdiff_t)sizes[s] * D, vals += sizes[s], s++) {
             const int k = sizes[s];
             double top = -INFINITY;
             int best = 0;
             for (int j = 0; j < k; j++) {
-                const double *g = Gs + j * D;
-                double v = 0.0;
-                for (int i = 0; i < D; i++) {
-                    v += a[i] * g[i];
-                }
-                if (j < KEPT) {
-                    vals[j] = v;
-                }
-                if (v > top) {
-                    top = v;
+                finite &= isfinite(vals[j]) != 0;
+                if (vals[j] > top) { /* the first maximiser, as np.argmax */
+                    top = vals[j];
                     best = j;
                 }
             }
@@ -346,15 +342,7 @@ void sa_face_rank(ptrdiff_t m, const double *H, int ngroups, const int *sizes,
             double S[D] = {0.0}, count = 0.0;
             for (int j = 0; j < k; j++) {
                 const double *g = Gs + j * D;
-                double v = 0.0;
-                if (j < KEPT) {
-                    v = vals[j];
-                } else {
-                    for (int i = 0; i < D; i++) {
-                        v += a[i] * g[i];
-                    }
-                }
-                const int mask = v >= bar;
+                const int mask = vals[j] >= bar;
                 const double w = (double)(cone && mask) + (loaded[s] ? (double)mask : 0.0);
                 if (loaded[s] && mask) {
                     count += 1.0;
@@ -379,7 +367,7 @@ void sa_face_rank(ptrdiff_t m, const double *H, int ngroups, const int *sizes,
                 }
             }
         }
-        keep[r] = (signed char)second_above(z, rel);
+        keep[r] = finite ? (signed char)second_above(z, rel) : (signed char)-1;
     }
 }
 

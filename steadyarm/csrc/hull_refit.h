@@ -33,16 +33,18 @@ void sa_null_directions(ptrdiff_t m, int d, const double *guess, const double *g
  * sum_s f_s conv(G_s) + cone(union G_s) in direction a has rank 5, as the reference decides it
  * (second smallest eigenvalue of the face's Gram matrix above rel times its largest, from
  * np.linalg.eigvalsh). G (sum of sizes, 6): the groups' generators, group after group;
- * sizes[s] >= 1 of them in group s (of ngroups); loaded[s]: f_s > 0; tol: how close to a row's
- * maximum a generator counts as maximising (absolute). The Gram matrix is formed as the
- * reference forms it (tight generators' g g^T; for a loaded group the maximisers' g g^T less
- * the cross terms with the first maximiser).
+ * sizes[s] >= 1 of them in group s (of ngroups); loaded[s]: f_s > 0; V (m, sum of sizes): the
+ * values a . g, group after group, as the reference computes them (H @ G_s^T), so that the
+ * maximisers, the first maximiser and the tight generators are the reference's to the bit; tol:
+ * how close to a row's maximum a generator counts as maximising (absolute). The Gram matrix is
+ * formed as the reference forms it (tight generators' g g^T; for a loaded group the
+ * maximisers' g g^T less the cross terms with the first maximiser), its sums in this order.
  *
  * keep (m,) out: 1 rank 5, 0 lower, -1 undecided: the second smallest eigenvalue within 1e-3
- * (relative) of the threshold, or the eigenvalue iteration did not converge (the caller runs
- * the reference for those rows). */
-void sa_face_rank(ptrdiff_t m, const double *H, int ngroups, const int *sizes,
-                  const int *loaded, const double *G, double tol, double rel, signed char *keep);
+ * (relative) of the threshold, a value not finite, or the eigenvalue iteration did not converge
+ * (the caller runs the reference for those). */
+void sa_face_rank(ptrdiff_t m, int ngroups, const int *sizes, const int *loaded,
+                  const double *G, const double *V, double tol, double rel, signed char *keep);
 
 /* The pairs of facets of the lifted cone that share at least `at_least` generators (the
  * candidates for ridges in shared_normal_pair._projected_facets): incidence (m, n) 0/1 bytes, a

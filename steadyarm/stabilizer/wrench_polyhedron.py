@@ -221,10 +221,14 @@ def face_rank_filter(
     facet; lower ranks are redundant support planes.
 
     :func:`_face_rank_keep` is the reference; where the kernels are built (``backend`` as
-    :func:`steadyarm.kernels.resolve` takes it) the kernel ``face_rank`` forms the same Gram
-    matrices and decides the rank by Sturm counts of their tridiagonal form; rows whose second
-    eigenvalue lies within 1e-3 (relative) of the threshold, where roundoff could tip it, are
-    decided by the reference, so the kept rows are the reference's.
+    :func:`steadyarm.kernels.resolve` takes it) the kernel ``face_rank`` takes the same values
+    :math:`a^\top g` (the same products, so the same maximisers to the bit: near-parallel soles
+    have generators within roundoff of the maximising band's edge), forms the Gram matrices
+    (its own summation order) and decides the rank by Sturm counts of their tridiagonal form. If
+    any row's second eigenvalue lies within 1e-3 (relative) of the threshold, where the
+    summation order could tip it, the reference decides them all (on all of ``H``: the last
+    digits of its products depend on the rows multiplied together), so the kept rows are
+    always the reference's.
 
     Args:
         H: Candidate directions, unit rows, shape (m, 6), each with :math:`a^\top g \le 0`.
@@ -246,18 +250,15 @@ def face_rank_filter(
     ):
         scale = max(1.0, max(float(np.abs(g).max()) for g in groups))
         verdict = kernel.face_rank(
-            np.ascontiguousarray(H, dtype=float),
             np.ascontiguousarray(np.vstack(groups), dtype=float),
+            np.hstack([H @ G.T for G in groups]),  # the reference's products, to the bit
             tuple(len(g) for g in groups),
             tuple(int(f > 0.0) for f in scales),
             rel_tol * scale,
             _RANK_REL,
         )
-        keep = verdict > 0
-        undecided = np.flatnonzero(verdict < 0)
-        if len(undecided):
-            keep[undecided] = _face_rank_keep(H[undecided], groups, scales, rel_tol)
-        return np.asarray(H[keep])
+        if np.all(verdict >= 0):
+            return np.asarray(H[verdict > 0])
     return np.asarray(H[_face_rank_keep(H, groups, scales, rel_tol)])
 
 

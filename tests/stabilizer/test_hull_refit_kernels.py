@@ -137,7 +137,8 @@ def test_face_rank_near_the_threshold_is_the_reference_s(ratio: float) -> None:
     """Within 1e-3 of the threshold the kernel leaves the row to the reference; outside, decides."""
     assert K is not None
     a, groups = threshold_face(ratio)
-    verdict = K.face_rank(a, groups[0], (len(groups[0]),), (0,), 1e-6, 1e-9)
+    G = groups[0]
+    verdict = K.face_rank(G, a @ G.T, (len(G),), (0,), 1e-6, 1e-9)
     if abs(ratio - 1.0) < 1e-3:
         assert verdict[0] == -1
     else:
@@ -149,13 +150,14 @@ def test_face_rank_near_the_threshold_is_the_reference_s(ratio: float) -> None:
 @needs_kernels
 def test_face_rank_kernel_checks_its_arguments() -> None:
     assert K is not None
-    H, G = np.zeros((3, 6)), np.ones((5, 6))
+    G, V = np.ones((5, 6)), np.zeros((3, 5))
     with pytest.raises(ValueError, match="sizes"):
-        K.face_rank(H, G, (2, 2), (1, 1), 1e-6, 1e-9)
+        K.face_rank(G, V, (2, 2), (1, 1), 1e-6, 1e-9)
     with pytest.raises(ValueError, match="every group"):
-        K.face_rank(H, G, (5, 0), (1, 1), 1e-6, 1e-9)
+        K.face_rank(G, V, (5, 0), (1, 1), 1e-6, 1e-9)
     with pytest.raises(ValueError, match="wrong shape"):
-        K.face_rank(np.zeros((3, 5)), G, (5,), (1,), 1e-6, 1e-9)
+        K.face_rank(G, np.zeros((3, 4)), (5,), (1,), 1e-6, 1e-9)
+    assert list(K.face_rank(G, np.full((1, 5), np.nan), (5,), (1,), 1e-6, 1e-9)) == [-1]
 
 
 @needs_kernels
@@ -287,3 +289,34 @@ def test_face_rank_of_large_groups_is_the_reference_s() -> None:
         keep = _face_rank_keep(H, groups, scales, 1e-6)
         assert keep[300:].all() and not keep[:300].all()
         assert np.array_equal(face_rank_filter(H, groups, scales, backend="compiled"), H[keep])
+
+
+@needs_kernels
+@pytest.mark.parametrize(
+    ("tilt", "azimuth", "turn", "yaw", "rise", "friction"),
+    [(0.0, -0.9339134340241517, -0.0012514443601684309, 0.32425069931667216, 0.0,
+      [0.4583735002893925, 0.4138559554794954]),
+     (8.51628904328641, -1.3259022349542264, -0.0023400923623203966, -0.02019682005372625,
+      -0.05674674950495415, [0.7222751006953539, 0.7480752177303343])],
+)  # fmt: skip
+def test_near_parallel_soles_keep_the_reference_s_rows(
+    monkeypatch: pytest.MonkeyPatch,
+    tilt: float,
+    azimuth: float,
+    turn: float,
+    yaw: float,
+    rise: float,
+    friction: list[float],
+) -> None:
+    """Soles turned 1e-3 apart: generators within roundoff of the maximisers' band edge.
+
+    A kernel forming its own a.g values kept one row more here than the reference (found in
+    random stances); with the reference's products the rows are the same.
+    """
+    normal = slope_normal(np.radians(tilt), azimuth)
+    contacts = sole_pair(normal, (yaw, yaw + turn), rise, friction, [10.0, 10.0])
+    groups = [c.generators(8) for c in contacts]
+    fast = shared_normal_pair.facets(groups, normal)
+    monkeypatch.setenv("STEADYARM_NO_KERNELS", "1")
+    reference = shared_normal_pair.facets(groups, normal)
+    assert fast.shape == reference.shape and np.array_equal(fast, reference)
