@@ -1,5 +1,4 @@
-/* See hull_refit.h. References: perturbed_hull.null_directions and
- * wrench_polyhedron.face_rank_filter (NumPy). */
+/* See hull_refit.h (each kernel's NumPy reference is named there). */
 #include "hull_refit.h"
 
 #include "view.h"

@@ -1,11 +1,17 @@
 /*
- * The vectorised linear algebra of the two-sole cold build (the base rate, not the 1 kHz path):
- * the refit of each group of points' hyperplane in steadyarm/stabilizer/perturbed_hull.py
- * (null_directions: shifted Cholesky of the group's Gram matrix, two inverse-iteration solves)
- * and the rank-5 test of each candidate facet in steadyarm/stabilizer/wrench_polyhedron.py
- * (face_rank_filter: the face's Gram matrix, its second smallest eigenvalue against 1e-9 of its
- * largest). The NumPy code there is the reference; these do the same arithmetic, row by row,
- * on contiguous row-major arrays, without allocating.
+ * The array work of the two-sole cold build (the base rate, not the 1 kHz path), each piece the
+ * same decisions as a NumPy reference in steadyarm/stabilizer/ (which stays the fallback):
+ * - null_directions (perturbed_hull): the refit of each group of points' hyperplane, shifted
+ *   Cholesky of its Gram matrix and two inverse-iteration solves, in NumPy's order of
+ *   operations (the same digits);
+ * - face_rank (wrench_polyhedron.face_rank_filter): the rank-5 test of each candidate facet,
+ *   the face's Gram matrix and its second smallest eigenvalue against 1e-9 of its largest,
+ *   rows near the threshold left to the reference;
+ * - shared_pairs (shared_normal_pair._projected_facets): the upper x lower facet pairs sharing
+ *   5 generators; first_rows: the first of each distinct row (np.unique's indices);
+ *   ridges_paired (perturbed_hull.closed): the closure check; row_max: row maxima of a product
+ *   (callers fall back to the product near their threshold).
+ * Contiguous row-major arrays; scratch from the caller.
  */
 #ifndef STEADYARM_HULL_REFIT_H
 #define STEADYARM_HULL_REFIT_H
