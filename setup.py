@@ -17,6 +17,7 @@ MATHS = [
     "torque_rows",
     "free_motion",
     "euclidean",
+    "symmetric6",
     "coplanar",
     "hull_refit",
     "rigid_body",
