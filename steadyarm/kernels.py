@@ -10,13 +10,20 @@ the Euclidean active-set step of the high-speed adjuster (alone, or with the row
 optimum's choice in the same call: the Euclidean tick). The tick is made of many tiny array
 operations, each costing NumPy about a microsecond of call overhead; the kernels remove that
 overhead, not any approximation. Where a kernel does not apply (more than six joints, a
-singular case) the NumPy code runs, about 5x slower.
+singular case) the NumPy code runs, about 5x slower. The tick's rigid-body terms (end-effector
+point and Jacobian, centre of gravity, g(q), the arm rows of M and C dq + g) come from the
+``rigid_body_*`` kernels through :class:`~steadyarm.robot.tick_dynamics.TickDynamics`, whose
+reference is Pinocchio itself.
 
-One is the base rate's: ``coplanar_facets``, the direct facet enumeration of up to 4 point feet
-on one plane (:func:`steadyarm.stabilizer.coplanar_points.facets`), the whole cost of a new
-stance's contact wrench set (a cold build) on such feet. It makes the same candidates and tests
-as the NumPy code; its rows equal the reference's up to roundoff, not always in the same order.
-It allocates its scratch and releases the GIL while it runs.
+The others are the base rate's, a new stance's contact wrench set (a cold build):
+``coplanar_facets``, the direct facet enumeration of up to 4 point feet on one plane
+(:func:`steadyarm.stabilizer.coplanar_points.facets`), which makes the same candidates and tests
+as the NumPy code (rows equal up to roundoff, not always in the same order); and the two-sole
+hull's refit and checks (``null_directions``, ``face_rank``, ``shared_pairs``, ``first_rows``,
+``ridges_paired``, ``row_max``: :mod:`steadyarm.stabilizer.perturbed_hull`,
+:mod:`~steadyarm.stabilizer.shared_normal_pair`, ``wrench_polyhedron.face_rank_filter``), each
+giving its NumPy reference's answer bit for bit, or leaving an undecided case to it. They
+allocate their scratch and may release the GIL while they run.
 
 Every class with a kernel takes ``backend`` (the ``backend`` field of
 :class:`~steadyarm.params.LimiterParams`) and calls :func:`resolve` once, when it is built
