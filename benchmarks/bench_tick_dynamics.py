@@ -50,6 +50,7 @@ def bench_robot(name: str, rng: np.random.Generator, base: float) -> None:
     qb, dqb = q[branch.q_index], dq[branch.v_index]
     ee, com = np.empty(3), np.empty(3)
     J, g = np.empty((6, terms.n_arm)), np.empty(terms.n_arm)
+    R = np.empty((3, 3))
     M, n = np.zeros((bmodel.nv, bmodel.nv)), np.empty(bmodel.nv)
 
     def pin_terms() -> None:
@@ -64,7 +65,7 @@ def bench_robot(name: str, rng: np.random.Generator, base: float) -> None:
 
     t = [
         per_call(pin_terms),
-        per_call(lambda: terms.arm_terms(q, ee, com, J, g)),
+        per_call(lambda: terms.arm_terms(q, ee, com, J, g, R)),
         per_call(pin_dynamics),
         per_call(lambda: dynamics.arm_dynamics(qb, dqb, M, n)),
     ]

@@ -983,17 +983,17 @@ static sa_rb_model *rb_model(PyObject *obj)
 }
 
 PyDoc_STRVAR(rigid_body_arm_terms_doc,
-"rigid_body_arm_terms(model, q, ee_point, com, J, g) -> None\n\n"
+"rigid_body_arm_terms(model, q, ee_point, com, J, g, R) -> None\n\n"
 "At q (nq,), in place: ee_point (3,) the end-effector frame's origin and com (3,) the centre of\n"
 "gravity, world [m]; J (6, n_arm) the frame's Jacobian, world axes (linear [m/rad] then\n"
-"angular, arm columns); g (n_arm,) the arm's gravity torques [N m]. References:\n"
-"pin.updateFramePlacement, pin.centerOfMass, pin.computeFrameJacobian (LOCAL_WORLD_ALIGNED),\n"
-"pin.computeGeneralizedGravity.");
+"angular, arm columns); g (n_arm,) the arm's gravity torques [N m]; R (3, 3) the frame's\n"
+"orientation (world from frame). References: pin.updateFramePlacement, pin.centerOfMass,\n"
+"pin.computeFrameJacobian (LOCAL_WORLD_ALIGNED), pin.computeGeneralizedGravity.");
 
 static PyObject *rigid_body_arm_terms(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    CHECK_NARGS("rigid_body_arm_terms", 6);
+    CHECK_NARGS("rigid_body_arm_terms", 7);
     sa_rb_model *m = rb_model(args[0]);
     if (m == NULL) {
         return NULL;
@@ -1002,15 +1002,17 @@ static PyObject *rigid_body_arm_terms(PyObject *self, PyObject *const *args, Py_
         PyErr_SetString(PyExc_ValueError, "model: built without an end-effector frame");
         return NULL;
     }
-    Arr a[5] = {0}; /* q, ee_point, com, J, g */
+    Arr a[6] = {0}; /* q, ee_point, com, J, g, R */
     if (bind(args[1], &a[0], "q", 1, m->nq, -1, 0, 'd') < 0 ||
         bind(args[2], &a[1], "ee_point", 1, 3, -1, 1, 'd') < 0 ||
         bind(args[3], &a[2], "com", 1, 3, -1, 1, 'd') < 0 ||
         bind(args[4], &a[3], "J", 2, 6, m->n_arm, 1, 'd') < 0 ||
-        bind(args[5], &a[4], "g", 1, m->n_arm, -1, 1, 'd') < 0) {
+        bind(args[5], &a[4], "g", 1, m->n_arm, -1, 1, 'd') < 0 ||
+        bind(args[6], &a[5], "R", 2, 3, 3, 1, 'd') < 0) {
         return NULL;
     }
-    sa_rb_arm_terms(m, cvec(&a[0]), vec(&a[1]), vec(&a[2]), mat(&a[3]), vec(&a[4]));
+    sa_rb_arm_terms(m, cvec(&a[0]), vec(&a[1]), vec(&a[2]), mat(&a[3]), vec(&a[4]),
+                    mat(&a[5]));
     Py_RETURN_NONE;
 }
 

@@ -168,6 +168,7 @@ def rigid_body_arm_terms(
     com: np.ndarray,
     J: np.ndarray,
     g: np.ndarray,
+    R: np.ndarray,
 ) -> None: ...
 def rigid_body_arm_dynamics(
     model: object, q: np.ndarray, dq: np.ndarray, M: np.ndarray, n: np.ndarray

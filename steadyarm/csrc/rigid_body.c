@@ -233,7 +233,8 @@ const char *sa_rb_setup(sa_rb_model *m)
 
 /* ---------------------------------------------------------------------------------------- */
 
-void sa_rb_arm_terms(sa_rb_model *m, sa_cvec q, sa_vec ee, sa_vec com, sa_mat J, sa_vec g)
+void sa_rb_arm_terms(sa_rb_model *m, sa_cvec q, sa_vec ee, sa_vec com, sa_mat J, sa_vec g,
+                     sa_mat R)
 {
     const int nj = m->nj;
     sa_rb_state *w = m->work;
@@ -287,6 +288,13 @@ void sa_rb_arm_terms(sa_rb_model *m, sa_cvec q, sa_vec ee, sa_vec com, sa_mat J,
     for (int i = 0; i < 3; i++) {
         pe[i] += se->op[i];
         SA_AT(ee, i) = pe[i];
+    }
+    double Re[9];
+    mat_mul(se->oR, m->ee_R, Re);
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) {
+            SA_AT2(R, i, j) = Re[3 * i + j];
+        }
     }
     const double up[3] = {-m->gravity[0], -m->gravity[1], -m->gravity[2]};
     for (int k = 0; k < m->n_arm; k++) {

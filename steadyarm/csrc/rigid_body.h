@@ -67,8 +67,10 @@ const char *sa_rb_setup(sa_rb_model *m);
 /* The whole robot's arm terms at q (nq,): ee (3,) the end-effector frame's origin, world [m];
  * com (3,) the centre of gravity, world [m]; J (6, n_arm) the frame's Jacobian, world axes
  * about its origin, rows linear [m/rad] then angular [-], arm columns; g (n_arm,) the arm's
- * gravity torques [N m]. Needs an end-effector frame. */
-void sa_rb_arm_terms(sa_rb_model *m, sa_cvec q, sa_vec ee, sa_vec com, sa_mat J, sa_vec g);
+ * gravity torques [N m]; R (3, 3) the frame's orientation, world from frame [-]. Needs an
+ * end-effector frame. */
+void sa_rb_arm_terms(sa_rb_model *m, sa_cvec q, sa_vec ee, sa_vec com, sa_mat J, sa_vec g,
+                     sa_mat R);
 
 /* At (q (nq,), dq (nv,)): the arm rows and columns of M (nv, nv) [kg m^2, kg m, kg], armature
  * on the diagonal, both triangles (0 where an arm joint and a joint do not couple), and the

@@ -100,9 +100,7 @@ class ImpedanceInstructor:
         F += target.force
         N = -self.Kw * v[3:]
         if target.rotation is not None:
-            # the point frame turns with the end-effector frame; arm_terms has just placed it
-            R = robot.data.oMf[robot.ee_point_frame_id].rotation
-            N += self.Kr * pin.log3(target.rotation @ R.T)
+            N += self.Kr * pin.log3(target.rotation @ terms.ee_rotation.T)
         tau = terms.gravity_torques + J.T @ np.concatenate((F, N))
         tau -= self.joint_damping * dq_arm
         return tau

@@ -239,35 +239,33 @@ class Robot:
         return q
 
     def arm_terms(self, q: np.ndarray) -> ArmTerms:
-        """End-effector point and Jacobian, centre of gravity and g(q): the lean 1 kHz pass.
+        """End-effector point, frame and Jacobian, centre of gravity and g(q): the 1 kHz pass.
 
         One compiled call (:class:`~steadyarm.robot.tick_dynamics.TickDynamics`, equal to
         Pinocchio's to roundoff) where the kernels are built and take the model's joints; else
         four Pinocchio calls. Either way the arrays are new ones (a value, not a view of a
-        workspace), and ``self.data`` is not left at ``q`` by the compiled call.
+        workspace); ``self.data`` is not left at ``q`` by the compiled call, so read what the
+        tick needs from the returned terms, not from ``self.data``.
 
         Args:
             q: Configuration, shape (nq,), assumed valid.
         """
         tick = self._tick
         if tick is not None:
-            ee_point, com, J, g = (
-                np.empty(3),
-                np.empty(3),
-                np.empty((6, tick.n_arm)),
-                np.empty(tick.n_arm),
-            )
-            tick.arm_terms(q, ee_point, com, J, g)
-            return ArmTerms(ee_point, com, J, g)
+            n = tick.n_arm
+            ee_point, com, J, g = np.empty(3), np.empty(3), np.empty((6, n)), np.empty(n)
+            R = np.empty((3, 3))
+            tick.arm_terms(q, ee_point, com, J, g, R)
+            return ArmTerms(ee_point, com, J, g, R)
         model, data = self.model, self.data
         frame = self.ee_point_frame_id
         J = pin.computeFrameJacobian(model, data, q, frame, LWA)[:, self.arm_v]
-        ee_point = pin.updateFramePlacement(model, data, frame).translation  # half data.oMf[i]
+        placement = pin.updateFramePlacement(model, data, frame)  # half data.oMf[i]
         # gravity's forward pass places every joint (the Jacobian only the end effector's
         # chain): the centre of gravity after it, else the legs would be a tick behind
         g = pin.computeGeneralizedGravity(model, data, q)[self.arm_v]
         com = pin.centerOfMass(model, data, POSITION, False)
-        return ArmTerms(ee_point, com, J, g)
+        return ArmTerms(placement.translation, com, J, g, placement.rotation)
 
     def leg_joints(self) -> tuple[str, ...]:
         """The joints on the chains from the base to the foot frames, in the model's order."""
@@ -351,12 +349,15 @@ class ArmTerms(NamedTuple):
         com: Whole-robot centre of gravity (3,) [m].
         ee_jacobian: End-effector point Jacobian, arm columns (6, n_arm).
         gravity_torques: g(q) for the arm joints (n_arm,) [N m].
+        ee_rotation: Orientation of the end-effector point's frame (3, 3), world from frame
+            [-] (it turns with the end-effector frame).
     """
 
     ee_point: np.ndarray
     com: np.ndarray
     ee_jacobian: np.ndarray
     gravity_torques: np.ndarray
+    ee_rotation: np.ndarray
 
 
 def _reduced_model(model: pin.Model, config: RobotConfig, name: str) -> pin.Model:

@@ -112,11 +112,18 @@ class TickDynamics:
         return cls(kernels, handle, model.nq, model.nv, arm_v)
 
     def arm_terms(
-        self, q: np.ndarray, ee_point: np.ndarray, com: np.ndarray, J: np.ndarray, g: np.ndarray
+        self,
+        q: np.ndarray,
+        ee_point: np.ndarray,
+        com: np.ndarray,
+        J: np.ndarray,
+        g: np.ndarray,
+        R: np.ndarray,
     ) -> None:
         """The whole robot's arm terms at ``q``, written in place; world axes throughout.
 
-        Equal to roundoff to ``data.oMf[ee_frame_id].translation``, ``pin.centerOfMass``,
+        Equal to roundoff to ``data.oMf[ee_frame_id]`` (translation and rotation),
+        ``pin.centerOfMass``,
         ``pin.computeFrameJacobian(..., LOCAL_WORLD_ALIGNED)[:, arm_v]`` and
         ``pin.computeGeneralizedGravity(...)[arm_v]``.
 
@@ -127,11 +134,12 @@ class TickDynamics:
             J: Out: the frame's Jacobian (6, n_arm), rows linear velocity of its origin [m/rad]
                 then angular velocity [-], arm columns (0 for a joint that does not move it).
             g: Out: the arm's gravity torques (n_arm,) [N m], what holds the robot still.
+            R: Out: the frame's orientation (3, 3), world from frame [-].
 
         Raises:
             ValueError: Built without an end-effector frame, or a wrong shape.
         """
-        self._terms(self._handle, q, ee_point, com, J, g)
+        self._terms(self._handle, q, ee_point, com, J, g, R)
 
     def arm_dynamics(self, q: np.ndarray, dq: np.ndarray, M: np.ndarray, n: np.ndarray) -> None:
         """The arm rows and columns of ``M`` and ``n = C dq + g`` at ``(q, dq)``, in place.

@@ -40,3 +40,27 @@ def test_negative_gain_is_rejected() -> None:
     """A negative stiffness names the field."""
     with pytest.raises(ConfigError, match=r"stiffness\[1\]"):
         ImpedanceInstructor(ROBOT, stiffness=(1.0, -1.0, 1.0))
+
+
+@pytest.mark.parametrize("name", ["spot-arm", "g1"])
+def test_the_orientation_term_is_the_request_s_pose_s_not_the_workspace_s(name: str) -> None:
+    """A target turned 0.1 rad about world z: J^T [0; Kr (0, 0, 0.1)] about g(q).
+
+    Even with the robot's Pinocchio workspace left at another pose (the compiled arm terms do
+    not place it; the orientation once came from it and was the other pose's).
+    """
+    robot = load_robot(name)
+    q = robot.pose()
+    s = robot.evaluate(q)
+    c, sn = np.cos(0.1), np.sin(0.1)
+    Rz = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]])
+    other = q.copy()
+    other[robot.arm_q_idx] += 0.4  # every arm joint turned
+    robot.evaluate(other)  # the workspace now at another pose
+    instr = ImpedanceInstructor(robot, stiffness=(0.0, 0.0, 0.0), damping=(0.0, 0.0, 0.0))
+    target = EndEffectorTarget(s.ee_point.copy(), Rz @ robot.arm_terms(q).ee_rotation)
+    tau = instr.request(q, np.zeros(robot.model.nv), target)
+    N = instr.Kr * np.array([0.0, 0.0, 0.1])
+    np.testing.assert_allclose(
+        tau, s.gravity_torques + s.ee_jacobian.T @ np.r_[np.zeros(3), N], atol=1e-9
+    )

@@ -51,13 +51,15 @@ def _check_terms(
     arm = [model.joints[model.getJointId(j)].idx_v for j in arm_joints]
     ee, com = np.full(3, np.nan), np.full(3, np.nan)
     J, g = np.full((6, len(arm)), np.nan), np.full(len(arm), np.nan)
+    R = np.full((3, 3), np.nan)
     for q, _ in states:
-        tick.arm_terms(q, ee, com, J, g)
+        tick.arm_terms(q, ee, com, J, g, R)
         J_ref = pin.computeFrameJacobian(model, data, q, frame, LWA)[:, arm]
-        ee_ref = pin.updateFramePlacement(model, data, frame).translation
+        placement = pin.updateFramePlacement(model, data, frame)
+        ee_ref, R_ref = placement.translation, placement.rotation
         g_ref = pin.computeGeneralizedGravity(model, data, q)[arm]
         com_ref = pin.centerOfMass(model, data, q, False)
-        for got, ref in ((ee, ee_ref), (com, com_ref), (J, J_ref), (g, g_ref)):
+        for got, ref in ((ee, ee_ref), (com, com_ref), (J, J_ref), (g, g_ref), (R, R_ref)):
             np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10 * (1 + np.abs(ref).max()))
 
 
@@ -208,7 +210,7 @@ def test_a_joint_off_the_end_effector_chain_has_a_zero_column() -> None:
     assert tick is not None
     J = np.full((6, 2), np.nan)
     q, _ = _hand_states(model, rng)[0]
-    tick.arm_terms(q, np.empty(3), np.empty(3), J, np.empty(2))
+    tick.arm_terms(q, np.empty(3), np.empty(3), J, np.empty(2), np.empty((3, 3)))
     assert np.all(J[:, 1] == 0.0) and np.all(J[3:, 0] != 0.0)
     _check_terms(model, ("a1", "leg1"), model.getFrameId("ee"), [(q, np.zeros(model.nv))])
 
@@ -244,7 +246,7 @@ def test_wrong_arguments_raise_instead_of_writing() -> None:
     assert tick is not None
     q, dq = _hand_states(model, np.random.default_rng(9))[0]
     with pytest.raises(ValueError, match="end-effector"):
-        tick.arm_terms(q, np.empty(3), np.empty(3), np.empty((6, 2)), np.empty(2))
+        tick.arm_terms(q, np.empty(3), np.empty(3), np.empty((6, 2)), np.empty(2), np.empty((3, 3)))
     with pytest.raises(ValueError, match="M"):
         tick.arm_dynamics(q, dq, np.empty((model.nv, model.nv - 1)), np.empty(model.nv))
     with pytest.raises(ValueError, match="q"):
