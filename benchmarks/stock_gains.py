@@ -23,17 +23,16 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
+from compliance_vs_physics import CRITERIA, FWD_075, leg_damping, poses
 from tqdm import tqdm
 
 from steadyarm.robot import load_robot
 from steadyarm.sim import SceneOptions, build_scene, settle
-from steadyarm.sim.force_ramp import FailureCriteria, ForceRamp, run_force_ramp
+from steadyarm.sim.force_ramp import ForceRamp, run_force_ramp
 from steadyarm.sim.runner import run_scenario
 from steadyarm.sim.scenario import scenario_from_dict
 from steadyarm.sim.stance import StanceGains
 
-FWD_075 = {"arm_sh1": -1.85, "arm_el0": 2.58, "arm_wr0": -0.73}
-"""``reach`` with the end effector 0.75 m ahead of the base origin, gripper level."""
 CASES = {
     "push": ("push-wall", (1.0, 0.0, 0.0)),
     "pull": ("pull-handle", (-1.0, 0.0, 0.0)),
@@ -42,7 +41,6 @@ CASES = {
 """Task and the end effector's force direction on the world [-]."""
 RAMP_PEAK = 516.3
 """Peak of the first-failure ramps [N]: twice the rigid +x limit at this pose (friction 0.6)."""
-CRITERIA = FailureCriteria(lift=0.01, slip=0.02, tilt_deg=5.0)
 SETTINGS = ((0.6, 0.6), (0.8, 0.8), (0.6, 0.8))
 """(told friction, floor friction) [-]."""
 FRACTIONS = (0.85, 0.95, 1.0)
@@ -92,11 +90,8 @@ def first_failures(floor: float) -> dict[str, float]:
     """First-failure force per case on a floor of friction ``floor`` [N] (NaN: none)."""
     robot = load_robot("spot-arm")
     scene = build_scene(robot, SceneOptions(friction=floor, actuator_limits=False))
-    q = robot.pose("reach")
-    for joint, value in FWD_075.items():
-        q[robot.model.joints[robot.model.getJointId(joint)].idx_q] = value
-    q = settle(scene, q)
-    gains = StanceGains(leg_kp=500.0, leg_kv=40.0)
+    q = settle(scene, poses(robot)["fwd_075"])
+    gains = StanceGains(leg_kp=500.0, leg_kv=leg_damping(500.0))  # the Menagerie's kv 40
     out = {}
     for case, (_, d) in CASES.items():
         ramp = ForceRamp(np.array(d), RAMP_PEAK, 1.0, 5.0)
