@@ -121,6 +121,9 @@ class RampResult:
         trace_lift: Largest gap under a foot [m] (negative: penetration).
         trace_slip: Largest horizontal slip of a foot's contact point [m].
         trace_tilt_deg: Base tilt [deg].
+        trace_q: Configuration at those times (Pinocchio ordering), shape (n_samples, nq), to
+            evaluate a model where the base has moved to (after the physics step: the lift,
+            slip and tilt, from MuJoCo's kinematics of that step, lag it by one step).
         sim_time: Simulated time [s].
         wall_time: Wall-clock time of the loop [s].
     """
@@ -141,6 +144,7 @@ class RampResult:
     trace_lift: np.ndarray
     trace_slip: np.ndarray
     trace_tilt_deg: np.ndarray
+    trace_q: np.ndarray
     sim_time: float
     wall_time: float
 
@@ -208,6 +212,7 @@ def run_force_ramp(
     push = _EndEffectorPush(scene, ramp, arm_feedforward)
     watch = _FailureWatch(criteria or FailureCriteria(), scene.robot.n_arm)
     trace: list[tuple[float, float, float, float, float]] = []
+    trace_q: list[np.ndarray] = []
     ee0 = _ee_in_base(scene)
     wall0 = time.perf_counter()
     with PhysicsStep(scene, q, gains, hold_arm=True, balance=balance, ground=ground) as physics:
@@ -221,6 +226,7 @@ def run_force_ramp(
             lift, slip, cz = physics.foot_gap(), physics.foot_slip(), physics.tilt_cos()
             if k % every == 0:
                 trace.append((t, s, lift.max(), slip.max(), math.degrees(math.acos(cz))))
+                trace_q.append(scene.joints.to_pin_q(scene.data.qpos))
             if k < n_settle or watch.failed:
                 continue
             watch.check(s, t, lift, slip, cz, physics.unstable, tau[scene.arm_joint_idx])
@@ -228,7 +234,8 @@ def run_force_ramp(
                 break
     wall = time.perf_counter() - wall0
     ee_moved = float(np.linalg.norm(_ee_in_base(scene) - ee0))
-    return _ramp_result(ramp, watch, trace, ee_moved, float(scene.data.time), wall)
+    qs = np.array(trace_q).reshape(len(trace_q), scene.robot.model.nq)
+    return _ramp_result(ramp, watch, trace, qs, ee_moved, float(scene.data.time), wall)
 
 
 class _EndEffectorPush:
@@ -306,6 +313,7 @@ def _ramp_result(
     ramp: ForceRamp,
     watch: _FailureWatch,
     trace: list[tuple[float, float, float, float, float]],
+    trace_q: np.ndarray,
     ee_moved: float,
     sim_time: float,
     wall: float,
@@ -313,7 +321,7 @@ def _ramp_result(
     tr = np.array(trace, dtype=float).reshape(-1, 5)
     cols = [np.ascontiguousarray(tr[:, i]) for i in range(5)]
     tau_fail = watch.arm_torque
-    for a in (*cols, tau_fail):
+    for a in (*cols, tau_fail, trace_q):
         a.setflags(write=False)
     return RampResult(
         ramp=ramp,
@@ -332,6 +340,7 @@ def _ramp_result(
         trace_lift=cols[2],
         trace_slip=cols[3],
         trace_tilt_deg=cols[4],
+        trace_q=trace_q,
         sim_time=sim_time,
         wall_time=wall,
     )

@@ -183,6 +183,28 @@ def test_force_ramp_tips_spot_near_the_quasi_static_limit() -> None:
     assert res.ee_deflection < 0.02  # the arm exerted the force and held its pose
 
 
+def test_the_ramp_s_trace_keeps_the_configuration_its_tilt_was_measured_on() -> None:
+    """trace_q: one Pinocchio q per sample, whose base tilt since settling is trace_tilt_deg."""
+    robot = load_robot("spot-arm")
+    scene = build_scene(robot, SceneOptions(actuator_limits=False))
+    q = settle(scene, robot.pose("reach"))
+    ramp = ForceRamp(np.array([0.0, 1.0, 0.0]), 120.0, 0.2, 0.6)
+    res = run_force_ramp(scene, q, ramp, stop_on_failure=False)
+    assert res.trace_q.shape == (len(res.trace_time), robot.model.nq)
+    assert not res.trace_q.flags.writeable
+
+    def z_axis(qi: np.ndarray) -> np.ndarray:
+        x, y, z, w = qi[3:7]  # Pinocchio's (x, y, z, w)
+        return np.array([2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)])
+
+    after = np.flatnonzero(res.trace_time >= ramp.settle_time - 1e-9)
+    z0 = z_axis(res.trace_q[after[0]])
+    tilt = [np.degrees(np.arccos(np.clip(z_axis(res.trace_q[i]) @ z0, -1, 1))) for i in after]
+    # MuJoCo's step leaves xmat (the tilt's) one physics step behind qpos: 1 ms of motion
+    assert np.allclose(tilt, res.trace_tilt_deg[after], atol=0.01)
+    assert max(tilt) > 0.5  # the push tilted the base: the check compared moving states
+
+
 def test_locked_joints_are_fixed_at_their_value() -> None:
     """A locked leg joint and gripper are removed from MuJoCo too, the links fixed in place."""
     config = RobotConfig.from_yaml(builtin_paths("spot-arm")[1])
