@@ -14,6 +14,11 @@ foot stiffness, no contact compliance. Printed per run: first failure, the model
 rigid limit (no compliance), their ratios; then per gain and overall min / median / max of
 model / failure (1: exact, above 1: the model allows more than the base holds).
 
+The limit above is the model's at the start pose. The limiter re-evaluates the model where the
+base is (every base tick, on the stance it set): so each ramp also gives the *tracked* limit,
+the force at which the ramp first reaches the model evaluated at the ramp's current state
+(:func:`tracked_limit`, as a limiter would stop it), over the first failure.
+
 Run: ``.venv/bin/python benchmarks/compliance_vs_physics.py [--quick] [--gains 500 5000]``.
 """
 
@@ -28,11 +33,13 @@ import numpy as np
 from tqdm import tqdm
 
 from steadyarm import StanceParams, torque_limit_model
+from steadyarm.errors import InfeasibleBaseError
 from steadyarm.robot import Robot, load_robot
 from steadyarm.sim import SceneOptions, build_scene, settle
-from steadyarm.sim.force_ramp import FailureCriteria, ForceRamp, run_force_ramp
+from steadyarm.sim.force_ramp import FailureCriteria, ForceRamp, RampResult, run_force_ramp
 from steadyarm.sim.stance import StanceGains
-from steadyarm.stabilizer.torque_modeler import AXES
+from steadyarm.stabilizer.base_evaluator import BaseEvaluator
+from steadyarm.stabilizer.torque_modeler import AXES, TorqueModeler
 
 DIRECTIONS = AXES
 """The six world directions, from the model's own table."""
@@ -61,13 +68,52 @@ def poses(robot: Robot) -> dict[str, np.ndarray]:
     return out
 
 
-def limits(robot: Robot, q: np.ndarray, kp: float | None) -> dict[str, float]:
-    """Base limit per direction [N]: with the compliance of gain ``kp``, or rigid (None)."""
+def stance_of(kp: float | None) -> StanceParams:
+    """What the model is told: friction, f_min and, with a gain ``kp``, the compliance."""
     stance = StanceParams(friction=FRICTION, min_normal_force=MIN_NORMAL_FORCE)
     if kp is not None:
         stance = dataclasses.replace(stance, leg_joint_stiffness=kp, max_base_displacement=BOUND)
-    model = torque_limit_model(robot, q, stance)
+    return stance
+
+
+def limits(robot: Robot, q: np.ndarray, kp: float | None) -> dict[str, float]:
+    """Base limit per direction [N]: with the compliance of gain ``kp``, or rigid (None)."""
+    model = torque_limit_model(robot, q, stance_of(kp))
     return {k: float(v["base_limit_N"]) for k, v in model.ee_force_limits().items()}
+
+
+TRACK_FROM = 0.5
+"""Tracked limits are evaluated once the force passes this fraction of the start limit [-]."""
+
+
+def tracked_limit(
+    robot: Robot, kp: float, res: RampResult, direction: str, start_limit: float
+) -> float:
+    """Force at which the ramp first reaches the model evaluated where the base is [N].
+
+    One base evaluator for the ramp, as a limiter keeps it: its stance set at the first sample
+    after settling and rebuilt when a foot moves more than ``foot_tolerance``. Interpolated
+    between the 10 ms samples; NaN when the ramp never reaches it.
+    """
+    modeler = TorqueModeler(robot, BaseEvaluator(robot, stance_of(kp)))
+    after = np.flatnonzero(res.trace_time >= res.ramp.settle_time)
+    previous: tuple[float, float] | None = None
+    for j, i in enumerate(after):
+        force = float(res.trace_force[i])
+        if j > 0 and force < TRACK_FROM * start_limit:
+            continue
+        try:
+            model = modeler.build(robot.evaluate(res.trace_q[i]))
+            limit = float(model.ee_force_limits()[direction]["base_limit_N"])
+        except InfeasibleBaseError:
+            limit = 0.0
+        if j > 0 and force >= limit:
+            if previous is None:
+                return force
+            f0, gap0 = previous  # gap = limit - force, > 0 before the crossing
+            return f0 + (force - f0) * gap0 / (gap0 - (limit - force))
+        previous = (force, limit - force) if j > 0 else None
+    return math.nan
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -82,6 +128,7 @@ def main(argv: list[str] | None = None) -> None:
     cases = [(kp, name, q) for kp in args.gains for name, q in poses(robot).items()]
     lines: list[str] = []
     ratios: dict[float, list[float]] = {kp: [] for kp in args.gains}
+    tracked_ratios: dict[float, list[float]] = {kp: [] for kp in args.gains}
     wall0 = time.perf_counter()
     with tqdm(total=len(cases) * len(DIRECTIONS), desc="ramps", unit="run") as bar:
         for kp, name, q0 in cases:
@@ -95,11 +142,14 @@ def main(argv: list[str] | None = None) -> None:
                 fail = res.failure_force if res.failed else math.nan
                 why = f"{res.reason} {res.foot}" if res.foot is not None else str(res.reason)
                 ratio = model[dname] / fail
+                tracked = tracked_limit(robot, kp, res, dname, model[dname])
                 if res.failed:
                     ratios[kp].append(ratio)
+                    tracked_ratios[kp].append(tracked / fail)
                 lines.append(
                     f"{kp:6.0f} {name:8s} {dname:3s} {fail:8.1f} {model[dname]:9.1f} "
-                    f"{rigid[dname]:9.1f} {ratio:8.3f} {rigid[dname] / fail:8.3f}  {why}"
+                    f"{rigid[dname]:9.1f} {ratio:8.3f} {rigid[dname] / fail:8.3f} "
+                    f"{tracked:9.1f} {tracked / fail:9.3f}  {why}"
                 )
     wall = time.perf_counter() - wall0
     print(
@@ -111,14 +161,22 @@ def main(argv: list[str] | None = None) -> None:
     )
     header = (
         f"{'kp':>6s} {'pose':8s} {'dir':3s} {'fail [N]':>8s} {'model [N]':>9s} "
-        f"{'rigid [N]':>9s} {'model/f':>8s} {'rigid/f':>8s}  failure"
+        f"{'rigid [N]':>9s} {'model/f':>8s} {'rigid/f':>8s} {'track [N]':>9s} "
+        f"{'tracked/f':>9s}  failure"
     )
     print(header)
     print("-" * len(header))
     print("\n".join(lines))
+    for what, table in (("model/failure", ratios), ("tracked/failure", tracked_ratios)):
+        summary(what, table)
+    print(f"\nwall time {wall:.0f} s")
+
+
+def summary(what: str, ratios: dict[float, list[float]]) -> None:
+    """Per gain and overall min / median / max of ``ratios``."""
     title = f"{'kp [N m/rad]':>12s} {'runs':>5s} {'min':>6s} {'median':>6s} {'max':>6s}"
-    print(f"\n{title}  model/failure")
-    everything = []
+    print(f"\n{title}  {what}")
+    everything: list[float] = []
     for kp, r in ratios.items():
         everything += r
         if r:
@@ -127,7 +185,6 @@ def main(argv: list[str] | None = None) -> None:
     if everything:
         a = np.array(everything)
         print(f"{'all':>12s} {len(a):5d} {a.min():6.3f} {np.median(a):6.3f} {a.max():6.3f}")
-    print(f"\nwall time {wall:.0f} s")
 
 
 if __name__ == "__main__":
