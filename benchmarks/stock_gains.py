@@ -7,12 +7,21 @@ joints' gain (``leg_joint_stiffness: 500``) and a displacement bound (2 cm, 0.08
 
 For each floor friction and the friction the limiter is told, and each ``limit_fraction``: the
 scenario run with the limiter on (held?, tilt, slip, the sustained force and the model's limit
-along it), and first-failure ramps on the same stance and floor (the end effector's force rising
-from 0 to 516 N over 5 s after 1 s, until a foot lifts 1 cm, slips 2 cm or the base tilts 5 deg).
-Printed: the sustained force over first failure, and over the model's limit.
+along it). Two first failures on the same stance and floor, neither from the library's model:
 
-Run: ``MUJOCO_GL=osmesa .venv/bin/python benchmarks/stock_gains.py [--quick]`` (27 runs and 6
-ramps, about 3 minutes on 2 cores; ``--quick``: told = floor = 0.6 and 0.8, limit_fraction 0.85).
+- the ramp's: the end effector's force rising from 0 to 516 N over 5 s after 1 s (applied at
+  the hand, the arm holding its pose), until a foot lifts 1 cm, slips 2 cm or the base tilts
+  5 deg;
+- the task's: the same task with the limiter off and its force held constant (the wall push's
+  impedance target at the wall, the pull's at the handle, each with a feed-forward force F),
+  judged as a run is (held: tilt < 5 deg, slip < 2 cm, lift < 1 cm over the run); F bisected
+  between a force that holds and one that fails, to :data:`TASK_RESOLUTION`.
+
+Printed: the sustained force over each first failure, and over the model's limit.
+
+Run: ``MUJOCO_GL=osmesa .venv/bin/python benchmarks/stock_gains.py [--quick]`` (27 runs, 6 ramps
+and about 40 bisection runs, about 5 minutes on 2 cores; ``--quick``: told = floor = 0.6 and
+0.8, limit_fraction 0.85).
 """
 
 from __future__ import annotations
@@ -44,6 +53,10 @@ RAMP_PEAK = 516.3
 SETTINGS = ((0.6, 0.6), (0.8, 0.8), (0.6, 0.8))
 """(told friction, floor friction) [-]."""
 FRACTIONS = (0.85, 0.95, 1.0)
+TASK_BRACKET = (0.5, 1.1)
+"""The task's bisection starts between these fractions of the ramp's first failure [-]."""
+TASK_RESOLUTION = 2.0
+"""Width the task's first-failure bracket is bisected down to [N]."""
 
 
 def scenario(case: str, told: float, floor: float, fraction: float) -> dict[str, Any]:
@@ -70,6 +83,45 @@ def scenario(case: str, told: float, floor: float, fraction: float) -> dict[str,
         "max_base_displacement": [0.02, 0.087],
         "faults": [{"kind": "friction", "true_friction": floor}],
     }
+
+
+def constant_task(case: str, floor: float, force: float) -> dict[str, Any]:
+    """The task with the limiter off and a constant force ``force`` [N] (the task's failure)."""
+    s = scenario(case, FRICTION_TOLD_OFF, floor, 1.0)
+    s["limiter"] = {"enabled": False}
+    if "push_force" in s["task"]:
+        s["task"].update(push_force=force, target_depth=0.0)
+    else:
+        s["task"].update(pull_force=force, pull_distance=0.0)
+    return s
+
+
+FRICTION_TOLD_OFF = 0.6
+"""Friction the model of a limiter-off run is told: it serves the metrics only [-]."""
+
+
+def task_failure(job: tuple[str, float, float]) -> tuple[float, float]:
+    """The task's first failure: (largest force that held, smallest that failed) [N].
+
+    ``job``: (case, floor friction, the ramp's first failure [N]). NaN in the first place when
+    the bracket's low end fails too, in the second when its high end holds.
+    """
+    case, floor, ramp = job
+    lo, hi = (f * ramp for f in TASK_BRACKET)
+
+    def fails(force: float) -> bool:
+        return bool(
+            run_scenario(scenario_from_dict(constant_task(case, floor, force))).metrics.failed
+        )
+
+    if fails(lo):
+        return math.nan, lo
+    if not fails(hi):
+        return hi, math.nan
+    while hi - lo > TASK_RESOLUTION:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if fails(mid) else (mid, hi)
+    return lo, hi
 
 
 def run_one(job: tuple[str, float, float, float]) -> dict[str, Any]:
@@ -111,21 +163,28 @@ def main(argv: list[str] | None = None) -> None:
     jobs = [(c, t, f, lf) for t, f in settings for c in CASES for lf in fractions]
     with ProcessPoolExecutor(max_workers=2) as pool:
         ramps = dict(zip(floors, pool.map(first_failures, floors), strict=True))
-        runs = list(tqdm(pool.map(run_one, jobs), total=len(jobs), desc="runs", unit="run"))
-    for floor in floors:
-        print(
-            f"first failure, floor {floor}: "
-            + ", ".join(f"{c} {ramps[floor][c]:.1f} N" for c in CASES)
-        )
+        bisect = [(c, f, ramps[f][c]) for f in floors for c in CASES]
+        runs_f = pool.map(run_one, jobs)
+        tasks_f = pool.map(task_failure, bisect)
+        runs = list(tqdm(runs_f, total=len(jobs), desc="runs", unit="run"))
+        brackets = list(tqdm(tasks_f, total=len(bisect), desc="task failures", unit="case"))
+    tasks = {(c, f): b for (c, f, _), b in zip(bisect, brackets, strict=True)}
+    print("| floor | case | ramp's first failure [N] | task's: held / failed [N] |")
+    print("|---|---|---|---|")
+    for c, f, ramp in bisect:
+        held, failed = tasks[c, f]
+        print(f"| {f} | {c} | {ramp:.1f} | {held:.1f} / {failed:.1f} |")
     print()
-    print("| told / floor | case | limit_fraction | verdict | held [N] | / first failure | "
-          "/ model limit | tilt [deg] | slip [cm] | lift [cm] |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| told / floor | case | limit_fraction | verdict | held [N] | / ramp's failure | "
+          "/ task's failure | / model limit | tilt [deg] | slip [cm] | lift [cm] |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for (case, told, floor, lf), r in zip(jobs, runs, strict=True):
         ff = ramps[floor][case]
+        task = 0.5 * sum(tasks[case, floor])  # the bracket's middle
         print(
             f"| {told} / {floor} | {case} | {lf} | {'FAILED' if r['failed'] else 'held'} | "
-            f"{r['held']:.1f} | {r['held'] / ff:.3f} | {r['held'] / r['limit']:.3f} | "
+            f"{r['held']:.1f} | {r['held'] / ff:.3f} | {r['held'] / task:.3f} | "
+            f"{r['held'] / r['limit']:.3f} | "
             f"{r['tilt']:.1f} | {100 * r['slip']:.2f} | {100 * r['lift']:.2f} |"
         )
 
