@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -240,6 +240,16 @@ class LimiterParams:
         projection: ``"task"`` (keeps the end-effector wrench direction) or ``"euclidean"``
             (the nearest allowable torque, the patent's projection).
         limit_fraction: Share of the quasi-static base limit the arm may use, in (0, 1].
+        rest_limit_fraction: Share it may use once the limiter has limited, on one stance with
+            the base at rest, for ``rest_time``, in [``limit_fraction``, 1]; it rises to it over
+            ``rest_time`` more and drops back at once when the rest ends
+            (:mod:`steadyarm.limiter.rest_margin`). None: always ``limit_fraction``. For a
+            compliant stance with claim 2's bound, whose margin is for the sway of a load that
+            changes (the README's "Which metric when").
+        rest_time: How long the base must rest before the fraction rises, and how long it then
+            takes to rise [s], > 0.
+        rest_speed: Base speed under which it rests: linear [m/s], angular [rad/s], both > 0;
+            keep them above the noise of the base's velocity estimate, or it never rests.
         kind: Torque model kind, ``"polytope"`` or ``"ellipsoid"``.
         optimizer: Low-speed method of the Euclidean projection, ``"exact"`` or ``"sqp"``.
         observer: External torque observer by registry name (``"momentum"``, ``"expected"``).
@@ -264,6 +274,9 @@ class LimiterParams:
     enabled: bool = True
     projection: str = "task"
     limit_fraction: float = DEFAULT_LIMIT_FRACTION
+    rest_limit_fraction: float | None = None
+    rest_time: float = 1.0
+    rest_speed: tuple[float, float] = (0.01, 0.03)
     kind: str = "polytope"
     optimizer: str = "exact"
     observer: str = "momentum"
@@ -285,6 +298,17 @@ class LimiterParams:
         boolean("enabled", self.enabled)
         choice("projection", self.projection, PROJECTIONS)
         _set(self, "limit_fraction", fraction("limit_fraction", self.limit_fraction))
+        if self.rest_limit_fraction is not None:
+            rest = fraction("rest_limit_fraction", self.rest_limit_fraction)
+            if rest < self.limit_fraction:
+                raise ConfigError(
+                    "rest_limit_fraction",
+                    rest,
+                    f"a fraction in [limit_fraction {self.limit_fraction:g}, 1], or None",
+                )
+            _set(self, "rest_limit_fraction", rest)
+        _set(self, "rest_time", finite_float("rest_time", self.rest_time, positive=True))
+        _set(self, "rest_speed", _rest_speed(self.rest_speed))
         choice("kind", self.kind, KINDS)
         choice("optimizer", self.optimizer, OPTIMIZERS)
         if not isinstance(self.observer, str):
@@ -318,6 +342,18 @@ class LimiterParams:
         values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         values["observer_options"] = dict(self.observer_options)
         return (_rebuild, (type(self), values))
+
+
+def _rest_speed(value: Any) -> tuple[float, float]:
+    """``rest_speed`` as (linear [m/s], angular [rad/s]), both finite and > 0."""
+    expected = "two speeds > 0: [linear m/s, angular rad/s]"
+    if isinstance(value, str) or not isinstance(value, Sequence) or len(value) != 2:
+        raise ConfigError("rest_speed", value, expected)
+    linear, angular = value
+    return (
+        finite_float("rest_speed[0]", linear, positive=True),
+        finite_float("rest_speed[1]", angular, positive=True),
+    )
 
 
 def _rebuild(cls: Any, values: dict[str, Any]) -> Any:

@@ -44,6 +44,11 @@ def test_bad_stance_names_the_field(fields: dict[str, object], field: str) -> No
         ({"backend": "fortran"}, "backend"),
         ({"enabled": 1}, "enabled"),
         ({"observer_options": {1: 2}}, "observer_options"),
+        ({"rest_limit_fraction": 0.8}, "rest_limit_fraction"),  # below limit_fraction 0.85
+        ({"rest_limit_fraction": 1.2}, "rest_limit_fraction"),
+        ({"rest_time": 0.0}, "rest_time"),
+        ({"rest_speed": (0.01,)}, "rest_speed"),
+        ({"rest_speed": (0.01, -1.0)}, r"rest_speed\[1\]"),
     ],
 )
 def test_bad_limiter_names_the_field(fields: dict[str, object], field: str) -> None:

@@ -4,7 +4,9 @@ External torque observer 310 -> contact detector -> torque selector 320 -> (free
 actuator clip and the free-motion limiter of [0054]; contact: the high-speed torque adjuster
 330) -> the torques the transmitter 340 sends. The model is re-evaluated at the current arm pose
 every tick it limits: the stance (contact wrench set, mass) comes from the newest stored model,
-the end-effector point, Jacobian, centre of gravity and g(q) are this tick's.
+the end-effector point, Jacobian, centre of gravity and g(q) are this tick's. The share of the
+base's limit it allows is ``limit_fraction``, or more once the base has settled
+(``rest_limit_fraction``, :mod:`steadyarm.limiter.rest_margin`).
 
 Faults never raise. ``ArmCommand.fault`` carries a reason code:
 
@@ -36,6 +38,7 @@ from steadyarm.limiter.free_motion_limiter import FreeMotionLimiter
 from steadyarm.limiter.observers.contact_detector import ContactDetector, ContactThresholds
 from steadyarm.limiter.observers.contact_levels import derive_contact_levels
 from steadyarm.limiter.observers.torque_observer import OBSERVERS, TorqueObserver, make_observer
+from steadyarm.limiter.rest_margin import RestMargin
 from steadyarm.limiter.torque_adjuster import Adjustment, make_adjuster
 from steadyarm.limiter.torque_rows import TorqueRows
 from steadyarm.limiter.torque_selector import TorqueSelector
@@ -93,6 +96,9 @@ class ArmCommand(NamedTuple):
             set: the least-violating scale), ``"model"`` (the torque-limit model, in contact or
             stale), ``"actuators"`` (the torque limits alone), ``"safe"`` (a fault's safe
             torque), or None.
+        fraction: Share of the base's limit the model rows allowed, in contact or stale
+            (:mod:`steadyarm.limiter.rest_margin`; ``stale_fraction`` included) [-]; NaN
+            otherwise.
     """
 
     tau: np.ndarray
@@ -107,6 +113,7 @@ class ArmCommand(NamedTuple):
     mode: str
     scale: float = 1.0
     bound: str | None = None
+    fraction: float = math.nan
 
 
 def make_torque_observer(robot: Robot, params: LimiterParams) -> TorqueObserver:
@@ -165,6 +172,7 @@ class ArmLimiter:
         self.detector = make_detector(robot, params)
         self.selector = TorqueSelector(robot.torque_limits)
         self.adjuster = make_adjuster(params)
+        self.rest = RestMargin(params)
         self.free_motion = (
             FreeMotionLimiter(robot, params.backend) if params.free_motion_limit else None
         )
@@ -252,8 +260,9 @@ class ArmLimiter:
                                   contact=selection.contact)  # fmt: skip
             stale = now - entry.time > self.params.stale_after
             if not (selection.adjust or stale):
+                self.rest.reset()
                 return self._free(q, dq, request, residual, entry)
-            return self._limit(q, request, residual, entry, selection.contact, stale)
+            return self._limit(q, dq, request, residual, entry, selection.contact, stale, dt)
         except Exception as e:  # a bug or an odd input must not stop the 1 kHz loop
             return self._internal_error(tau_request, e)
 
@@ -417,24 +426,27 @@ class ArmLimiter:
     def _limit(
         self,
         q: np.ndarray,
+        dq: np.ndarray,
         request: np.ndarray,
         residual: np.ndarray,
         entry: StoredModel,
         contact: bool,
         stale: bool,
+        dt: float,
     ) -> ArmCommand:
         """In contact (or stale): the request adjusted onto the model at this pose."""
-        params = self.params
-        fraction = params.limit_fraction * (params.stale_fraction if stale else 1.0)
+        rows = self._rows_for(entry)
+        # a new stance gets new rows: the rows object is the stance's identity
+        fraction = self.rest.update(dq, not stale, rows, dt)
+        if stale:
+            fraction *= self.params.stale_fraction
         terms = self.robot.arm_terms(q)
-        adj = self.adjuster.adjust(
-            self._rows_for(entry), terms, request, fraction, entry, self.storage
-        )
+        adj = self.adjuster.adjust(rows, terms, request, fraction, entry, self.storage)
         g = terms.gravity_torques
         if adj is None:
             return self._safe(request, "no_allowable_set", "g(q) outside the model at this pose",
                               q=q, residual=residual, contact=contact, g=g)  # fmt: skip
-        return self._contact_command(adj, contact, request, residual, g, stale)
+        return self._contact_command(adj, contact, request, residual, g, stale, fraction)
 
     def _contact_command(
         self,
@@ -444,6 +456,7 @@ class ArmLimiter:
         residual: np.ndarray,
         g: np.ndarray,
         stale: bool,
+        fraction: float,
     ) -> ArmCommand:
         """The in-contact (or stale) command for an adjustment, with diagnostics."""
         diagnostics = self.faults.diagnostics
@@ -474,6 +487,7 @@ class ArmLimiter:
             "stale" if stale else "contact",
             scale,
             "model" if adj.adjusted else None,
+            fraction,
         )
 
     def _off(self, tau_request: np.ndarray, contact: bool | None) -> ArmCommand:
@@ -506,6 +520,7 @@ class ArmLimiter:
     ) -> ArmCommand:
         """The arm held against gravity, clipped to the actuator limits, flagged."""
         self.faults.arm(reason, detail)
+        self.rest.reset()
         if g is None and q is not None:
             try:
                 g = self.robot.arm_terms(q).gravity_torques

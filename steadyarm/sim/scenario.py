@@ -43,6 +43,9 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
     limiter:                         # or just `limiter: on` / `limiter: off`
       enabled: true
       limit_fraction: 0.85           # share of the quasi-static limit the arm may use [-]
+      rest_limit_fraction: 1.0       # the share once the base has rested in contact
+                                     # (steadyarm.limiter.rest_margin); rest_time: 1.0 [s],
+                                     # rest_speed: [0.01, 0.03] [m/s, rad/s]
       projection: task               # task | euclidean
       observer: momentum             # external torque observer by name
       friction_sides: 8
@@ -145,6 +148,9 @@ ROBOT_OVERRIDE_KEYS = ("start_pose", "task")
 LIMITER_KEYS = (
     "enabled",
     "limit_fraction",
+    "rest_limit_fraction",
+    "rest_time",
+    "rest_speed",
     "projection",
     "observer",
     "friction_sides",
