@@ -5,9 +5,11 @@ spot-arm on the MuJoCo Menagerie's stock leg gains (kp 500 N m/rad, kv 40), the 
 joints' gain (``leg_joint_stiffness: 500``) and a displacement bound (2 cm, 0.087 rad), f_min
 15 N, k 8. Three tasks: a wall push (+x), a handle pull (-x) and a wall push sideways (+y).
 
-For each floor friction and the friction the limiter is told, and each ``limit_fraction``: the
-scenario run with the limiter on (held?, tilt, slip, the sustained force and the model's limit
-along it). Two first failures on the same stance and floor, neither from the library's model:
+For each floor friction and the friction the limiter is told, and each ``limit_fraction`` (and
+``rest_limit_fraction`` 1.0 on top of 0.85: the whole limit once the base has settled,
+:mod:`steadyarm.limiter.rest_margin`): the scenario run (6 s) with the limiter on (held?, tilt,
+slip, the sustained force and the model's limit along it). Two first failures on the same
+stance and floor, neither from the library's model:
 
 - the ramp's: the end effector's force rising from 0 to 516 N over 5 s after 1 s (applied at
   the hand, the arm holding its pose), until a foot lifts 1 cm, slips 2 cm or the base tilts
@@ -19,9 +21,9 @@ along it). Two first failures on the same stance and floor, neither from the lib
 
 Printed: the sustained force over each first failure, and over the model's limit.
 
-Run: ``MUJOCO_GL=osmesa .venv/bin/python benchmarks/stock_gains.py [--quick]`` (27 runs, 6 ramps
+Run: ``MUJOCO_GL=osmesa .venv/bin/python benchmarks/stock_gains.py [--quick]`` (36 runs, 6 ramps
 and about 40 bisection runs, about 5 minutes on 2 cores; ``--quick``: told = floor = 0.6 and
-0.8, limit_fraction 0.85).
+0.8, limit_fraction 0.85 with and without the rest fraction).
 """
 
 from __future__ import annotations
@@ -52,14 +54,24 @@ RAMP_PEAK = 516.3
 """Peak of the first-failure ramps [N]: twice the rigid +x limit at this pose (friction 0.6)."""
 SETTINGS = ((0.6, 0.6), (0.8, 0.8), (0.6, 0.8))
 """(told friction, floor friction) [-]."""
-FRACTIONS = (0.85, 0.95, 1.0)
+LIMITS: tuple[tuple[float, float | None], ...] = (
+    (0.85, None),
+    (0.95, None),
+    (1.0, None),
+    (0.85, 1.0),
+)
+"""(limit_fraction, rest_limit_fraction) of the limiter runs [-]."""
+DURATION = 6.0
+"""Length of a run after settling [s]: the rest fraction has risen by about 3 s."""
 TASK_BRACKET = (0.5, 1.1)
 """The task's bisection starts between these fractions of the ramp's first failure [-]."""
 TASK_RESOLUTION = 2.0
 """Width the task's first-failure bracket is bisected down to [N]."""
 
 
-def scenario(case: str, told: float, floor: float, fraction: float) -> dict[str, Any]:
+def scenario(
+    case: str, told: float, floor: float, limits: tuple[float, float | None]
+) -> dict[str, Any]:
     """The scenario mapping of one run (as a YAML file would give it)."""
     kind, direction = CASES[case]
     task: dict[str, Any] = {"kind": kind, "direction": list(direction), "ramp_time": 1.5}
@@ -67,27 +79,30 @@ def scenario(case: str, told: float, floor: float, fraction: float) -> dict[str,
         task.update(wall_distance=0.08, target_depth=0.25, push_force=150.0)
     else:
         task.update(pull_distance=0.3, pull_force=100.0)
-    return {
+    out: dict[str, Any] = {
         "name": f"stock-gains-{case}",
         "robot": "spot-arm",
         "task": task,
         "friction": told,
         "min_normal_force": 15.0,
-        "duration": 4.0,
+        "duration": DURATION,
         "settle_time": 0.5,
         "seed": 0,
-        "limiter": {"enabled": True, "limit_fraction": fraction, "projection": "task"},
+        "limiter": {"enabled": True, "limit_fraction": limits[0], "projection": "task"},
         "start_pose": {"pose": "reach", "joints": dict(FWD_075)},
         "stance_gains": "menagerie",
         "leg_joint_stiffness": 500,
         "max_base_displacement": [0.02, 0.087],
         "faults": [{"kind": "friction", "true_friction": floor}],
     }
+    if limits[1] is not None:
+        out["limiter"]["rest_limit_fraction"] = limits[1]
+    return out
 
 
 def constant_task(case: str, floor: float, force: float) -> dict[str, Any]:
     """The task with the limiter off and a constant force ``force`` [N] (the task's failure)."""
-    s = scenario(case, FRICTION_TOLD_OFF, floor, 1.0)
+    s = scenario(case, FRICTION_TOLD_OFF, floor, (1.0, None))
     s["limiter"] = {"enabled": False}
     if "push_force" in s["task"]:
         s["task"].update(push_force=force, target_depth=0.0)
@@ -124,10 +139,10 @@ def task_failure(job: tuple[str, float, float]) -> tuple[float, float]:
     return lo, hi
 
 
-def run_one(job: tuple[str, float, float, float]) -> dict[str, Any]:
+def run_one(job: tuple[str, float, float, tuple[float, float | None]]) -> dict[str, Any]:
     """One scenario run's metrics."""
-    case, told, floor, fraction = job
-    m = run_scenario(scenario_from_dict(scenario(case, told, floor, fraction))).metrics
+    case, told, floor, limits = job
+    m = run_scenario(scenario_from_dict(scenario(case, told, floor, limits))).metrics
     return {
         "failed": m.failed,
         "tilt": m.max_tilt_deg,
@@ -155,12 +170,12 @@ def first_failures(floor: float) -> dict[str, float]:
 def main(argv: list[str] | None = None) -> None:
     """Run the grid in parallel processes, print the table."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="told = floor, limit_fraction 0.85")
+    ap.add_argument("--quick", action="store_true", help="told = floor, 0.85 and 0.85 + rest")
     args = ap.parse_args(argv)
     settings = SETTINGS[:2] if args.quick else SETTINGS
-    fractions = FRACTIONS[:1] if args.quick else FRACTIONS
+    limits = (LIMITS[0], LIMITS[-1]) if args.quick else LIMITS
     floors = sorted({floor for _, floor in settings})
-    jobs = [(c, t, f, lf) for t, f in settings for c in CASES for lf in fractions]
+    jobs = [(c, t, f, lim) for t, f in settings for c in CASES for lim in limits]
     with ProcessPoolExecutor(max_workers=2) as pool:
         ramps = dict(zip(floors, pool.map(first_failures, floors), strict=True))
         bisect = [(c, f, ramps[f][c]) for f in floors for c in CASES]
@@ -178,11 +193,12 @@ def main(argv: list[str] | None = None) -> None:
     print("| told / floor | case | limit_fraction | verdict | held [N] | / ramp's failure | "
           "/ task's failure | / model limit | tilt [deg] | slip [cm] | lift [cm] |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for (case, told, floor, lf), r in zip(jobs, runs, strict=True):
+    for (case, told, floor, (lf, rest)), r in zip(jobs, runs, strict=True):
         ff = ramps[floor][case]
         task = 0.5 * sum(tasks[case, floor])  # the bracket's middle
+        lim = f"{lf}" if rest is None else f"{lf}, {rest} at rest"
         print(
-            f"| {told} / {floor} | {case} | {lf} | {'FAILED' if r['failed'] else 'held'} | "
+            f"| {told} / {floor} | {case} | {lim} | {'FAILED' if r['failed'] else 'held'} | "
             f"{r['held']:.1f} | {r['held'] / ff:.3f} | {r['held'] / task:.3f} | "
             f"{r['held'] / r['limit']:.3f} | "
             f"{r['tilt']:.1f} | {100 * r['slip']:.2f} | {100 * r['lift']:.2f} |"
