@@ -99,8 +99,14 @@ def plot_force(runs: Sequence[RunResult], path: Path) -> Path:
         lim = r.metrics.quasi_static_limit_N
         if math.isfinite(lim):
             ax.axhline(lim, ls="--", lw=1, **run_style(r), label=f"{label}: limit {lim:.0f} N")
-        if r.scenario.limiter.enabled and math.isfinite(lim):
-            frac = r.scenario.limiter.limit_fraction
+        if not (r.scenario.limiter.enabled and math.isfinite(lim)):
+            continue
+        tr, frac = r.trace, r.scenario.limiter.limit_fraction
+        allowed = None if tr.limit_fraction is None else tr.limit_fraction * tr.limit_along_task
+        if allowed is not None and np.isfinite(allowed).any():
+            # the model where the base is, at the fraction the tick used (contact ticks)
+            ax.plot(tr.t, allowed, ":", color="k", lw=1, label="allowed (fraction x limit now)")
+        else:
             ax.axhline(frac * lim, ls=":", color="k", label=f"{frac:g} x limit (margin)")
     d0 = runs[0].metrics.ee_force_direction
     ax.set_title(

@@ -100,6 +100,9 @@ class Trace:
             when not recorded.
         limit_scale: Share of the request the controller kept (``ArmCommand.scale``) [-],
             (n,); None when not recorded.
+        limit_fraction: Share of the base's limit a contact tick allowed (``ArmCommand.
+            fraction``; NaN in free motion and with the limiter off) [-], (n,); None when not
+            recorded.
         unstable: MuJoCo reported a bad acceleration (the run blew up).
         sim_time: Simulated time, settling included [s].
         wall_time: Wall-clock time of the run [s].
@@ -125,6 +128,7 @@ class Trace:
     foot_tangential: np.ndarray | None = None
     flagged: np.ndarray | None = None
     limit_scale: np.ndarray | None = None
+    limit_fraction: np.ndarray | None = None
     unstable: bool = False
     sim_time: float = 0.0
     wall_time: float = 0.0

@@ -60,6 +60,7 @@ class Recorder:
             "ee_xyz": np.zeros((n_samples, 3)),
             "flagged": np.zeros(n_samples, dtype=bool),
             "limit_scale": np.ones(n_samples),
+            "limit_fraction": np.full(n_samples, np.nan),
         }
         self.samples = 0
         self.snap_every = max(1, round(1.0 / (SNAPSHOT_HZ * timestep)))
@@ -133,6 +134,7 @@ class Recorder:
         a["adjusted"][i] = bool(cmd.adjusted)
         a["flagged"][i] = cmd.fault is not None
         a["limit_scale"][i] = cmd.scale
+        a["limit_fraction"][i] = cmd.fraction
 
     def trace(self, *, unstable: bool, sim_time: float, wall_time: float) -> Trace:
         """The samples taken, as a trace.
