@@ -83,3 +83,26 @@ def test_the_arm_limiter_uses_it_in_contact_and_not_when_stale_or_after_a_fault(
     bad = ctrl.arm_tick(q, dq, np.full(robot.n_arm, np.nan), g, contact=True, t=1.001)
     assert bad.fault == "input_invalid" and ctrl.limiter.rest.fraction == 0.8
     assert np.isnan(ctrl.arm_tick(q, dq, g, g, contact=False, t=1.002).fraction)  # free
+
+
+def test_the_euclidean_projection_at_the_rest_fraction_is_exact(backend: str) -> None:
+    """Stored optima are of limit_fraction's model: the fine step still gives the exact answer."""
+    robot = load_robot("spot-arm")
+    q, dq = robot.pose(), np.zeros(robot.model.nv)
+    params = LimiterParams(
+        projection="euclidean", limit_fraction=0.8, rest_limit_fraction=1.0, rest_time=0.05,
+        backend=backend,
+    )  # fmt: skip
+    ctrl = ArmController(robot, StanceParams(friction=0.6, min_normal_force=15.0), params)
+    model = ctrl.base_tick(q, None, t=0.0).model
+    assert model is not None
+    g, rng = model.gravity_torques, np.random.default_rng(0)
+    for k in range(1, 300):
+        if k % 5 == 0:
+            ctrl.base_tick(q, None, t=0.001 * k)
+        push = g + rng.normal(scale=30.0, size=robot.n_arm)
+        cmd = ctrl.arm_tick(q, dq, push, g, contact=True, t=0.001 * k)
+        if k > 150:
+            assert cmd.fraction == 1.0 and cmd.exact
+            exact = model.limited(1.0).project(push).point
+            np.testing.assert_allclose(cmd.tau, exact, atol=1e-9)
