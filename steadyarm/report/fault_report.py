@@ -23,6 +23,7 @@ from steadyarm.sim.faults import (
     Fault,
     FrictionFault,
     PayloadFault,
+    ShoveFault,
     TorqueSensorFault,
 )
 from steadyarm.sim.metrics import MAX_SLIP
@@ -160,11 +161,22 @@ def _payload_clause(f: PayloadFault, r: RunResult, nominal: RunResult | None) ->
     )
 
 
+def _shove_clause(f: ShoveFault, r: RunResult, nominal: RunResult | None) -> str:
+    """A push on the base: how far it moved the base, against the nominal run."""
+    m = r.metrics
+    impulse = float(np.linalg.norm(f.force)) * f.duration
+    base = f"a {impulse:.0f} N s shove at {f.start:g} s; slip {100 * m.max_foot_slip_m:.1f} cm"
+    if nominal is not None:
+        base += f" (nominal {100 * nominal.metrics.max_foot_slip_m:.1f} cm)"
+    return base + f", tilt {m.max_tilt_deg:.1f} deg; " + _force_text(r, nominal)
+
+
 _CLAUSES: tuple[tuple[type[Fault], Callable[[Any, RunResult, RunResult | None], str]], ...] = (
     (FrictionFault, _friction_clause),
     (BaseUpdatesFault, _base_updates_clause),
     (TorqueSensorFault, _torque_sensor_clause),
     (PayloadFault, _payload_clause),
+    (ShoveFault, _shove_clause),
 )
 """The clause of each fault kind, tried in this order."""
 
@@ -334,13 +346,14 @@ FAULT_INTRO = (
     "on the torques the observer is told were measured; base-"
     "stabilizer updates delayed (computed from the state at their own time, stamped with "
     "it, handed over later) or dropped; a floor friction below the one the model assumes; "
-    "a payload the controller does not know. Sensor and update faults start with the task. "
+    "a payload the controller does not know; a shove on the base. Sensor and update faults "
+    "start with the task, a shove at its own time. "
     "{held} of {runs} fault runs held the base. Friction used is the largest "
     "ratio of the feet's summed friction force to their summed normal force. Force used is "
     "the mean force along its direction over the last 0.5 s, of the quasi-static limit "
     "along it (the share in brackets), and the peak force. The flags are the controller's "
     "own diagnostics (arm-tick fault counts by reason): it can flag only what it sees (stale "
-    "updates); a wrong friction, an unknown payload or a biased sensor raise no flag."
+    "updates); a wrong friction, an unknown payload, a biased sensor or a shove raise no flag."
 )
 
 

@@ -13,6 +13,7 @@ The kinds (:data:`FAULT_KINDS`)::
          drop_windows: [[0.5, 1.5]]}                                   # [s], [-], task time [s]
       - {kind: friction, true_friction: 0.4}                           # [-]
       - {kind: payload, mass: 3.0}                                     # [kg]
+      - {kind: shove, force: [0, 60, 0], start: 4.0, duration: 0.2}    # [N] world, [s], [s]
 
 * ``torque_sensor``: the arm torques the controller is told were measured (the ``tau_measured``
   of :meth:`~steadyarm.controller.ArmController.arm_tick`) are the sent ones plus a bias and
@@ -26,9 +27,13 @@ The kinds (:data:`FAULT_KINDS`)::
 * ``payload``: a point mass at the end-effector point that the robot model does not know (the
   controller, the impedance's gravity compensation and the base model all ignore it). Its
   force on the hand, ``m (g + a)``, is added to the measured end-effector force.
+* ``shove``: a push on the base from outside (a person, a cart): ``force`` at the root body's
+  centre of mass (MuJoCo's ``xfrc_applied``) from task time ``start`` for ``duration``. The
+  controller is not told; it sees the base move.
 
 The sensor and update faults start when the task starts (task time 0), so that settling is the
-same as in the nominal run; friction and payload are physical and present from the start.
+same as in the nominal run; friction and payload are physical and present from the start, a
+shove at its own task time.
 """
 
 from __future__ import annotations
@@ -43,6 +48,7 @@ import numpy as np
 
 from steadyarm.errors import ConfigError
 from steadyarm.robot.config import finite_float
+from steadyarm.validation import vector3
 
 PerJoint = float | tuple[float, ...]
 """A value for every arm joint, or one for all of them."""
@@ -223,8 +229,42 @@ class PayloadFault(Fault):
         return f"unknown payload {self.mass:g} kg"
 
 
+@dataclass(frozen=True)
+class ShoveFault(Fault):
+    """A push on the base from outside, which the controller is not told of.
+
+    Attributes:
+        force: The push on the root body at its centre of mass, world axes (3,) [N].
+        start: Task time it begins [s], >= 0.
+        duration: How long it lasts [s], > 0.
+    """
+
+    kind: ClassVar[str] = "shove"
+    keys: ClassVar[tuple[str, ...]] = ("force", "start", "duration")
+    force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    start: float = 0.0
+    duration: float = 0.2
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "force", vector3("force", self.force))
+        object.__setattr__(self, "start", finite_float("start", self.start, nonneg=True))
+        object.__setattr__(
+            self, "duration", finite_float("duration", self.duration, positive=True)
+        )
+
+    def force_at(self, t_task: float) -> tuple[float, float, float]:
+        """The push at task time ``t_task`` [s]: ``force`` while it lasts, else zero [N]."""
+        on = self.start <= t_task < self.start + self.duration
+        return self.force if on else (0.0, 0.0, 0.0)
+
+    def describe(self) -> str:  # noqa: D102
+        fx, fy, fz = self.force
+        return f"shove ({fx:g}, {fy:g}, {fz:g}) N for {self.duration:g} s at {self.start:g} s"
+
+
 FAULT_TYPES: Mapping[str, type[Fault]] = {
-    cls.kind: cls for cls in (TorqueSensorFault, BaseUpdatesFault, FrictionFault, PayloadFault)
+    cls.kind: cls
+    for cls in (TorqueSensorFault, BaseUpdatesFault, FrictionFault, PayloadFault, ShoveFault)
 }
 """Fault class of each kind."""
 FAULT_KINDS: tuple[str, ...] = tuple(FAULT_TYPES)
@@ -363,6 +403,8 @@ class FaultInjector:
         self._updates: BaseUpdatesFault | None = None
         self._update_rng: np.random.Generator | None = None
         self.payload_mass = 0.0
+        self.shove: ShoveFault | None = None
+        """The shove, applied by the runner in MuJoCo (None: none)."""
         for i, f in enumerate(self.faults):
             rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(i,)))
             if isinstance(f, TorqueSensorFault):
@@ -374,6 +416,8 @@ class FaultInjector:
                 self._update_rng = rng
             elif isinstance(f, PayloadFault):
                 self.payload_mass = f.mass
+            elif isinstance(f, ShoveFault):
+                self.shove = f
         self._pending: deque[PendingUpdate] = deque()
 
     def measured_torque(self, tau_sent: np.ndarray, t_task: float) -> np.ndarray:

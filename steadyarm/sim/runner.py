@@ -363,6 +363,7 @@ class Runner:
         gains = sc.stance_gains  # the simulated legs (the controller is told its own)
         planes = None if self.terrain.flat else self.terrain.foot_planes(len(scene.foot_geom_ids))
         physics_step = PhysicsStep(scene, self._q0, gains, balance=sc.balance, ground=planes)
+        shove = self.faults.shove
         with physics_step as physics, self._progress_bar(n_steps) as bar:
             for k in range(n_steps):
                 t_task = (k - n_settle) * dt
@@ -373,6 +374,8 @@ class Runner:
                         self._gait_tick(physics, t_task)
                     self._control_tick(k, k >= n_settle, t_task)
                 task.before_step(m, d, t_task)
+                if shove is not None:
+                    d.xfrc_applied[scene.root_body_id, :3] = shove.force_at(t_task)
                 physics.step(self._arm.torque)
                 task.after_step(m, d, t_task)
                 if self.payload is not None:

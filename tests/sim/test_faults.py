@@ -16,6 +16,7 @@ from steadyarm.sim.faults import (
     FaultInjector,
     FrictionFault,
     PayloadFault,
+    ShoveFault,
     TorqueSensorFault,
     parse_faults,
 )
@@ -54,6 +55,9 @@ def _short(task: dict[str, Any], faults: list[dict[str, Any]], **over: Any) -> S
         ({"kind": "friction", "true_friction": "low"}, "faults[0].true_friction"),
         ({"kind": "payload", "mass": -2.0}, "faults[0].mass"),
         ({"kind": "payload"}, "faults[0]"),
+        ({"kind": "shove", "force": [0.0, 60.0]}, "faults[0].force"),
+        ({"kind": "shove", "force": [0.0, 60.0, 0.0], "start": -1.0}, "faults[0].start"),
+        ({"kind": "shove", "force": [0.0, 60.0, 0.0], "duration": 0.0}, "faults[0].duration"),
         ({"kind": "sensor_dropout"}, "faults[0].kind"),
         ("friction", "faults[0]"),
     ],
@@ -95,10 +99,12 @@ def test_valid_faults_are_values() -> None:
             {"kind": "base_updates", "delay": 0.02, "drop_windows": [[0.1, 0.2]]},
             {"kind": "friction", "true_friction": 0.4},
             {"kind": "payload", "mass": 2},
+            {"kind": "shove", "force": [0, 60, 0], "start": 1, "duration": 0.2},
         ]
     )
     assert {f.kind for f in faults} == set(FAULT_KINDS)
-    sensor, updates, _, payload = faults
+    sensor, updates, _, payload, shove = faults
+    assert isinstance(shove, ShoveFault) and shove.force == (0.0, 60.0, 0.0)
     assert isinstance(sensor, TorqueSensorFault) and sensor.bias == (0.0, 1.0, 2.0, 3.0, 4.0, 5.0)
     assert isinstance(updates, BaseUpdatesFault) and updates.drop_windows == ((0.1, 0.2),)
     assert isinstance(payload, PayloadFault) and "2 kg" in payload.describe()
@@ -215,3 +221,19 @@ def test_unknown_payload_changes_the_ee_force() -> None:
     assert np.allclose(r.trace.ee_force[late].mean(axis=0), [0.0, 0.0, 2.0 * 9.81], atol=1.5)
     assert r.metrics.peak_ee_force_N > 15.0
     assert np.allclose(plain.run().trace.ee_force, 0.0)
+
+
+def test_a_shove_pushes_the_base_while_it_lasts() -> None:
+    """The push acts on the root body from start for duration: the base moves its way."""
+    f = ShoveFault(force=(0.0, 300.0, 0.0), start=0.05, duration=0.1)
+    assert f.force_at(0.04) == (0.0, 0.0, 0.0) and f.force_at(0.1) == (0.0, 300.0, 0.0)
+    assert f.force_at(0.16) == (0.0, 0.0, 0.0) and "shove (0, 300, 0) N" in f.describe()
+    task = {"kind": "fast-swing", "amplitude": 0.0}
+    s = _short(task, [{"kind": "shove", "force": [0.0, 300.0, 0.0], "start": 0.05,
+                       "duration": 0.1}], duration=0.6, limiter=False)  # fmt: skip
+    shoved = run_scenario(s).trace
+    plain = run_scenario(dataclasses.replace(s, faults=())).trace
+    moved = shoved.com_xy - plain.com_xy
+    before = shoved.t < 0.05
+    assert np.abs(moved[before]).max() < 1e-9  # the same run until the shove
+    assert moved[:, 1].max() > 5e-3 and abs(moved[:, 0]).max() < 0.5 * moved[:, 1].max()
