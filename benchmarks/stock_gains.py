@@ -19,7 +19,10 @@ stance and floor, neither from the library's model:
   judged as a run is (held: tilt < 5 deg, slip < 2 cm, lift < 1 cm over the run); F bisected
   between a force that holds and one that fails, to :data:`TASK_RESOLUTION`.
 
-Printed: the sustained force over each first failure, and over the model's limit.
+Printed: the sustained force over each first failure, and over the model's limit. Then shoves:
+the push and side push on the 0.8 floor told 0.6, a 60 N push on the base along +-x and +-y for
+0.2 s at 4 s (the rest fraction has risen by then), 7 s runs, with and without the rest
+fraction: does the fraction drop, and is the base worse off with it?
 
 Run: ``MUJOCO_GL=osmesa .venv/bin/python benchmarks/stock_gains.py [--quick]`` (36 runs, 6 ramps
 and about 40 bisection runs, about 5 minutes on 2 cores; ``--quick``: told = floor = 0.6 and
@@ -63,6 +66,10 @@ LIMITS: tuple[tuple[float, float | None], ...] = (
 """(limit_fraction, rest_limit_fraction) of the limiter runs [-]."""
 DURATION = 6.0
 """Length of a run after settling [s]: the rest fraction has risen by about 3 s."""
+SHOVES = ((60.0, 0.0), (-60.0, 0.0), (0.0, 60.0), (0.0, -60.0))
+"""Shoves on the base, world (x, y) [N], for :data:`SHOVE_TIME` at :data:`SHOVE_START`."""
+SHOVE_START, SHOVE_TIME, SHOVE_DURATION = 4.0, 0.2, 7.0
+"""When a shove begins [s], how long it lasts [s], and the length of those runs [s]."""
 TASK_BRACKET = (0.5, 1.1)
 """The task's bisection starts between these fractions of the ramp's first failure [-]."""
 TASK_RESOLUTION = 2.0
@@ -139,6 +146,28 @@ def task_failure(job: tuple[str, float, float]) -> tuple[float, float]:
     return lo, hi
 
 
+def shoved(job: tuple[str, tuple[float, float], float | None]) -> dict[str, Any]:
+    """A run on the 0.8 floor told 0.6 shoved by ``(fx, fy)`` [N]: metrics, fractions."""
+    case, (fx, fy), rest = job
+    s = scenario(case, 0.6, 0.8, (0.85, rest))
+    s["duration"] = SHOVE_DURATION
+    s["faults"].append(
+        {"kind": "shove", "force": [fx, fy, 0.0], "start": SHOVE_START, "duration": SHOVE_TIME}
+    )
+    r = run_scenario(scenario_from_dict(s))
+    m, tr = r.metrics, r.trace
+    assert tr.limit_fraction is not None
+    i = int(np.searchsorted(tr.t, SHOVE_START))
+    return {
+        "failed": m.failed,
+        "tilt": m.max_tilt_deg,
+        "slip": m.max_foot_slip_m,
+        "held": m.sustained_ee_force_N,
+        "before": float(tr.limit_fraction[i - 1]),
+        "after": float(np.nanmin(tr.limit_fraction[i : i + round(0.3 / (tr.t[1] - tr.t[0]))])),
+    }
+
+
 def run_one(job: tuple[str, float, float, tuple[float, float | None]]) -> dict[str, Any]:
     """One scenario run's metrics."""
     case, told, floor, limits = job
@@ -179,10 +208,13 @@ def main(argv: list[str] | None = None) -> None:
     with ProcessPoolExecutor(max_workers=2) as pool:
         ramps = dict(zip(floors, pool.map(first_failures, floors), strict=True))
         bisect = [(c, f, ramps[f][c]) for f in floors for c in CASES]
+        shoves = [(c, f, rest) for c in ("push", "side") for f in SHOVES for rest in (None, 1.0)]
         runs_f = pool.map(run_one, jobs)
         tasks_f = pool.map(task_failure, bisect)
+        shoves_f = pool.map(shoved, shoves)
         runs = list(tqdm(runs_f, total=len(jobs), desc="runs", unit="run"))
         brackets = list(tqdm(tasks_f, total=len(bisect), desc="task failures", unit="case"))
+        shaken = list(tqdm(shoves_f, total=len(shoves), desc="shoves", unit="run"))
     tasks = {(c, f): b for (c, f, _), b in zip(bisect, brackets, strict=True)}
     print("| floor | case | ramp's first failure [N] | task's: held / failed [N] |")
     print("|---|---|---|---|")
@@ -202,6 +234,17 @@ def main(argv: list[str] | None = None) -> None:
             f"{r['held']:.1f} | {r['held'] / ff:.3f} | {r['held'] / task:.3f} | "
             f"{r['held'] / r['limit']:.3f} | "
             f"{r['tilt']:.1f} | {100 * r['slip']:.2f} | {100 * r['lift']:.2f} |"
+        )
+
+    print()
+    print("| case | shove (x, y) [N] | rest fraction | verdict | held [N] | fraction before / "
+          "after | tilt [deg] | slip [cm] |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|")
+    for (case, (fx, fy), rest), r in zip(shoves, shaken, strict=True):
+        print(
+            f"| {case} | ({fx:g}, {fy:g}) | {rest or '-'} | "
+            f"{'FAILED' if r['failed'] else 'held'} | {r['held']:.1f} | "
+            f"{r['before']:.2f} / {r['after']:.2f} | {r['tilt']:.2f} | {100 * r['slip']:.2f} |"
         )
 
 
