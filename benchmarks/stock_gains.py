@@ -24,9 +24,9 @@ the push and side push on the 0.8 floor told 0.6, a 60 N push on the base along 
 0.2 s at 4 s (the rest fraction has risen by then), 7 s runs, with and without the rest
 fraction: does the fraction drop, and is the base worse off with it?
 
-Run: ``MUJOCO_GL=osmesa .venv/bin/python benchmarks/stock_gains.py [--quick]`` (36 runs, 6 ramps
-and about 40 bisection runs, about 5 minutes on 2 cores; ``--quick``: told = floor = 0.6 and
-0.8, limit_fraction 0.85 with and without the rest fraction).
+Run: ``MUJOCO_GL=osmesa .venv/bin/python benchmarks/stock_gains.py [--quick]`` (36 runs, 6 ramps,
+about 40 bisection runs and 16 shoves, about 3 minutes on 2 cores; ``--quick``: told = floor =
+0.6 and 0.8, limit_fraction 0.85 with and without the rest fraction).
 """
 
 from __future__ import annotations
