@@ -42,7 +42,8 @@ class RestMargin:
             dq: The tick's velocity (nv,): the base's linear [m/s] and angular [rad/s]
                 velocity first, in the base frame (their norms are what count).
             limiting: The tick limits in contact on a fresh model (not free motion, not stale).
-            stance: The stance's identity (its contact set): a new one ends the rest.
+            stance: The stance's identity (the arm limiter's rows object, new for a new stance):
+                a new one ends the rest.
             dt: Time since the previous tick [s].
 
         Returns:
