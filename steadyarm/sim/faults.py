@@ -248,9 +248,7 @@ class ShoveFault(Fault):
     def __post_init__(self) -> None:
         object.__setattr__(self, "force", vector3("force", self.force))
         object.__setattr__(self, "start", finite_float("start", self.start, nonneg=True))
-        object.__setattr__(
-            self, "duration", finite_float("duration", self.duration, positive=True)
-        )
+        object.__setattr__(self, "duration", finite_float("duration", self.duration, positive=True))
 
     def force_at(self, t_task: float) -> tuple[float, float, float]:
         """The push at task time ``t_task`` [s]: ``force`` while it lasts, else zero [N]."""
