@@ -163,6 +163,14 @@ class SweepSpec:
                 self.told,
                 "rigid for a robot on soles (the stance compliance models point or sphere feet)",
             )
+        rest = scenario.limiter.rest_limit_fraction
+        for v in self.varies:
+            if v.name == "limit_fraction" and rest is not None and v.high > rest:
+                raise ConfigError(
+                    "vary",
+                    f"limit_fraction={v.low:g}:{v.high:g}",
+                    f"at most the scenario's rest_limit_fraction {rest:g}",
+                )
         object.__setattr__(self, "_raw", raw)
         object.__setattr__(self, "_friction", scenario.friction)
 

@@ -167,3 +167,13 @@ def test_wilson_interval_and_summary() -> None:
     assert s.worst[:2] == (2, 4) and s.force_used_median == pytest.approx(0.82)
     assert s.rate_on[0] == pytest.approx(0.2) and s.rate_on[1] < 0.2 < s.rate_on[2]
     assert s.by_stance == (("scenario", 5, 1, 3),)
+
+
+def test_a_drawn_limit_fraction_may_not_pass_the_rest_fraction(tmp_path: Path) -> None:
+    """A draw above the scenario's rest_limit_fraction would be refused in a worker: now."""
+    path = tmp_path / "rest.yaml"
+    path.write_text(SHORT + "limiter: {rest_limit_fraction: 0.9}\n")
+    SweepSpec(str(path), None, 2, 7, (parse_vary("limit_fraction=0.7:0.9"),))
+    with pytest.raises(ConfigError, match=r"rest_limit_fraction 0\.9") as info:
+        SweepSpec(str(path), None, 2, 7, (parse_vary("limit_fraction=0.7:0.95"),))
+    assert info.value.field == "vary"
