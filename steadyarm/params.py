@@ -249,7 +249,10 @@ class LimiterParams:
         rest_time: How long the base must rest before the fraction rises, and how long it then
             takes to rise [s], > 0.
         rest_speed: Base speed under which it rests: linear [m/s], angular [rad/s], both > 0;
-            keep them above the noise of the base's velocity estimate, or it never rests.
+            above the noise of the base's velocity estimate, or it never rests, and above how
+            fast the rise itself moves a compliant base (on stock kp 500 legs spot-arm's up to
+            0.006 m/s and 0.013 rad/s, anymal-kinova's 0.011 m/s), or the rise undoes itself;
+            a shove or an impact's sway is ten times faster.
         kind: Torque model kind, ``"polytope"`` or ``"ellipsoid"``.
         optimizer: Low-speed method of the Euclidean projection, ``"exact"`` or ``"sqp"``.
         observer: External torque observer by registry name (``"momentum"``, ``"expected"``).
@@ -276,7 +279,7 @@ class LimiterParams:
     limit_fraction: float = DEFAULT_LIMIT_FRACTION
     rest_limit_fraction: float | None = None
     rest_time: float = 1.0
-    rest_speed: tuple[float, float] = (0.01, 0.03)
+    rest_speed: tuple[float, float] = (0.02, 0.05)
     kind: str = "polytope"
     optimizer: str = "exact"
     observer: str = "momentum"

@@ -45,7 +45,7 @@ Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
       limit_fraction: 0.85           # share of the quasi-static limit the arm may use [-]
       rest_limit_fraction: 1.0       # the share once the base has rested in contact
                                      # (steadyarm.limiter.rest_margin); rest_time: 1.0 [s],
-                                     # rest_speed: [0.01, 0.03] [m/s, rad/s]
+                                     # rest_speed: [0.02, 0.05] [m/s, rad/s]
       projection: task               # task | euclidean
       observer: momentum             # external torque observer by name
       friction_sides: 8

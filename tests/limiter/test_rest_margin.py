@@ -35,7 +35,7 @@ def test_at_rest_it_waits_rest_time_then_rises_over_as_long() -> None:
 
 @pytest.mark.parametrize(
     "moving",
-    [np.r_[0.011, 0.0, 0.0, 0.0, 0.0, 0.0], np.r_[0.0, 0.0, 0.0, 0.0, 0.031, 0.0]],
+    [np.r_[0.021, 0.0, 0.0, 0.0, 0.0, 0.0], np.r_[0.0, 0.0, 0.0, 0.0, 0.051, 0.0]],
     ids=["linear", "angular"],
 )
 def test_a_moving_base_drops_it_at_once(moving: np.ndarray) -> None:
@@ -43,8 +43,8 @@ def test_a_moving_base_drops_it_at_once(moving: np.ndarray) -> None:
     assert _run(margin, 400) == 1.0
     assert margin.update(np.r_[moving, np.zeros(6)], True, "a", DT) == 0.8
     assert margin.at_rest_for == 0.0
-    # just under the thresholds (0.01 m/s, 0.03 rad/s) the base rests
-    assert _run(margin, 400, np.r_[0.0099, 0.0, 0.0, 0.0, 0.0299, 0.0, np.zeros(6)]) == 1.0
+    # just under the thresholds (0.02 m/s, 0.05 rad/s) the base rests
+    assert _run(margin, 400, np.r_[0.0199, 0.0, 0.0, 0.0, 0.0499, 0.0, np.zeros(6)]) == 1.0
 
 
 def test_free_motion_a_new_stance_or_a_reset_end_the_rest() -> None:
