@@ -32,8 +32,10 @@ pytest: $(STAMP)
 	@# the controller and fuzz tests run on each backend (tests/conftest.py), and
 	@# tests/test_kernels.py checks every compiled kernel against its NumPy reference;
 	@# tests/report/test_browser.py loads a report in headless Chromium (Debian chromium)
-	@dpkg -s chromium >/dev/null 2>&1 || (apt-get update -qq && apt-get install -y -qq chromium) \
-		|| echo "chromium could not be installed: the browser test will fail"
+	@# and tests/report/test_clips.py renders MuJoCo offscreen (Debian libosmesa6)
+	@dpkg -s chromium libosmesa6 >/dev/null 2>&1 \
+		|| (apt-get update -qq && apt-get install -y -qq chromium libosmesa6) \
+		|| echo "chromium or libosmesa6 could not be installed: the browser and clip tests will fail"
 	MUJOCO_GL=$${MUJOCO_GL:-osmesa} $(BIN)/pytest
 
 bench: $(STAMP)
