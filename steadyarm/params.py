@@ -242,10 +242,10 @@ class LimiterParams:
         limit_fraction: Share of the quasi-static base limit the arm may use, in (0, 1].
         rest_limit_fraction: Share it may use once the limiter has limited, on one stance with
             the base at rest, for ``rest_time``, in [``limit_fraction``, 1]; it rises to it over
-            ``rest_time`` more and drops back at once when the rest ends
-            (:mod:`steadyarm.limiter.rest_margin`). None: always ``limit_fraction``. For a
-            compliant stance with claim 2's bound, whose margin is for the sway of a load that
-            changes (the README's "Which metric when").
+            ``rest_time`` more and drops back at once when the rest ends, until the contact
+            ends if the stance changed under it (:mod:`steadyarm.limiter.rest_margin`).
+            None: always ``limit_fraction``. For a compliant stance with claim 2's bound, whose
+            margin is for the sway of a load that changes (the README's "Which metric when").
         rest_time: How long the base must rest before the fraction rises, and how long it then
             takes to rise [s], > 0.
         rest_speed: Base speed under which it rests: linear [m/s], angular [rad/s], both > 0;

@@ -8,7 +8,10 @@ margin of a load that changes, and ``rest_limit_fraction`` (when set) the one of
 once the limiter has limited, on one stance and with the base at rest, for ``rest_time``, the
 fraction rises to ``rest_limit_fraction`` over as long again. Anything that ends the rest (the
 base moving faster than ``rest_speed``, free motion, a new stance, a stale model, a fault) puts
-it back to ``limit_fraction`` at once.
+it back to ``limit_fraction`` at once. A new stance while the fraction was raised (a foot moved
+under the raised load) ends the rest until the contact ends: on anymal-kinova's soft stance a
+raised fraction crept a foot 1 mm, the stance was rebuilt, and the rise, repeated after each
+rebuild, slid the feet farther than ``limit_fraction`` alone for no more force.
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ class RestMargin:
         """How long the base has rested while the limiter limited, on this stance [s]."""
         self.fraction = self.moving_fraction
         """The fraction of the last :meth:`update` [-]."""
+        self.spent = False
+        """The stance changed under a raised fraction: no rise until :meth:`reset`."""
         self._stance: object = None
 
     def update(self, dq: np.ndarray, limiting: bool, stance: object, dt: float) -> float:
@@ -49,7 +54,7 @@ class RestMargin:
         Returns:
             ``limit_fraction``, or on the way to ``rest_limit_fraction`` [-].
         """
-        if self.rest_fraction is None:
+        if self.rest_fraction is None or self.spent:
             return self.moving_fraction
         v = math.sqrt(float(dq[0] * dq[0] + dq[1] * dq[1] + dq[2] * dq[2]))
         w = math.sqrt(float(dq[3] * dq[3] + dq[4] * dq[4] + dq[5] * dq[5]))
@@ -57,6 +62,8 @@ class RestMargin:
         if resting and w <= self.rest_angular:
             self.at_rest_for += dt
         else:
+            # a new stance under a raised fraction: a foot moved under that load
+            self.spent = stance is not self._stance and self.fraction > self.moving_fraction
             self.at_rest_for = 0.0
             self._stance = stance
         rise = min(1.0, max(0.0, (self.at_rest_for - self.rest_time) / self.rest_time))
@@ -64,7 +71,8 @@ class RestMargin:
         return self.fraction
 
     def reset(self) -> None:
-        """End the rest (a fault, the safe torque): the next ticks start from the margin."""
+        """End the rest (free motion, a fault, the safe torque); a spent rest may rise again."""
+        self.spent = False
         self.at_rest_for = 0.0
         self._stance = None
         self.fraction = self.moving_fraction

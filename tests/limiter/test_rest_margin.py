@@ -51,11 +51,22 @@ def test_free_motion_a_new_stance_or_a_reset_end_the_rest() -> None:
     margin = RestMargin(PARAMS)
     _run(margin, 400)
     assert margin.update(STILL, False, "a", DT) == 0.8  # not limiting: free motion or stale
-    _run(margin, 400)
+    _run(margin, 50)
     assert margin.update(STILL, True, "b", DT) == 0.8  # new stance, new rows
+    assert not margin.spent  # the fraction had not risen yet
     assert _run(margin, 400, stance="b") == 1.0
     margin.reset()
     assert margin.fraction == 0.8 and margin.update(STILL, True, "b", DT) == 0.8
+
+
+def test_a_new_stance_under_a_raised_fraction_spends_the_rest_until_a_reset() -> None:
+    """A foot that moved under the raised load: no second rise in this contact."""
+    margin = RestMargin(PARAMS)
+    assert _run(margin, 160) > 0.8
+    assert margin.update(STILL, True, "b", DT) == 0.8 and margin.spent
+    assert _run(margin, 1000, stance="b") == 0.8
+    margin.reset()  # the contact ended (free motion) or a fault
+    assert not margin.spent and _run(margin, 400, stance="b") == 1.0
 
 
 def test_the_arm_limiter_uses_it_in_contact_and_not_when_stale_or_after_a_fault() -> None:
