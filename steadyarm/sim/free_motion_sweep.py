@@ -26,8 +26,8 @@ import numpy as np
 
 from steadyarm.sim.runner import Runner
 from steadyarm.sim.scenario import scenario_dir, scenario_from_dict
+from steadyarm.sim.scenario_extends import read_scenario_file
 from steadyarm.sim.tasks.task import GRIPPER_SPHERE_RADIUS
-from steadyarm.yaml_file import read_yaml
 
 RISE = 1.0 / 3.0
 """Vertical half swing at twice the frequency, as a share of the amplitude [-]."""
@@ -133,7 +133,7 @@ def _run(family: str, raw: dict[str, Any], planned: float | None) -> FreeMotionR
 
 
 def _shipped(name: str, robot: str, limiter: bool) -> dict[str, Any]:
-    raw = dict(read_yaml(scenario_dir() / f"{name}.yaml", "scenario"))
+    raw = read_scenario_file(scenario_dir() / f"{name}.yaml")
     raw["robot"] = robot
     raw["limiter"] = {**raw["limiter"], "enabled": limiter}
     return raw

@@ -6,8 +6,11 @@ settings, the loop rates, the duration and the seed. :func:`load_scenario` valid
 when the file is read; a wrong key or value raises :class:`~steadyarm.errors.ConfigError` naming
 the field (``task.wall_distance``), the value and what was expected.
 
-Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional)::
+Schema (every key but ``name``, ``robot`` and ``task.kind`` is optional, and those too in a
+file that ``extends`` another)::
 
+    extends: push-wall               # a shipped scenario or a file: its keys, these on top
+                                     # (steadyarm.sim.scenario_extends)
     name: push-wall                  # free text
     robot: spot-arm                  # built-in name, or {description: FILE, config: FILE}
                                      # (paths relative to the scenario file)
@@ -97,6 +100,7 @@ from steadyarm.sim.balance_stance import BalanceGains, stance_controller
 from steadyarm.sim.faults import FAULT_KINDS as FAULT_KINDS  # the schema's fault kinds
 from steadyarm.sim.faults import Fault, parse_faults
 from steadyarm.sim.gait import GaitStep, parse_gait
+from steadyarm.sim.scenario_extends import SHIPPED_DIR, read_scenario_file, resolve_extends
 from steadyarm.sim.stance import StanceGains, stance_gains
 from steadyarm.validation import (
     check_keys,
@@ -107,7 +111,6 @@ from steadyarm.validation import (
     unit_vector3,
     vector3,
 )
-from steadyarm.yaml_file import read_yaml
 
 TASK_KINDS = (
     "push-wall",
@@ -403,7 +406,7 @@ class Scenario:
 
 def scenario_dir() -> Path:
     """Folder of the scenarios shipped with steadyarm."""
-    return Path(__file__).with_name("scenarios")
+    return SHIPPED_DIR
 
 
 def shipped_scenarios() -> list[Path]:
@@ -442,7 +445,7 @@ def load_scenario(path: str | Path) -> Scenario:
             names the field).
     """
     path = Path(path)
-    return scenario_from_dict(read_yaml(path, "scenario"), base_dir=path.parent, source=path)
+    return scenario_from_dict(read_scenario_file(path), base_dir=path.parent, source=path)
 
 
 def scenario_from_dict(
@@ -451,13 +454,16 @@ def scenario_from_dict(
     """Validate a scenario given as a mapping (the parsed YAML).
 
     Args:
-        raw: The mapping.
-        base_dir: Folder relative robot paths are taken from; the working directory when None.
+        raw: The mapping; an ``extends`` in it is resolved first
+            (:mod:`steadyarm.sim.scenario_extends`).
+        base_dir: Folder relative robot paths (and an ``extends`` file) are taken from; the
+            working directory when None.
         source: Where the mapping came from, kept in :attr:`Scenario.source`.
 
     Raises:
         ConfigError: A key or value is wrong.
     """
+    raw = resolve_extends(raw, base_dir)
     if not isinstance(raw, Mapping):
         raise ConfigError("scenario", raw, "a mapping of scenario keys")
     check_keys("", raw, TOP_LEVEL_KEYS, required=("name", "robot", "task"))

@@ -39,8 +39,8 @@ import numpy as np
 from steadyarm.errors import ConfigError
 from steadyarm.sim.runner import load_scenario_robot, run_scenario
 from steadyarm.sim.scenario import TASK_PARAMETERS, scenario_dir, scenario_from_dict
+from steadyarm.sim.scenario_extends import read_scenario_file
 from steadyarm.sim.stance import STANCE_GAIN_PRESETS, stance_gains
-from steadyarm.yaml_file import read_yaml
 
 SCHEMA = "steadyarm.sweep/1"
 """Schema name of a sweep record."""
@@ -151,7 +151,7 @@ class SweepSpec:
         # read and checked once, here: a missing scenario or robot is an error now, not in a
         # worker, and no draw parses the file again
         path = self.scenario_path()
-        raw = dict(read_yaml(path, "scenario"))
+        raw = read_scenario_file(path)
         if self.robot is not None:
             raw["robot"] = self.robot
         scenario = scenario_from_dict(raw, base_dir=path.parent, source=path)

@@ -1,20 +1,7 @@
-# Fault injection on push-wall (the shipped scenario, same parameters).
+# Fault injection on push-wall: the shipped scenario, this fault on top.
 # Every base-stabilizer update reaches the arm limiter 20 ms late: shorter than the
 # controller's stale_after (25 ms), so it never goes stale and nothing is flagged.
+extends: push-wall
 name: push-wall-delay-short
-robot: spot-arm
-task:
-  kind: push-wall
-  direction: [1, 0, 0]
-  wall_distance: 0.08     # [m] gripper sphere to wall at the start
-  target_depth: 0.25      # [m] impedance target behind the wall surface
-  push_force: 150.0       # [N] feed-forward on top of the impedance
-  ramp_time: 1.5          # [s]
-friction: 0.6
-min_normal_force: 15.0
-duration: 4.0
-settle_time: 0.5
-seed: 0
-limiter: {enabled: true, limit_fraction: 0.85, projection: task, observer: momentum}
 faults:
   - {kind: base_updates, delay: 0.02}                 # [s]

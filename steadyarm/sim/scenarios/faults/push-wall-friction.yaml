@@ -1,19 +1,6 @@
-# Fault injection on push-wall (the shipped scenario, same parameters).
+# Fault injection on push-wall: the shipped scenario, this fault on top.
 # The floor is more slippery than the controller assumes: 0.3 in MuJoCo, 0.6 in the model.
+extends: push-wall
 name: push-wall-friction
-robot: spot-arm
-task:
-  kind: push-wall
-  direction: [1, 0, 0]
-  wall_distance: 0.08     # [m] gripper sphere to wall at the start
-  target_depth: 0.25      # [m] impedance target behind the wall surface
-  push_force: 150.0       # [N] feed-forward on top of the impedance
-  ramp_time: 1.5          # [s]
-friction: 0.6
-min_normal_force: 15.0
-duration: 4.0
-settle_time: 0.5
-seed: 0
-limiter: {enabled: true, limit_fraction: 0.85, projection: task, observer: momentum}
 faults:
   - {kind: friction, true_friction: 0.3}               # [-]
