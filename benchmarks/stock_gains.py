@@ -5,11 +5,11 @@ spot-arm on the MuJoCo Menagerie's stock leg gains (kp 500 N m/rad, kv 40), the 
 joints' gain (``leg_joint_stiffness: 500``) and a displacement bound (2 cm, 0.087 rad), f_min
 15 N, k 8. Three tasks: a wall push (+x), a handle pull (-x) and a wall push sideways (+y).
 
-For each floor friction and the friction the limiter is told, and each ``limit_fraction`` (and
-``rest_limit_fraction`` 1.0 on top of 0.85: the whole limit once the base has settled,
-:mod:`steadyarm.limiter.rest_margin`): the scenario run (6 s) with the limiter on (held?, tilt,
-slip, the sustained force and the model's limit along it). Two first failures on the same
-stance and floor, neither from the library's model:
+For each floor friction and the friction the limiter is told, and each ``limit_fraction`` kept
+always (and the default: 0.85 rising to ``rest_limit_fraction`` 1.0, the whole limit once the
+base has settled, :mod:`steadyarm.limiter.rest_margin`): the scenario run (6 s) with the
+limiter on (held?, tilt, slip, the sustained force and the model's limit along it). Two first
+failures on the same stance and floor, neither from the library's model:
 
 - the ramp's: the end effector's force rising from 0 to 516 N over 5 s after 1 s (applied at
   the hand, the arm holding its pose), until a foot lifts 1 cm, slips 2 cm or the base tilts
@@ -58,12 +58,14 @@ RAMP_PEAK = 516.3
 SETTINGS = ((0.6, 0.6), (0.8, 0.8), (0.6, 0.8))
 """(told friction, floor friction) [-]."""
 LIMITS: tuple[tuple[float, float | None], ...] = (
+    (0.85, 0.85),
+    (0.95, 0.95),
+    (1.0, 1.0),
     (0.85, None),
-    (0.95, None),
-    (1.0, None),
-    (0.85, 1.0),
 )
-"""(limit_fraction, rest_limit_fraction) of the limiter runs [-]."""
+"""(limit_fraction, rest_limit_fraction) of the limiter runs [-]: a rest fraction equal to
+limit_fraction keeps that share always; None is the library's default under claim 2's bound
+(:func:`steadyarm.params.default_rest_fraction`: 1.0 on top of 0.85)."""
 DURATION = 6.0
 """Length of a run after settling [s]: the rest fraction has risen by about 3 s."""
 SHOVES = ((60.0, 0.0), (-60.0, 0.0), (0.0, 60.0), (0.0, -60.0))
@@ -109,7 +111,7 @@ def scenario(
 
 def constant_task(case: str, floor: float, force: float) -> dict[str, Any]:
     """The task with the limiter off and a constant force ``force`` [N] (the task's failure)."""
-    s = scenario(case, FRICTION_TOLD_OFF, floor, (1.0, None))
+    s = scenario(case, FRICTION_TOLD_OFF, floor, (1.0, 1.0))
     s["limiter"] = {"enabled": False}
     if "push_force" in s["task"]:
         s["task"].update(push_force=force, target_depth=0.0)
@@ -208,7 +210,7 @@ def main(argv: list[str] | None = None) -> None:
     with ProcessPoolExecutor(max_workers=2) as pool:
         ramps = dict(zip(floors, pool.map(first_failures, floors), strict=True))
         bisect = [(c, f, ramps[f][c]) for f in floors for c in CASES]
-        shoves = [(c, f, rest) for c in ("push", "side") for f in SHOVES for rest in (None, 1.0)]
+        shoves = [(c, f, rest) for c in ("push", "side") for f in SHOVES for rest in (0.85, None)]
         runs_f = pool.map(run_one, jobs)
         tasks_f = pool.map(task_failure, bisect)
         shoves_f = pool.map(shoved, shoves)
@@ -228,7 +230,7 @@ def main(argv: list[str] | None = None) -> None:
     for (case, told, floor, (lf, rest)), r in zip(jobs, runs, strict=True):
         ff = ramps[floor][case]
         task = 0.5 * sum(tasks[case, floor])  # the bracket's middle
-        lim = f"{lf}" if rest is None else f"{lf}, {rest} at rest"
+        lim = f"{lf}" if rest == lf else f"{lf}, {rest or 'default'} at rest"
         print(
             f"| {told} / {floor} | {case} | {lim} | {'FAILED' if r['failed'] else 'held'} | "
             f"{r['held']:.1f} | {r['held'] / ff:.3f} | {r['held'] / task:.3f} | "
@@ -242,7 +244,7 @@ def main(argv: list[str] | None = None) -> None:
     print("|---|---|---|---|---|---|---|---|")
     for (case, (fx, fy), rest), r in zip(shoves, shaken, strict=True):
         print(
-            f"| {case} | ({fx:g}, {fy:g}) | {rest or '-'} | "
+            f"| {case} | ({fx:g}, {fy:g}) | {'-' if rest == 0.85 else rest or 'default'} | "
             f"{'FAILED' if r['failed'] else 'held'} | {r['held']:.1f} | "
             f"{r['before']:.2f} / {r['after']:.2f} | {r['tilt']:.2f} | {100 * r['slip']:.2f} |"
         )

@@ -8,7 +8,10 @@ r"""ArmController: the spec's arm controller 100, both loops and nothing else (F
   torques to transmit; its fault codes are listed in :mod:`steadyarm.limiter.arm_limiter`.
 
 Margin: ``limit_fraction`` scales the base's rows of the model about g(q) (the actuator rows
-are hard limits and are not scaled): the arm may use that share of the quasi-static limit.
+are hard limits and are not scaled): the arm may use that share of the quasi-static limit. Under
+claim 2's limit (a stiffness and ``max_base_displacement`` known) the share rises at rest to
+``rest_limit_fraction``, by default :func:`~steadyarm.params.default_rest_fraction`
+(:mod:`steadyarm.limiter.rest_margin`); :attr:`ArmController.limiter_params` holds the value used.
 
 Faults never raise in either tick. Each reason is counted in :attr:`ArmController.diagnostics`
 and logged once per episode (:meth:`ArmController.reset_episode`).
@@ -17,6 +20,7 @@ and logged once per episode (:meth:`ArmController.reset_episode`).
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -25,7 +29,13 @@ from steadyarm.diagnostics import Diagnostics, FaultLog
 from steadyarm.errors import ConfigError
 from steadyarm.limiter.arm_limiter import ArmCommand, ArmLimiter
 from steadyarm.limiter.observers import ContactDetector, TorqueObserver
-from steadyarm.params import DEFAULT_LIMIT_FRACTION, LimiterParams, StanceParams, split_fields
+from steadyarm.params import (
+    DEFAULT_LIMIT_FRACTION,
+    LimiterParams,
+    StanceParams,
+    default_rest_fraction,
+    split_fields,
+)
 from steadyarm.robot.robot import Robot
 from steadyarm.stabilizer.base_stabilizer import BaseStabilizer, BaseUpdate
 from steadyarm.stabilizer.storage import StoredModel, TorqueStorage
@@ -68,6 +78,12 @@ class ArmController:
         self.diagnostics = Diagnostics()
         self._faults = FaultLog(self.diagnostics)
         self.stabilizer = BaseStabilizer(robot, self.stance, self.limiter_params)
+        if (
+            self.limiter_params.rest_limit_fraction is None
+            and self.stabilizer.base_evaluator.max_base_displacement is not None
+        ):
+            rest = default_rest_fraction(self.limiter_params.limit_fraction)
+            self.limiter_params = replace(self.limiter_params, rest_limit_fraction=rest)
         self.storage = TorqueStorage(self.limiter_params.storage_capacity)
         self.limiter = ArmLimiter(robot, self.limiter_params, self.storage, self._faults)
         self._clock0 = time.monotonic()

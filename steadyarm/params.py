@@ -48,6 +48,16 @@ DEFAULT_LIMIT_FRACTION = 0.85
 """Share of the quasi-static limit the arm may use by default (see the README's measurements)."""
 
 
+def default_rest_fraction(limit_fraction: float) -> float:
+    """The rest fraction under claim 2's limit when none is given [-].
+
+    The default ``limit_fraction``'s margin is the one for a changing load and is released once
+    the base rests (1.0); a ``limit_fraction`` below the default keeps its extra margin at rest
+    (0.5 rests at 0.5 / 0.85 = 0.59), so lowering it lowers both.
+    """
+    return min(1.0, limit_fraction / DEFAULT_LIMIT_FRACTION)
+
+
 GROUND_KEYS = ("height", "normal", "friction", "in_contact", "slope_deg", "azimuth_deg")
 
 
@@ -244,8 +254,11 @@ class LimiterParams:
             the base at rest, for ``rest_time``, in [``limit_fraction``, 1]; it rises to it over
             ``rest_time`` more and drops back at once when the rest ends, until the contact
             ends if the stance changed under it (:mod:`steadyarm.limiter.rest_margin`).
-            None: always ``limit_fraction``. For a compliant stance with claim 2's bound, whose
-            margin is for the sway of a load that changes (the README's "Which metric when").
+            None: :func:`default_rest_fraction` where the base limit is claim 2's (a stiffness
+            and ``max_base_displacement`` known, the stance's or the robot config's), else
+            always ``limit_fraction``; set it to ``limit_fraction`` to keep that share always.
+            Claim 2's limit models a compliant stance, whose margin is for the sway of a load
+            that changes (the README's "Which metric when").
         rest_time: How long the base must rest before the fraction rises, and how long it then
             takes to rise [s], > 0.
         rest_speed: Base speed under which it rests: linear [m/s], angular [rad/s], both > 0;

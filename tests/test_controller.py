@@ -225,3 +225,38 @@ def test_bad_configuration_names_the_field(kwargs: dict[str, object], field: str
     """Constructor arguments are checked once, with the field named."""
     with pytest.raises(ConfigError, match=field):
         controller("auto", **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "rest"),
+    [
+        ({}, None),  # the rigid set: no rest fraction
+        ({"leg_joint_stiffness": 500.0}, None),  # a stiffness without claim 2's bound
+        ({"leg_joint_stiffness": 500.0, "max_base_displacement": (0.02, 0.087)}, 1.0),
+        (
+            {"leg_stiffness": (4e3, 4e3, 8e3), "max_base_displacement": (0.01, 0.03)},
+            1.0,
+        ),
+        (  # a lower limit_fraction keeps its extra margin at rest
+            {"leg_joint_stiffness": 500.0, "max_base_displacement": (0.02, 0.087),
+             "limit_fraction": 0.5},
+            0.5 / 0.85,
+        ),
+        (  # given: used as given, the share kept always
+            {"leg_joint_stiffness": 500.0, "max_base_displacement": (0.02, 0.087),
+             "rest_limit_fraction": 0.85},
+            0.85,
+        ),
+    ],
+)  # fmt: skip
+def test_claim_2s_limit_rises_at_rest_by_default(kwargs: dict[str, object], rest: float) -> None:
+    """Under claim 2's bound the rest fraction defaults to the whole limit.
+
+    (The README's stock-gain measurements.) The limiter uses what the controller's params say.
+    """
+    ctrl = controller("auto", **kwargs)
+    if rest is None:
+        assert ctrl.limiter_params.rest_limit_fraction is None
+    else:
+        assert ctrl.limiter_params.rest_limit_fraction == pytest.approx(rest)
+    assert ctrl.limiter.rest.rest_fraction == ctrl.limiter_params.rest_limit_fraction

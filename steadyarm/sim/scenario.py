@@ -47,8 +47,9 @@ file that ``extends`` another)::
       enabled: true
       limit_fraction: 0.85           # share of the quasi-static limit the arm may use [-]
       rest_limit_fraction: 1.0       # the share once the base has rested in contact
-                                     # (steadyarm.limiter.rest_margin); rest_time: 1.0 [s],
-                                     # rest_speed: [0.02, 0.05] [m/s, rad/s]
+                                     # (steadyarm.limiter.rest_margin; default: 1.0 under
+                                     # claim 2's bound, else limit_fraction); rest_time: 1.0
+                                     # [s], rest_speed: [0.02, 0.05] [m/s, rad/s]
       projection: task               # task | euclidean
       observer: momentum             # external torque observer by name
       friction_sides: 8
