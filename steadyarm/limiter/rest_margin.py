@@ -4,7 +4,8 @@ The quasi-static limit is the limit of a base at rest. A compliant stance (legs 
 gains, claim 2's displacement bound) sways past it when the load changes fast: on spot-arm's
 stock gains, a hand reaching a wall at ``limit_fraction`` 1.0 slid feet 2.1-2.4 cm where the
 same push, approached slowly, held at 1.0 with slips of 0.5-1.4 cm. So ``limit_fraction`` is the
-margin of a load that changes, and ``rest_limit_fraction`` (when set) the one of a settled push:
+margin of a load that changes, and ``rest_limit_fraction`` the one of a settled push (by default
+under claim 2's limit, :func:`steadyarm.params.default_rest_fraction`):
 once the limiter has limited, on one stance and with the base at rest, for ``rest_time``, the
 fraction rises to ``rest_limit_fraction`` over as long again. Anything that ends the rest (the
 base moving faster than ``rest_speed``, free motion, a new stance, a stale model, a fault) puts

@@ -228,6 +228,8 @@ class RunResult:
         contact_set_builds: Contact wrench sets the base evaluator built (one per new stance;
             a stance within ``foot_tolerance`` of a cached one reuses it) [-].
         stance_changes: Times the feet in contact changed during the task (a gait) [-].
+        rest_limit_fraction: The share the controller allowed a settled push (the scenario's,
+            or the default under claim 2's bound), or None: ``limit_fraction`` always [-].
     """
 
     scenario: Scenario
@@ -246,6 +248,7 @@ class RunResult:
     stale_ticks: int = 0
     contact_set_builds: int = 0
     stance_changes: int = 0
+    rest_limit_fraction: float | None = None
 
     def limit_bound_by(self) -> str | None:
         """What binds the quasi-static limit along the force direction: ``base`` or ``actuators``.
@@ -270,6 +273,7 @@ class RunResult:
             "task": s.task.kind,
             "limiter": "on" if s.limiter.enabled else "off",
             "limit_fraction": s.limiter.limit_fraction,
+            "rest_limit_fraction": self.rest_limit_fraction,
             "projection": s.limiter.projection,
             "friction": s.friction,
             "true_friction": physics_friction(s.faults, s.friction),
@@ -543,6 +547,7 @@ class Runner:
             stale_ticks=self._stale_ticks,
             contact_set_builds=ctrl.stabilizer.base_evaluator.contact_set_builds,
             stance_changes=self._stance_changes,
+            rest_limit_fraction=ctrl.limiter_params.rest_limit_fraction,
         )
 
 

@@ -137,6 +137,17 @@ def test_push_wall_with_limiter_holds() -> None:
     assert m.model_violations == 0
     assert m.ticks_adjusted > 0
     assert m.limit_fraction_used > 0.8 * r.scenario.limiter.limit_fraction
+    assert r.to_json()["rest_limit_fraction"] is None  # the rigid set: no rest fraction
+
+
+def test_the_json_gives_the_rest_fraction_the_controller_used() -> None:
+    """Told claim 2's bound, the run's controller allowed a settled push the default 1.0."""
+    s = dataclasses.replace(_heavy_push(True), duration=0.5, settle_time=0.2)
+    stance = dataclasses.replace(
+        s.stance, leg_joint_stiffness=5000.0, max_base_displacement=(0.02, 0.087)
+    )
+    r = run_scenario(dataclasses.replace(s, stance=stance))
+    assert r.rest_limit_fraction == r.to_json()["rest_limit_fraction"] == 1.0
 
 
 def test_payload_force_is_its_weight() -> None:
