@@ -1151,77 +1151,6 @@ static PyObject *face_rank(PyObject *self, PyObject *const *args, Py_ssize_t nar
     return keep;
 }
 
-PyDoc_STRVAR(shared_pairs_doc,
-"shared_pairs(incidence, upper, lower, at_least) -> (iu, il)\n\n"
-"The pairs of an upper and a lower row of incidence (m, n) bool (upper, lower (m,) bool flag\n"
-"them; n <= 4096) with at least at_least columns true in both: iu-th upper row, il-th lower\n"
-"row (new int64 arrays), row-major. C-contiguous inputs; releases the GIL. Reference:\n"
-"steadyarm.stabilizer.shared_normal_pair._projected_facets' NumPy code.");
-
-static PyObject *shared_pairs(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    CHECK_NARGS("shared_pairs", 4);
-    Arr a[3] = {0}; /* incidence, upper, lower */
-    Py_ssize_t at_least;
-    if (bind_contiguous(args[0], &a[0], "incidence", 2, -1, -1, '?') < 0 ||
-        bind_contiguous(args[1], &a[1], "upper", 1, a[0].n0, -1, '?') < 0 ||
-        bind_contiguous(args[2], &a[2], "lower", 1, a[0].n0, -1, '?') < 0 ||
-        get_index(args[3], &at_least, "at_least") < 0) {
-        return NULL;
-    }
-    const Py_ssize_t m = a[0].n0, n = a[0].n1;
-    if (n > SA_PAIRS_MAXN || at_least < 0 || at_least > INT_MAX) {
-        PyErr_Format(PyExc_ValueError, "incidence: at most %d columns (and at_least >= 0)",
-                     SA_PAIRS_MAXN);
-        return NULL;
-    }
-    const unsigned char *up = (const unsigned char *)a[1].buf, *low = (const unsigned char *)a[2].buf;
-    Py_ssize_t rows = 0;
-    for (Py_ssize_t f = 0; f < m; f++) {
-        rows += (up[f] != 0) + (low[f] != 0);
-    }
-    const Py_ssize_t W = (n + 63) / 64;
-    uint64_t *words = PyMem_RawMalloc(((size_t)(rows * W) + 1) * sizeof(uint64_t));
-    Py_ssize_t cap = 4 * rows + 64, count;
-    int64_t *pairs = PyMem_RawMalloc(2 * (size_t)cap * sizeof(int64_t));
-    if (words == NULL || pairs == NULL) {
-        PyMem_RawFree(words);
-        PyMem_RawFree(pairs);
-        return PyErr_NoMemory();
-    }
-    for (;;) {
-        Py_BEGIN_ALLOW_THREADS
-        count = sa_shared_pairs(m, n, (const unsigned char *)a[0].buf, up, low, (int)at_least,
-                                words, cap, pairs, pairs + cap);
-        Py_END_ALLOW_THREADS
-        if (count <= cap) {
-            break;
-        }
-        PyMem_RawFree(pairs);
-        cap = count;
-        pairs = PyMem_RawMalloc(2 * (size_t)cap * sizeof(int64_t));
-        if (pairs == NULL) {
-            PyMem_RawFree(words);
-            return PyErr_NoMemory();
-        }
-    }
-    PyMem_RawFree(words);
-    npy_intp shape[1] = {count};
-    PyObject *iu = PyArray_SimpleNew(1, shape, NPY_INT64);
-    PyObject *il = PyArray_SimpleNew(1, shape, NPY_INT64);
-    if (iu == NULL || il == NULL) {
-        Py_XDECREF(iu);
-        Py_XDECREF(il);
-        PyMem_RawFree(pairs);
-        return NULL;
-    }
-    memcpy(PyArray_DATA((PyArrayObject *)iu), pairs, (size_t)count * sizeof(int64_t));
-    memcpy(PyArray_DATA((PyArrayObject *)il), pairs + cap, (size_t)count * sizeof(int64_t));
-    PyMem_RawFree(pairs);
-    return Py_BuildValue("(NN)", iu, il);
-}
-
 PyDoc_STRVAR(first_rows_doc,
 "first_rows(R) -> ndarray\n\n"
 "The index of the first occurrence of each distinct row of R (m, k) float64 (C-contiguous;\n"
@@ -1362,7 +1291,6 @@ static PyMethodDef methods[] = {
     {"null_directions", (PyCFunction)(void (*)(void))null_directions, METH_FASTCALL,
      null_directions_doc},
     {"face_rank", (PyCFunction)(void (*)(void))face_rank, METH_FASTCALL, face_rank_doc},
-    {"shared_pairs", (PyCFunction)(void (*)(void))shared_pairs, METH_FASTCALL, shared_pairs_doc},
     {"first_rows", (PyCFunction)(void (*)(void))first_rows, METH_FASTCALL, first_rows_doc},
     {"row_max", (PyCFunction)(void (*)(void))row_max, METH_FASTCALL, row_max_doc},
     {"ridges_paired", (PyCFunction)(void (*)(void))ridges_paired, METH_FASTCALL,

@@ -19,7 +19,7 @@ The others are the base rate's, a new stance's contact wrench set (a cold build)
 ``coplanar_facets``, the direct facet enumeration of up to 4 point feet on one plane
 (:func:`steadyarm.stabilizer.coplanar_points.facets`), which makes the same candidates and tests
 as the NumPy code (rows equal up to roundoff, not always in the same order); and the two-sole
-hull's refit and checks (``null_directions``, ``face_rank``, ``shared_pairs``, ``first_rows``,
+hull's refit and checks (``null_directions``, ``face_rank``, ``first_rows``,
 ``ridges_paired``, ``row_max``: :mod:`steadyarm.stabilizer.perturbed_hull`,
 :mod:`~steadyarm.stabilizer.shared_normal_pair`, ``wrench_polyhedron.face_rank_filter``), each
 giving its NumPy reference's answer bit for bit, or leaving an undecided case to it. They

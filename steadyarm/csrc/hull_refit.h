@@ -7,8 +7,7 @@
  * - face_rank (wrench_polyhedron.face_rank_filter): the rank-5 test of each candidate facet,
  *   the face's Gram matrix and its second smallest eigenvalue against 1e-9 of its largest,
  *   rows near the threshold left to the reference;
- * - shared_pairs (shared_normal_pair._projected_facets): the upper x lower facet pairs sharing
- *   5 generators; first_rows: the first of each distinct row (np.unique's indices);
+ * - first_rows: the first of each distinct row (np.unique's indices);
  *   ridges_paired (perturbed_hull.closed): the closure check; row_max: row maxima of a product
  *   (callers fall back to the product near their threshold).
  * Contiguous row-major arrays; scratch from the caller.
@@ -22,7 +21,6 @@
 #define SA_REFIT_MAXD 7 /* dimension of the points null directions are refitted for: runs
                            * below 8 long, which NumPy sums in the orders of hull_refit.c */
 #define SA_RANK_DIM 6   /* wrench space: the rank test's Gram matrices are 6 x 6 */
-#define SA_PAIRS_MAXN 4096 /* generators sa_shared_pairs takes (a row's words on the stack) */
 
 /* For each of m sets of points: the unit direction nearest the null space of the set's Gram
  * matrix, from a guess, and the Cholesky pivots. As the reference, in its order of operations:
@@ -51,17 +49,6 @@ void sa_null_directions(ptrdiff_t m, int d, const double *guess, const double *g
  * (the caller runs the reference for those). */
 void sa_face_rank(ptrdiff_t m, int ngroups, const int *sizes, const int *loaded,
                   const double *G, const double *V, double tol, double rel, signed char *keep);
-
-/* The pairs of facets of the lifted cone that share at least `at_least` generators (the
- * candidates for ridges in shared_normal_pair._projected_facets): incidence (m, n) 0/1 bytes, a
- * row per facet; upper, lower (m,) 0/1: the two kinds. The pairs (i, j) index the upper rows and
- * the lower rows in their order (the i-th flagged upper row, the j-th lower one), row-major (as
- * np.nonzero lists a U x L mask). At most cap of them are written to iu, il; returns how many
- * there are (call again with room for all when more). words: scratch of
- * (number of upper + lower rows) * ceil(n / 64) 64-bit words; n <= SA_PAIRS_MAXN. */
-ptrdiff_t sa_shared_pairs(ptrdiff_t m, ptrdiff_t n, const unsigned char *incidence,
-                          const unsigned char *upper, const unsigned char *lower, int at_least,
-                          uint64_t *words, ptrdiff_t cap, int64_t *iu, int64_t *il);
 
 /* The first occurrence of each distinct row of R (m, k), rows compared byte for byte (as NumPy
  * compares a void view), ascending: np.sort of np.unique(R as void rows, return_index=True)'s

@@ -33,12 +33,13 @@ refitted through the original generators and the answer checked
 (:mod:`steadyarm.stabilizer.perturbed_hull`: the closure and input checks of the merged hull,
 every refit supporting every generator, every simplex on a refit); on any failure, from Qhull
 with merging (checked: every input point inside every facet, the triangulated hull closed).
-With the pushed hull, the facets of :math:`C` need no second hull: each is a facet of
-:math:`K` with :math:`c = 0` or the elimination of an upper and a lower facet sharing a ridge
-(at least 5 generators); and an upper facet through a generator of contact 1 (a lower one
-through one of contact 2) whose generators span it is a facet of :math:`W` without the rank
-test. Two soles at k 8: 573 facets (flat), 1,461 (one sole 15 cm higher), the same as the
-merged hull's.
+The facets of :math:`C` come from its own 5-D hull. (They were once taken from the pushed
+hull, as the eliminations of an upper and a lower facet sharing a ridge of at least 5
+generators: on degenerate pairs that missed facets with every check passed, limits 15-26 %
+over the LP's for two flat soles 3e-6 to 7e-5 m apart or turned 1 mrad at some yaws.) With the
+pushed hull, an upper facet through a generator of contact 1 (a lower one through one of
+contact 2) whose generators span it is a facet of :math:`W` without the rank test. Two soles
+at k 8: 573 facets (flat), 1,461 (one sole 15 cm higher), the same as the merged hull's.
 """
 
 from __future__ import annotations
@@ -47,7 +48,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from steadyarm import kernels
 from steadyarm.stabilizer import perturbed_hull
 from steadyarm.stabilizer.contact_surfaces import ContactSurface
 from steadyarm.stabilizer.perturbed_hull import first_rows, row_maxima, row_products
@@ -103,8 +103,11 @@ def facets(groups: Sequence[np.ndarray], normal: np.ndarray) -> np.ndarray:
         projected = _cone_facets(G)
     else:
         nu = lifted.normals
-        pairs = _projected_facets(nu, lifted.incidence)
-        projected = _cone_facets(G) if pairs is None else pairs
+        # C's facets from its own hull: taken from the pushed hull's pairs of an upper and a
+        # lower facet sharing 5 generators, facets were missed where the pairs are degenerate
+        # (two flat soles 3e-6 to 7e-5 m apart, or turned 1 mrad at some yaws: limits 15-26 %
+        # over the LP's), every check passed
+        projected = _cone_facets(G)
         # an upper facet of K through a generator of contact 1 (a lower one through one of
         # contact 2) gives a facet of W: its face holds their differences and contact 2's
         # (1's) tight generators, which span the facet's 6 - 1 directions
@@ -167,69 +170,6 @@ def _unit_polar_rows(A: np.ndarray, G: np.ndarray, tol: float) -> np.ndarray:
     A = A[norm > 1e-12] / norm[norm > 1e-12, None]
     A = A[first_rows(np.round(A, _ROUND) + 0.0)]  # unique_rows(A), by the kernel where built
     return A[row_maxima(A, G, tol) <= tol]  # in the polar cone: a bounded support
-
-
-def _projected_facets(
-    nu: np.ndarray, incidence: np.ndarray, backend: str = "auto"
-) -> np.ndarray | None:
-    r"""Candidates for the facets of :math:`C`, the projection of :math:`K` along :math:`s`.
-
-    A facet of the projection comes from a face of :math:`K` of dimension 6 containing the
-    :math:`s` direction (a facet with :math:`c = 0`) or of dimension 5 (a ridge, between an
-    upper and a lower facet): the elimination of :math:`s` from such a pair,
-    :math:`-c_l b_u + c_u b_l`. A ridge of the 7-D cone holds at least 5 generators, so only
-    pairs sharing 5 are combined (the others cannot be adjacent). Redundant rows go in the
-    rank filter. None: too many pairs to count cheaply (then :math:`C`'s own 5-D hull is cheaper).
-    Where the kernels are built (``backend`` as :func:`steadyarm.kernels.resolve` takes it),
-    the kernel ``shared_pairs`` counts the shared generators (the same pairs, in the same order,
-    without the U x L temporaries).
-
-    Args:
-        nu: The facets of :math:`K`, rows :math:`(b, c)`, shape (m, 7).
-        incidence: Which generators lie on each facet, shape (m, n) bool.
-        backend: ``"auto"``, ``"compiled"`` or ``"numpy"``.
-    """
-    b, c = nu[:, :DIM], nu[:, DIM]
-    scale = np.linalg.norm(nu, axis=1)
-    is_upper, is_lower = c > 1e-12 * scale, c < -1e-12 * scale
-    upper, lower = np.flatnonzero(is_upper), np.flatnonzero(is_lower)
-    zero = np.abs(c) <= 1e-12 * scale
-    if len(upper) * len(lower) > _MAX_PAIRS:
-        return None
-    kernel = kernels.resolve(backend)
-    if kernel is not None and incidence.shape[1] <= _KERNEL_MAX_GENERATORS:
-        iu, il = kernel.shared_pairs(
-            np.ascontiguousarray(incidence, dtype=bool), is_upper, is_lower, DIM + 1 - 2
-        )
-    else:
-        words = _bit_words(incidence)
-        if words.shape[1] == 1:  # up to 64 generators (two soles at k 8): no sum over words
-            shared = np.bitwise_count(words[upper, 0][:, None] & words[lower, 0][None, :])
-        else:
-            shared = np.bitwise_count(words[upper][:, None, :] & words[lower][None, :, :])
-            shared = shared.sum(axis=2)
-        # the pairs in row-major order, as np.nonzero gives them (which costs 10 times this on
-        # the 2-D mask: 0.8 ms for one sole higher at k 8)
-        iu, il = np.divmod(np.flatnonzero(shared >= DIM + 1 - 2), len(lower))
-    u, low = upper[iu], lower[il]
-    pairs = -c[low, None] * b[u] + c[u, None] * b[low]
-    return np.vstack([b[zero], pairs])
-
-
-_KERNEL_MAX_GENERATORS = 4096
-"""Most generators the kernel ``shared_pairs`` takes (a facet's bits on its stack) [-]."""
-
-_MAX_PAIRS = 400_000
-"""Most upper x lower facet pairs of :math:`K` counted for the projection (two soles: 50,000 at
-k 8, 320,000 with one sole higher, 2-15 million at k 16) [-]."""
-
-
-def _bit_words(incidence: np.ndarray) -> np.ndarray:
-    """Each row of a bool matrix as 64-bit words of its bits, shape (m, ceil(n / 64))."""
-    packed = np.packbits(incidence, axis=1)
-    padded = np.zeros((len(packed), -(-packed.shape[1] // 8) * 8), dtype=np.uint8)
-    padded[:, : packed.shape[1]] = packed
-    return padded.view(np.uint64)
 
 
 def _cone_facets(G: np.ndarray) -> np.ndarray:

@@ -93,9 +93,7 @@ def faces(
     b, s = lifted.normals[:, :6], lifted.normals[:, 6]
     n_w = np.r_[contacts[0].normal, np.zeros(3)]
     rows = [b[s > 1e-12], b[s < -1e-12] + s[s < -1e-12, None] * n_w, -n_w[None, :]]
-    pairs = shared_normal_pair._projected_facets(lifted.normals, lifted.incidence)
-    if pairs is None:
-        pairs = shared_normal_pair._cone_facets(G)
+    pairs = shared_normal_pair._cone_facets(G)
     tol = 1e-9 * max(1.0, float(np.abs(G).max()))
     H = shared_normal_pair._unit_polar_rows(np.vstack([*rows, pairs]), G, tol)
     i, j = rng.integers(0, len(H), (2, 200))
@@ -178,37 +176,6 @@ def test_two_sole_facets_with_and_without_kernels_are_identical(
     assert kernels.resolve("auto") is None
     reference = shared_normal_pair.facets(groups, normal)
     assert fast.shape == reference.shape and np.array_equal(fast, reference)
-
-
-@needs_kernels
-@pytest.mark.parametrize("n", [5, 64, 65, 200])
-def test_shared_pairs_are_the_reference_s(n: int) -> None:
-    """The pairs of an upper and a lower facet sharing 5 generators, in np.nonzero's order."""
-    rng = np.random.default_rng(n)
-    m = 300
-    incidence = rng.random((m, n)) < (0.9 if n < 10 else 12.0 / n)
-    c = rng.choice([-1.0, 0.0, 1.0], m)
-    nu = np.hstack([rng.normal(size=(m, 6)), c[:, None]])
-    got = shared_normal_pair._projected_facets(nu, incidence, backend="compiled")
-    want = shared_normal_pair._projected_facets(nu, incidence, backend="numpy")
-    assert got is not None and want is not None
-    assert len(want) > int((c == 0).sum()) + 10  # pairs were found
-    assert np.array_equal(got, want)
-
-
-@needs_kernels
-def test_shared_pairs_kernel_grows_its_room_and_checks_arguments() -> None:
-    assert K is not None
-    incidence = np.ones((50, 8), dtype=bool)  # every pair shares all 8: 25 x 25 pairs
-    upper = np.arange(50) < 25
-    iu, il = K.shared_pairs(incidence, upper, ~upper, 5)
-    assert len(iu) == 625 and np.array_equal(iu, np.repeat(np.arange(25), 25))
-    assert np.array_equal(il, np.tile(np.arange(25), 25))
-    assert len(K.shared_pairs(incidence, upper, ~upper, 9)[0]) == 0
-    with pytest.raises(ValueError, match="columns"):
-        K.shared_pairs(np.zeros((2, 5000), dtype=bool), np.ones(2, bool), np.ones(2, bool), 5)
-    with pytest.raises(TypeError, match="bool"):
-        K.shared_pairs(np.zeros((2, 5)), np.ones(2, bool), np.ones(2, bool), 5)
 
 
 @needs_kernels

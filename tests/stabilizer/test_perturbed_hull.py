@@ -87,24 +87,6 @@ def test_a_simplex_off_every_refit_is_caught(monkeypatch: pytest.MonkeyPatch) ->
         perturbed_hull.cone_facets(X, c)
 
 
-@pytest.mark.parametrize(("rise", "sides"), [(0.0, 8), (0.15, 4)])
-def test_the_projected_cone_facets_equal_the_cone_hull(rise: float, sides: int) -> None:
-    """C's facets from the adjacent upper/lower pairs of K match C's own 5-D hull."""
-    from steadyarm.stabilizer.wrench_polyhedron import face_rank_filter
-
-    contacts = soles(rise=rise)
-    G1, G2 = (c.generators(sides) for c in contacts)
-    G = np.vstack([G1, G2])
-    X, c = lifted(contacts, sides)
-    found = perturbed_hull.cone_facets(X, c)
-    rows = shared_normal_pair._projected_facets(found.normals, found.incidence)
-    assert rows is not None
-    rows = unit(rows)
-    rows = rows[(rows @ G.T).max(axis=1) <= 1e-9 * np.abs(G).max()]
-    cone = face_rank_filter(rows, [G1, G2], np.zeros(2))
-    assert_same_rows(unit(cone), unit(shared_normal_pair._cone_facets(G)), tol=1e-7)
-
-
 def test_the_fallback_gives_the_same_facets(monkeypatch: pytest.MonkeyPatch) -> None:
     """When the pushed hull fails, the merged hull and C's own hull give the same facets."""
     contacts = soles(0.2, rise=0.1)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -83,14 +85,57 @@ def test_random_sole_pairs_equal_the_dual_hull(
         assert_lp_decides(reference, lifted, [*contacts], 4)
 
 
+def inside_load(contacts: Sequence[ContactSurface]) -> np.ndarray:
+    """A wrench inside the set on any slope and friction: each sole pressed along its normal.
+
+    (100 N above its minimum at its centre; a vertical load needs friction on a slope, and
+    on 19 deg with friction 0.3 the LP from it was infeasible.)
+    """
+    w = [(c.min_normal_force + 100.0) * np.r_[c.normal, np.cross(c.centre(), c.normal)]
+         for c in contacts]  # fmt: skip
+    return np.sum(w, axis=0)
+
+
+def assert_built_set_is_the_lp(contacts: list[SoleContact]) -> None:
+    """The set the builder makes: the LP's limits along the dual hull's rows and 10 more."""
+    built = ContactWrenchSet.from_contacts(contacts, 4)
+    groups = [c.generators(4) for c in contacts]
+    dual = polyhedron_facets(groups, np.array([c.min_normal_force for c in contacts])).H
+    load = inside_load(contacts)
+    dist = np.abs(dual[:, None, :] - built.H[None, :, :]).max(axis=2)
+    for d in [*dual[dist.min(axis=1) > 1e-6], *directions(10, seed=4)]:
+        check_ray_limit(built.H, built.h, [*contacts], 4, load, d)
+
+
+@pytest.mark.parametrize(
+    ("yaw", "turn", "rise", "fmin"),
+    [
+        *[(0.0, 0.0, r, [1.0, 1.0]) for r in (1e-8, 3e-6, 1e-5, -3.2e-5, 7e-5)],
+        *[(0.3, 0.0, r, [1.0, 20.0]) for r in (-1e-8, 3.2e-6, 5e-5, 1e-4)],
+        (0.2218472705001995, 1e-3, 0.0, [1.0, 1.0]),
+    ],
+)
+def test_soles_a_hair_apart_or_turned_get_the_lps_limits(
+    yaw: float, turn: float, rise: float, fmin: list[float]
+) -> None:
+    """Flat soles 1e-8 to 1e-4 m apart, or turned 1 mrad, get the exact set (friction 1).
+
+    The pushed hull's pairs missed facets of the cone of all generators there: limits 15-26 %
+    over the LP's (at 1e-5 m, f_min 1 N, 35.9 N along a ray where the LP allows 32.3 N; turned
+    1 mrad at that yaw, 44.8 N against 39.0 N), both found by the random test above.
+    """
+    contacts = sole_pair(slope_normal(0.0, 0.0), (yaw, yaw + turn), rise, [1.0, 1.0], fmin)
+    assert shared_normal_pair.applies(contacts)
+    assert_built_set_is_the_lp(contacts)
+
+
 def assert_lp_decides(
     a: ContactWrenchSet, b: ContactWrenchSet, contacts: list[ContactSurface], sides: int
 ) -> None:
     """``b``'s limits match the LP along the rows ``a`` and ``b`` do not share (and 10 more)."""
     dist = np.abs(a.H[:, None, :] - b.H[None, :, :]).max(axis=2)
     differ = np.vstack([a.H[dist.min(axis=1) > 1e-6], b.H[dist.min(axis=0) > 1e-6]])
-    centre = np.mean([c.centre() for c in contacts], axis=0)
-    load = np.r_[0.0, 0.0, 340.0, np.cross(centre, [0.0, 0.0, 340.0])]
+    load = inside_load(contacts)
     for d in [*differ, *directions(10, seed=4)]:
         check_ray_limit(b.H, b.h, contacts, sides, load, d)
 
