@@ -93,6 +93,11 @@ def facets(groups: Sequence[np.ndarray], normal: np.ndarray) -> np.ndarray:
     X = np.vstack([np.hstack([G1, np.ones((len(G1), 1))]), np.hstack([G2, np.zeros((len(G2), 1))])])
     c_w = slicing_direction(G)
     n_w = np.r_[np.asarray(normal, dtype=float), np.zeros(3)]
+    # C's facets from its own hull: taken from the pushed hull's pairs of an upper and a lower
+    # facet sharing 5 generators, facets were missed where the pairs are degenerate (two flat
+    # soles 3e-6 to 7e-5 m apart, or turned 1 mrad at some yaws: limits 15-26 % over the LP's),
+    # every check passed
+    projected = _cone_facets(G)
     try:
         lifted = perturbed_hull.cone_facets(X, np.r_[c_w, 0.0])
     except QhullError:
@@ -100,14 +105,8 @@ def facets(groups: Sequence[np.ndarray], normal: np.ndarray) -> np.ndarray:
     if lifted is None:
         nu = hull_normals_checked(X, np.r_[c_w, 0.0])
         known = np.zeros((0, DIM))
-        projected = _cone_facets(G)
     else:
         nu = lifted.normals
-        # C's facets from its own hull: taken from the pushed hull's pairs of an upper and a
-        # lower facet sharing 5 generators, facets were missed where the pairs are degenerate
-        # (two flat soles 3e-6 to 7e-5 m apart, or turned 1 mrad at some yaws: limits 15-26 %
-        # over the LP's), every check passed
-        projected = _cone_facets(G)
         # an upper facet of K through a generator of contact 1 (a lower one through one of
         # contact 2) gives a facet of W: its face holds their differences and contact 2's
         # (1's) tight generators, which span the facet's 6 - 1 directions
