@@ -7,6 +7,8 @@ nothing here shares the generator construction of the model.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from scipy.optimize import linprog
 
@@ -98,3 +100,35 @@ def check_ray_limit(
     else:
         assert abs(got - lp) <= rel * abs(lp) + 1e-6, (d, got, lp)
     return lp
+
+
+def inside_load(contacts: Sequence[ContactSurface]) -> np.ndarray:
+    """A wrench inside the set on any slope and friction: each contact pressed along its normal.
+
+    (100 N above its minimum at its centre; a vertical load needs friction on a slope, and
+    on 19 deg with friction 0.3 the LP from it was infeasible.)
+    """
+    w = [(c.min_normal_force + 100.0) * np.r_[c.normal, np.cross(c.centre(), c.normal)]
+         for c in contacts]  # fmt: skip
+    return np.asarray(np.sum(w, axis=0))
+
+
+def check_lp_decides(
+    H: np.ndarray,
+    h: np.ndarray,
+    other: np.ndarray,
+    contacts: list[ContactSurface],
+    sides: int,
+    extra: np.ndarray,
+) -> None:
+    """``H w <= h`` has the LP's limits along the rows it and ``other`` do not share.
+
+    Rows within 1e-6 count as shared; the directions ``extra`` are checked too, each ray from
+    :func:`inside_load`. Where two constructions of one set disagree (a near-duplicate facet,
+    or a missed one), the LP decides which is right.
+    """
+    dist = np.abs(other[:, None, :] - H[None, :, :]).max(axis=2)
+    differ = np.vstack([other[dist.min(axis=1) > 1e-6], H[dist.min(axis=0) > 1e-6]])
+    load = inside_load(contacts)
+    for d in [*differ, *extra]:
+        check_ray_limit(H, h, contacts, sides, load, d)

@@ -21,7 +21,13 @@ from steadyarm.stabilizer.contact_wrench_set import (
     foot_wrenches,
     friction_pyramid_edges,
 )
-from tests.stabilizer.contact_lp import check_ray_limit, feasible, ray_limit, set_ray_limit
+from tests.stabilizer.contact_lp import (
+    check_lp_decides,
+    check_ray_limit,
+    feasible,
+    ray_limit,
+    set_ray_limit,
+)
 
 SPOT = np.array(
     [[0.266, 0.1658, -0.2], [0.266, -0.1658, -0.2], [-0.329, 0.1658, -0.2], [-0.329, -0.1658, -0.2]]
@@ -384,11 +390,4 @@ def test_direct_enumeration_on_one_plane_equals_the_dual_hull(
     except AssertionError:
         # the dual hull can keep a near-duplicate facet (one 1.9e-6 from a direct row, limits
         # the same, in a clean-clone run): the LP decides along the rows the two do not share
-        dist = np.abs(hull.H[:, None, :] - H[None, :, :]).max(axis=2)
-        differ = np.vstack([hull.H[dist.min(axis=1) > 1e-6], H[dist.min(axis=0) > 1e-6]])
-        load = sum(
-            (c.min_normal_force + 100.0) * np.r_[c.normal, np.cross(c.centre(), c.normal)]
-            for c in contacts
-        )  # each foot pressed along its normal: inside the set on any slope
-        for d in [*differ, *directions(10, seed=4)]:
-            check_ray_limit(direct.H, direct.h, contacts, sides, np.asarray(load), d)
+        check_lp_decides(direct.H, direct.h, hull.H, contacts, sides, directions(10, seed=4))

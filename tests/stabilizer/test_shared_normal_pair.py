@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -18,7 +16,7 @@ from steadyarm.stabilizer.contact_surfaces import (
 )
 from steadyarm.stabilizer.contact_wrench_set import ContactWrenchSet
 from steadyarm.stabilizer.wrench_polyhedron import dual_facets, polyhedron_facets, support
-from tests.stabilizer.contact_lp import check_ray_limit
+from tests.stabilizer.contact_lp import check_lp_decides, check_ray_limit
 from tests.stabilizer.test_contact_wrench_set import assert_same_set, directions
 
 
@@ -85,26 +83,12 @@ def test_random_sole_pairs_equal_the_dual_hull(
         assert_lp_decides(reference, lifted, [*contacts], 4)
 
 
-def inside_load(contacts: Sequence[ContactSurface]) -> np.ndarray:
-    """A wrench inside the set on any slope and friction: each sole pressed along its normal.
-
-    (100 N above its minimum at its centre; a vertical load needs friction on a slope, and
-    on 19 deg with friction 0.3 the LP from it was infeasible.)
-    """
-    w = [(c.min_normal_force + 100.0) * np.r_[c.normal, np.cross(c.centre(), c.normal)]
-         for c in contacts]  # fmt: skip
-    return np.sum(w, axis=0)
-
-
 def assert_built_set_is_the_lp(contacts: list[SoleContact]) -> None:
     """The set the builder makes: the LP's limits along the dual hull's rows and 10 more."""
     built = ContactWrenchSet.from_contacts(contacts, 4)
     groups = [c.generators(4) for c in contacts]
     dual = polyhedron_facets(groups, np.array([c.min_normal_force for c in contacts])).H
-    load = inside_load(contacts)
-    dist = np.abs(dual[:, None, :] - built.H[None, :, :]).max(axis=2)
-    for d in [*dual[dist.min(axis=1) > 1e-6], *directions(10, seed=4)]:
-        check_ray_limit(built.H, built.h, [*contacts], 4, load, d)
+    check_lp_decides(built.H, built.h, dual, [*contacts], 4, directions(10, seed=4))
 
 
 @pytest.mark.parametrize(
@@ -133,11 +117,7 @@ def assert_lp_decides(
     a: ContactWrenchSet, b: ContactWrenchSet, contacts: list[ContactSurface], sides: int
 ) -> None:
     """``b``'s limits match the LP along the rows ``a`` and ``b`` do not share (and 10 more)."""
-    dist = np.abs(a.H[:, None, :] - b.H[None, :, :]).max(axis=2)
-    differ = np.vstack([a.H[dist.min(axis=1) > 1e-6], b.H[dist.min(axis=0) > 1e-6]])
-    load = inside_load(contacts)
-    for d in [*differ, *directions(10, seed=4)]:
-        check_ray_limit(b.H, b.h, contacts, sides, load, d)
+    check_lp_decides(b.H, b.h, a.H, contacts, sides, directions(10, seed=4))
 
 
 @pytest.mark.parametrize(
