@@ -79,18 +79,16 @@ def _extend(raw: Mapping[str, Any], folder: Path, chain: tuple[Path, ...]) -> di
 
 
 def _extended_file(value: Any, folder: Path) -> Path:
-    shipped = ", ".join(sorted(p.stem for p in SHIPPED_DIR.glob("*.yaml")))
-    if not isinstance(value, str) or not value:
-        raise ConfigError("extends", value, f"a shipped scenario ({shipped}) or a scenario file")
-    if value.endswith((".yaml", ".yml")) or "/" in value:
-        path = Path(value)
-        path = path if path.is_absolute() else folder / path
-    else:
-        path = SHIPPED_DIR / f"{value}.yaml"
-    if not path.is_file():
-        raise ConfigError(
-            "extends", value, f"a shipped scenario ({shipped}) or an existing file ({path})"
-        )
+    path = None
+    if isinstance(value, str) and value:
+        if value.endswith((".yaml", ".yml")) or "/" in value:
+            path = Path(value) if Path(value).is_absolute() else folder / value
+        else:
+            path = SHIPPED_DIR / f"{value}.yaml"
+    if path is None or not path.is_file():
+        shipped = ", ".join(sorted(p.stem for p in SHIPPED_DIR.glob("*.yaml")))
+        where = "a scenario file" if path is None else f"an existing file ({path})"
+        raise ConfigError("extends", value, f"a shipped scenario ({shipped}) or {where}")
     return path
 
 

@@ -93,11 +93,7 @@ def facets(groups: Sequence[np.ndarray], normal: np.ndarray) -> np.ndarray:
     X = np.vstack([np.hstack([G1, np.ones((len(G1), 1))]), np.hstack([G2, np.zeros((len(G2), 1))])])
     c_w = slicing_direction(G)
     n_w = np.r_[np.asarray(normal, dtype=float), np.zeros(3)]
-    # C's facets from its own hull: taken from the pushed hull's pairs of an upper and a lower
-    # facet sharing 5 generators, facets were missed where the pairs are degenerate (two flat
-    # soles 3e-6 to 7e-5 m apart, or turned 1 mrad at some yaws: limits 15-26 % over the LP's),
-    # every check passed
-    projected = _cone_facets(G)
+    projected = _cone_facets(G)  # its own hull, not the pushed hull's pairs (module docstring)
     try:
         lifted = perturbed_hull.cone_facets(X, np.r_[c_w, 0.0])
     except QhullError:
